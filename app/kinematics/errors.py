@@ -1,0 +1,47 @@
+"""Typed rejections and warnings of the kinematics core."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+#: Every reason a design can be rejected for (KINEMATICS.md section 5).
+REASONS = (
+    "invalid-parameter",
+    "not-assemblable",
+    "output-rotates",
+    "no-flapping",
+    "jams",
+    "stroke-exceeded",
+)
+
+
+class DesignError(ValueError):
+    """A design the mechanism cannot realise.
+
+    Attributes:
+        reason: one of `REASONS`, stable and machine-readable.
+        message: one sentence a student understands.
+        parameter: the offending `Design` field, when one is to blame.
+    """
+
+    def __init__(self, reason: str, message: str, parameter: str | None = None):
+        if reason not in REASONS:
+            raise ValueError(f"unknown rejection reason {reason!r}")
+        super().__init__(f"{reason}: {message}")
+        self.reason = reason
+        self.message = message
+        self.parameter = parameter
+
+    def as_dict(self) -> dict[str, str | None]:
+        return {"reason": self.reason, "message": self.message, "parameter": self.parameter}
+
+
+@dataclass(frozen=True)
+class Warning:
+    """Something the user should know about an accepted design."""
+
+    code: str
+    message: str
+
+    def as_dict(self) -> dict[str, str]:
+        return {"code": self.code, "message": self.message}

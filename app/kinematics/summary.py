@@ -1,0 +1,119 @@
+"""Per-cycle figures of a solved loop: flapping extremes, stroke split, speeds, trail shape."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+TRAIL_SHAPES = ("arc", "leaf", "figure-eight")
+
+#: Two strokes closer than this (mm along c3) count as the same path.
+TRAIL_TOLERANCE_MM = 1e-6
+
+
+@dataclass(frozen=True)
+class Summary:
+    """What one crank turn does (angles in deg, speeds in m/s, slides in mm)."""
+
+    flap_min_deg: float
+    flap_max_deg: float
+    flap_pp_deg: float
+    upstroke_fraction: float      # share of the cycle with the flapping angle rising
+    downstroke_fraction: float
+    lever_tip_speed_max_m_s: float
+    wing_tip_speed_max_m_s: float
+    slide_stroke_mm: tuple[float, float, float]   # c1, c2, c3 (max - min over the cycle)
+    stroke_limit_mm: float
+    trail_shape: str              # one of TRAIL_SHAPES
+
+    def as_dict(self) -> dict:
+        out = asdict(self)
+        out["slide_stroke_mm"] = dict(zip(("c1", "c2", "c3"), self.slide_stroke_mm))
+        return out
+
+
+def flap_extremes(theta: np.ndarray, psi: np.ndarray,
+                  flap: Callable[[np.ndarray], np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Crank angles and values (rad) of the flapping minimum and maximum, refined between
+    samples by parabolic steps on the closed-form `flap` (psi as a function of theta)."""
+    n = len(theta)
+    idx = np.array([np.argmin(psi), np.argmax(psi)])
+    h = 2.0 * math.pi / n
+    centre = theta[idx]
+    values = psi[(idx[:, None] + np.array([-1, 0, 1])) % n]
+    # One parabola through the samples, then one through closed-form points 1/100 as far apart:
+    # the vertex is then within ~1e-7 rad and the extreme value exact to rounding.
+    centre = centre + _vertex(values, h)
+    h = h * 1e-2
+    values = flap((centre[:, None] + h * np.array([-1.0, 0.0, 1.0])).ravel()).reshape(2, 3)
+    step = _vertex(values, h)
+    lo, mid, hi = values.T
+    peak = mid + 0.25 * (hi - lo) * step / h
+    # Never report an extreme less extreme than a sample.
+    best = np.array([min(peak[0], psi[idx[0]]), max(peak[1], psi[idx[1]])])
+    return np.mod(centre + step, 2.0 * math.pi), best
+
+
+def _vertex(values: np.ndarray, h: float) -> np.ndarray:
+    """Offset of the vertex of the parabola through (-h, 0, h) -> values (2, 3), at most h."""
+    lo, mid, hi = values.T
+    curv = lo - 2.0 * mid + hi
+    safe = np.where(curv == 0.0, 1.0, curv)
+    return np.clip(np.where(curv == 0.0, 0.0, 0.5 * h * (lo - hi) / safe), -h, h)
+
+
+def upstroke_fraction(theta_min: float, theta_max: float) -> float:
+    """Share of the turn from the flapping minimum to the maximum (crank turns uniformly)."""
+    return float(np.mod(theta_max - theta_min, 2.0 * math.pi) / (2.0 * math.pi))
+
+
+def trail_shape(psi: np.ndarray, slide: np.ndarray) -> str:
+    """Classify the tip trail unrolled on its cylinder about c3: (psi, c3 slide).
+
+    The two strokes (minimum -> maximum and back) are compared at the same flapping angle; the
+    number of times they swap sides is the number of self-crossings: none is a leaf, one or more
+    a figure-of-eight; strokes on top of each other are a plain arc.
+    """
+    n = len(psi)
+    i_min, i_max = int(np.argmin(psi)), int(np.argmax(psi))
+    up = np.arange(i_min, i_min + (i_max - i_min) % n + 1) % n
+    down = np.arange(i_max, i_max + (i_min - i_max) % n + 1) % n
+    u_up, w_up = psi[up], slide[up]
+    u_dn, w_dn = psi[down][::-1], slide[down][::-1]
+    if len(up) < 3 or len(down) < 3:
+        return "arc"
+    if np.any(np.diff(u_up) < 0) or np.any(np.diff(u_dn) < 0):
+        return _shape_from_crossings(_self_crossings(np.column_stack([psi, slide])),
+                                     float(np.ptp(slide)))
+    grid = u_up[1:-1]
+    gap = w_up[1:-1] - np.interp(grid, u_dn, w_dn)
+    if np.max(np.abs(gap), initial=0.0) < TRAIL_TOLERANCE_MM:
+        return "arc"
+    signs = np.sign(gap[np.abs(gap) >= TRAIL_TOLERANCE_MM])
+    return _shape_from_crossings(int(np.count_nonzero(np.diff(signs))), 1.0)
+
+
+def _shape_from_crossings(crossings: int, spread: float) -> str:
+    if spread < TRAIL_TOLERANCE_MM:
+        return "arc"
+    return "leaf" if crossings == 0 else "figure-eight"
+
+
+def _self_crossings(points: np.ndarray) -> int:
+    """Proper crossings between non-adjacent segments of a closed polyline (M, 2)."""
+    a, b = points, np.roll(points, -1, axis=0)
+    d = b - a
+    rel = a[None, :, :] - a[:, None, :]
+    cross = d[:, None, 0] * d[None, :, 1] - d[:, None, 1] * d[None, :, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (rel[..., 0] * d[None, :, 1] - rel[..., 1] * d[None, :, 0]) / cross
+        s = (rel[..., 0] * d[:, None, 1] - rel[..., 1] * d[:, None, 0]) / cross
+    m = len(points)
+    idx = np.arange(m)
+    gap = np.abs(idx[:, None] - idx[None, :])
+    far = (gap > 1) & (gap < m - 1)
+    hit = far & (t > 0) & (t < 1) & (s > 0) & (s < 1)
+    return int(np.count_nonzero(np.triu(hit)))
