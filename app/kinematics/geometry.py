@@ -138,7 +138,7 @@ def _cone_intersection(u1, u3, c12: float, c23: float, branch: int) -> np.ndarra
     cb = float(u1 @ u3)
     n = cross(u1, u3)
     sn = math.sqrt(n @ n)
-    if sn < 1e-9:
+    if sn < 1e-6:
         raise DesignError("jams", "c1 is parallel to the c3 hinge at the start: the two "
                           "assembly modes meet here and the joints jam.")
     a, b = np.linalg.solve(np.array([[1.0, cb], [cb, 1.0]]), np.array([c12, c23]))

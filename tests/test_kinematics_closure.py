@@ -1,0 +1,124 @@
+"""The closed form closes the loop, agrees with Newton, and its rates are the derivatives."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+
+from app.kinematics import PRESETS, REASONS, Cycle, DesignError, solve
+from kin_helpers import closure_residuals, designs, periodic_rate, workable_designs
+
+MOVING = [n for n in PRESETS if n != "table-1-literal"]
+
+
+def _solve_or_none(design, samples=360) -> Cycle | None:
+    try:
+        return solve(design, samples)
+    except DesignError:
+        return None
+
+
+@pytest.mark.parametrize("name", MOVING)
+def test_presets_close_the_loop_at_every_sample(name):
+    residuals = closure_residuals(solve(PRESETS[name]))
+    assert max(residuals.values()) < 1e-9, residuals
+
+
+@pytest.mark.parametrize("name", MOVING)
+def test_every_pose_is_the_identity_at_the_reference(name):
+    cycle = solve(PRESETS[name])
+    for body, pose in cycle.poses.items():
+        assert np.allclose(pose[0], np.eye(4), atol=1e-12), body
+    assert np.allclose(cycle.slides_mm[0], 0, atol=1e-12)
+    assert np.allclose(cycle.joint_angles_deg[0], 0, atol=1e-12)
+
+
+@given(designs())
+def test_any_design_is_solved_or_rejected_with_a_reason(design):
+    """The whole parameter space: a finite cycle that closes, or a named rejection."""
+    try:
+        cycle = solve(design, 120)
+    except DesignError as err:
+        assert err.reason in REASONS and err.message.endswith(".")
+        return
+    _assert_finite_and_closed(cycle)
+
+
+@settings(max_examples=100)
+@given(workable_designs())
+def test_workable_designs_close_and_are_finite(design):
+    cycle = _solve_or_none(design, 120)
+    if cycle is None:
+        return
+    _assert_finite_and_closed(cycle)
+
+
+def _assert_finite_and_closed(cycle: Cycle) -> None:
+    for name, value in list(cycle.arrays().items()) + list(cycle.poses.items()):
+        assert np.isfinite(value).all(), name
+    residuals = closure_residuals(cycle)
+    assert max(residuals.values()) < 1e-9, residuals
+
+
+@pytest.mark.parametrize("name", MOVING)
+def test_closed_form_matches_newton_at_every_sample(name):
+    closed = solve(PRESETS[name], 90)
+    newton = solve(PRESETS[name], 90, method="numeric")
+    assert np.abs(closed.joint_angles_deg - newton.joint_angles_deg).max() < 1e-8
+    assert np.abs(closed.slides_mm - newton.slides_mm).max() < 1e-8
+    for body in closed.poses:
+        assert np.abs(closed.poses[body] - newton.poses[body]).max() < 1e-8, body
+    assert np.abs(closed.wing_tip_mm - newton.wing_tip_mm).max() < 1e-8
+
+
+@settings(max_examples=15)
+@given(workable_designs())
+def test_closed_form_matches_newton_for_any_design(design):
+    closed = _solve_or_none(design, 48)
+    if closed is None:
+        return
+    newton = solve(design, 48, method="numeric")
+    assert np.abs(closed.flap_deg - newton.flap_deg).max() < 1e-7
+    assert np.abs(closed.slides_mm - newton.slides_mm).max() < 1e-7
+
+
+def _assert_rates_match(cycle: Cycle, rtol: float) -> None:
+    dt = cycle.time_s[1] - cycle.time_s[0]
+    pairs = [
+        (np.radians(cycle.flap_deg), cycle.flap_rate_rad_s),
+        (cycle.flap_rate_rad_s, cycle.flap_accel_rad_s2),
+        (cycle.lever_tip_mm / 1e3, cycle.lever_tip_velocity_m_s),
+        (cycle.wing_tip_mm / 1e3, cycle.wing_tip_velocity_m_s),
+        (cycle.lever_tip_velocity_m_s, cycle.lever_tip_accel_m_s2),
+        (cycle.wing_tip_velocity_m_s, cycle.wing_tip_accel_m_s2),
+    ]
+    for values, rate in pairs:
+        fd = periodic_rate(values, dt)
+        scale = np.abs(rate).max()
+        assert scale > 0
+        assert np.abs(fd - rate).max() < rtol * scale
+
+
+@pytest.mark.parametrize("name", MOVING)
+def test_rates_are_the_derivatives_of_the_positions(name):
+    _assert_rates_match(solve(PRESETS[name], 3600), 1e-4)
+
+
+@settings(max_examples=25)
+@given(workable_designs())
+def test_rates_match_finite_differences_for_any_design(design):
+    cycle = _solve_or_none(design, 4000)
+    if cycle is None or cycle.summary.flap_pp_deg < 1.0:
+        return
+    _assert_rates_match(cycle, 2e-3)
+
+
+def test_time_runs_at_the_crank_speed():
+    d = PRESETS["paper-prototype"]
+    cycle = solve(d, 360)
+    assert cycle.time_s[-1] == pytest.approx(359 / 360 / d.crank_hz)
+    assert np.allclose(np.diff(cycle.crank_deg), 1.0)
+    assert math.isclose(cycle.crank_deg[0], 0.0)
