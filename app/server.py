@@ -1,0 +1,92 @@
+"""`python -m app`: the viewer and the web service on one public port.
+
+The viser server listens on an internal loopback port; FastAPI (uvicorn) serves the landing
+page, the API and the viewer's page on the public port and proxies the viewer's websocket.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import socket
+import sys
+
+import uvicorn
+
+from .kinematics import PRESETS
+from .state import SharedDesign
+
+LOOPBACK = "127.0.0.1"
+GRACEFUL_SHUTDOWN_S = 3
+
+
+def run(host: str = LOOPBACK, port: int = 8000, preset: str = "paper-prototype",
+        review: bool = False) -> int:
+    """Serve FlapLab until Ctrl-C; returns the process exit code.
+
+    Args:
+        host: public interface; the default listens on this machine only.
+        port: public port (0: any free port; the URL printed says which).
+        preset: the design every browser starts with.
+        review: review mode (issue 5), not available yet: refused rather than ignored.
+    """
+    from .viewer import start_viewer
+
+    if review:
+        print("FlapLab: review mode is not available yet; start without --review.",
+              file=sys.stderr)
+        return 2
+    try:
+        sock = bind_socket(host, port)
+    except OSError as err:
+        print(f"FlapLab: cannot listen on {host}:{port}: {err.strerror or err}",
+              file=sys.stderr)
+        return 1
+    shared = SharedDesign(PRESETS[preset])
+    viewer = start_viewer(shared, host=LOOPBACK, port=0)
+    try:
+        serve(shared, viewer.port, sock)
+    finally:
+        viewer.stop()
+        sock.close()
+    return 0
+
+
+def bind_socket(host: str, port: int) -> socket.socket:
+    """A listening TCP socket on host:port (IPv6 when the host is an IPv6 address)."""
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    sock = socket.socket(family, socket.SOCK_STREAM)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        sock.bind((host, port))
+        sock.listen(128)
+    except OSError:
+        sock.close()
+        raise
+    sock.set_inheritable(True)
+    return sock
+
+
+def public_url(host: str, port: int) -> str:
+    """The URL to open: the host as given, or localhost for a wildcard address."""
+    shown = "localhost" if host in ("0.0.0.0", "::", "") else host
+    if ":" in shown:
+        shown = f"[{shown}]"
+    return f"http://{shown}:{port}/"
+
+
+def serve(shared: SharedDesign, viewer_port: int, sock: socket.socket) -> None:
+    """Run uvicorn on `sock` until SIGINT / SIGTERM, then shut down gracefully."""
+    from .web import create_app
+
+    host, port = sock.getsockname()[:2]
+    url = public_url(host, port)
+    print(f"FlapLab is running: open {url}  (viewer {url}viewer/, API docs {url}docs)")
+    print("Press Ctrl-C to stop.", flush=True)
+    config = uvicorn.Config(create_app(shared, viewer_port), log_level="warning",
+                            timeout_graceful_shutdown=GRACEFUL_SHUTDOWN_S,
+                            ws_max_size=16 * 1024 * 1024)
+    server = uvicorn.Server(config)
+    # uvicorn re-raises the Ctrl-C it handled once its graceful shutdown is done.
+    with contextlib.suppress(KeyboardInterrupt):
+        server.run(sockets=[sock])
+    print("FlapLab stopped.")

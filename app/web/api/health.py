@@ -1,0 +1,23 @@
+"""GET /api/health: is the service up, and which design generation is current."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import viser
+from fastapi import APIRouter, Depends
+
+from ...state import SharedDesign
+from .deps import get_shared
+
+
+def health(shared: Annotated[SharedDesign, Depends(get_shared)]) -> dict:
+    """`ok`, the viser version, and the generation of the shared design (higher is newer)."""
+    return {"status": "ok", "viser": viser.__version__,
+            "generation": shared.snapshot.generation}
+
+
+def build_router() -> APIRouter:
+    router = APIRouter(tags=["service"])
+    router.add_api_route("/health", health, methods=["GET"], summary="Service status")
+    return router

@@ -1,0 +1,58 @@
+"""`create_app(shared, viewer_port)`: the FastAPI application of the one public port."""
+
+from __future__ import annotations
+
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+from pathlib import Path
+
+from fastapi import FastAPI
+from fastapi.staticfiles import StaticFiles
+
+from ..state import SharedDesign
+from . import pages, proxy
+from .api import design, export, health, presets, share, solve
+from .errors import install_error_handlers
+from .exports import TurnRecorder
+from .limits import MAX_BODY_BYTES, BodyLimit
+
+#: The landing page and its assets (the repository's static/ directory).
+STATIC_DIR = Path(__file__).resolve().parents[2] / "static"
+
+DESCRIPTION = """\
+FlapLab's REST API: the crank-driven triple-cylindrical-joint (R-C-C-C) flapping mechanism.
+Lengths in mm, angles in deg. A rejected design is HTTP 422 with
+`{"reason", "message", "parameter"}`; every other error carries a `reason` too.
+"""
+
+
+def create_app(shared: SharedDesign, viewer_port: int, static_dir: Path = STATIC_DIR,
+               max_body_bytes: int = MAX_BODY_BYTES) -> FastAPI:
+    """The service: landing page, viewer proxy, /api routes and /docs.
+
+    Args:
+        shared: the one design every browser and the API see.
+        viewer_port: loopback port of the viser server (`Viewer.port`).
+        static_dir: landing page directory (only files inside it are ever served).
+        max_body_bytes: larger request bodies are refused with 413 before parsing.
+    """
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        yield
+        app.state.recorder.close()
+
+    app = FastAPI(title="FlapLab", version="0.1.0", description=DESCRIPTION,
+                  lifespan=lifespan)
+    app.state.shared = shared
+    app.state.viewer_port = viewer_port
+    app.state.static_dir = Path(static_dir)
+    app.state.recorder = TurnRecorder()
+    install_error_handlers(app)
+    for module in (health, presets, design, solve, share, export):
+        app.include_router(module.build_router(), prefix="/api")
+    app.include_router(pages.build_router())
+    app.include_router(proxy.build_router())
+    app.mount("/static", StaticFiles(directory=static_dir), name="static")
+    app.add_middleware(BodyLimit, limit=max_body_bytes)
+    return app

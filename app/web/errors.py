@@ -1,0 +1,116 @@
+"""Every error answer of the service has one shape: {"reason", "message", "parameter"}.
+
+A rejected design is HTTP 422 with the core's reason code and sentence (`DesignError`); a
+request pydantic refuses is 422 with reason `invalid-parameter` (a field) or `invalid-request`
+(the body itself); other HTTP errors carry a reason derived from their status.
+"""
+
+from __future__ import annotations
+
+from http import HTTPStatus
+from typing import Any
+
+from fastapi import FastAPI, HTTPException, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+from starlette.exceptions import HTTPException as StarletteHTTPException
+
+from ..kinematics import DesignError, parameter_range
+from ..kinematics.design import parameter_names
+
+#: Reasons the service adds to the core's `REASONS`.
+SERVICE_REASONS = ("invalid-request", "body-too-large", "not-found", "method-not-allowed")
+
+
+def error_body(reason: str, message: str, parameter: str | None = None) -> dict[str, Any]:
+    return {"reason": reason, "message": message, "parameter": parameter}
+
+
+def design_rejected(err: DesignError) -> HTTPException:
+    """The 422 for a design the core rejected, with its reason, sentence and parameter."""
+    return HTTPException(422, detail=err.as_dict())
+
+
+def bad_parameter(parameter: str, message: str) -> HTTPException:
+    return HTTPException(422, detail=error_body("invalid-parameter", message, parameter))
+
+
+def install_error_handlers(app: FastAPI) -> None:
+    """Make every 4xx of `app` (including pydantic's 422s) carry a reason."""
+    app.add_exception_handler(StarletteHTTPException, _http_error)
+    app.add_exception_handler(RequestValidationError, _validation_error)
+
+
+async def _http_error(request: Request, exc: StarletteHTTPException) -> JSONResponse:
+    detail = exc.detail
+    if not (isinstance(detail, dict) and "reason" in detail):
+        status = HTTPStatus(exc.status_code)
+        reason = status.phrase.lower().replace(" ", "-")
+        message = str(detail) if detail and detail != status.phrase else status.description
+        if exc.status_code == 404:
+            message = f"Nothing is served at {request.url.path}."
+        detail = error_body(reason, message)
+    return JSONResponse(detail, status_code=exc.status_code, headers=exc.headers)
+
+
+async def _validation_error(request: Request, exc: RequestValidationError) -> JSONResponse:
+    errors = exc.errors()
+    first = errors[0] if errors else {"loc": (), "msg": "invalid request", "type": ""}
+    body = validation_sentence(first)
+    body["errors"] = [{"loc": [str(p) for p in e.get("loc", ())], "msg": str(e.get("msg", "")),
+                       "type": str(e.get("type", ""))} for e in errors[:20]]
+    return JSONResponse(body, status_code=422)
+
+
+def validation_sentence(error: dict[str, Any]) -> dict[str, Any]:
+    """Turn one pydantic error into {"reason", "message", "parameter"}."""
+    loc = [p for p in error.get("loc", ()) if p not in ("body", "query", "path")]
+    name = str(loc[0]) if loc and isinstance(loc[0], str) else None
+    kind = str(error.get("type", ""))
+    if name is None:
+        return error_body("invalid-request", _body_sentence(kind, error))
+    if kind == "extra_forbidden":
+        return error_body("invalid-parameter", f"{name} is not a parameter of this request; "
+                          f"design parameters are {', '.join(parameter_names())}.", name)
+    rng = parameter_range(name) if name in parameter_names() else None
+    if rng is not None and kind in ("greater_than_equal", "less_than_equal", "finite_number",
+                                    "float_type", "float_parsing"):
+        return error_body("invalid-parameter", f"{name} must be a number from {rng.min:g} to "
+                          f"{rng.max:g} {rng.unit}, not {_shown(error)}.", name)
+    bound = _bound_sentence(name, kind, error)
+    if bound:
+        return error_body("invalid-parameter", bound, name)
+    if kind == "literal_error":
+        expected = error.get("ctx", {}).get("expected", "one of the listed values")
+        return error_body("invalid-parameter", f"{name} must be {expected}, not "
+                          f"{_shown(error)}.", name)
+    return error_body("invalid-parameter", f"{name}: {error.get('msg', 'invalid value')} "
+                      f"(got {_shown(error)}).", name)
+
+
+def _bound_sentence(name: str, kind: str, error: dict[str, Any]) -> str | None:
+    ctx = error.get("ctx", {})
+    if kind == "greater_than_equal":
+        return f"{name} must be at least {ctx.get('ge')}, not {_shown(error)}."
+    if kind == "less_than_equal":
+        return f"{name} must be at most {ctx.get('le')}, not {_shown(error)}."
+    if kind in ("int_type", "int_parsing", "int_from_float"):
+        return f"{name} must be a whole number, not {_shown(error)}."
+    return None
+
+
+def _body_sentence(kind: str, error: dict[str, Any]) -> str:
+    if kind == "missing":
+        return "The request needs a JSON body (an object of parameter names and values)."
+    if kind == "json_invalid":
+        return "The request body is not valid JSON."
+    if kind in ("model_attributes_type", "dict_type", "model_type"):
+        return "The request body must be a JSON object of parameter names and values."
+    return f"The request is not valid: {error.get('msg', 'unknown error')}."
+
+
+def _shown(error: dict[str, Any]) -> str:
+    if "input" not in error:
+        return "nothing"
+    text = repr(error["input"])
+    return text if len(text) <= 40 else text[:37] + "..."

@@ -1,0 +1,168 @@
+"""Files a reviewer can open elsewhere: the mechanism as STL / GLB, one cycle as HTML.
+
+The cycle as CSV and JSON comes from `app.report` (the one place that turns a cycle into a
+document). These functions are plain `design -> bytes | str`, for the API and for the viewer's
+download buttons alike (`client.send_file_download(name, data)`).
+
+Units: STL in millimetres (the convention of slicers and CAD); GLB in metres (glTF's unit), so
+both open at the right size elsewhere. Part names are those of `app.meshes.PARTS`.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import threading
+
+import numpy as np
+import trimesh
+import viser
+
+from ..kinematics import Cycle, Design, solve
+from ..meshes import mechanism_scene, part_meshes
+
+#: Resolution of the crank angle of a posed export (deg): the turn is solved at 0.1 deg.
+EXPORT_SAMPLES = 3600
+MM_TO_M = 1e-3
+HTML_MAX_FRAMES = 240
+
+
+def sample_at(crank_deg: float, samples: int = EXPORT_SAMPLES) -> int:
+    """Index of the sample nearest `crank_deg` in a turn of `samples` (angle taken mod 360)."""
+    return round((crank_deg % 360.0) * samples / 360.0) % samples
+
+
+def posed_scene(design: Design, crank_deg: float) -> tuple[trimesh.Scene, float]:
+    """The mechanism at the sample nearest `crank_deg`, and that sample's exact angle (deg).
+
+    Raises:
+        DesignError: the design is rejected.
+    """
+    cycle = solve(design, EXPORT_SAMPLES)
+    k = sample_at(crank_deg)
+    return mechanism_scene(design, cycle, k), float(cycle.crank_deg[k])
+
+
+def mechanism_stl(design: Design, crank_deg: float = 0.0) -> bytes:
+    """ASCII STL, one `solid <part>` per part (the only way STL names parts), in mm."""
+    scene, _ = posed_scene(design, crank_deg)
+    blocks = []
+    for node in scene.graph.nodes_geometry:
+        transform, geom_name = scene.graph[node]
+        mesh = scene.geometry[geom_name].copy()
+        mesh.apply_transform(transform)
+        blocks.append(_solid(_stl_name(node), mesh))
+    return "".join(blocks).encode("ascii")
+
+
+def mechanism_glb(design: Design, crank_deg: float = 0.0) -> bytes:
+    """Binary glTF of the posed mechanism, one named node and mesh per part, in metres."""
+    scene, _ = posed_scene(design, crank_deg)
+    return scene.scaled(MM_TO_M).export(file_type="glb")
+
+
+class TurnRecorder:
+    """A private, loopback-only `ViserServer` that records turns as HTML, one at a time.
+
+    Started on first use (viser prints its banner once), reused afterwards: every recording
+    replaces the same named nodes, so nothing accumulates. Thread-safe; `close()` stops it.
+    """
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._server: viser.ViserServer | None = None
+
+    def html(self, design: Design, seconds: float = 2.0, fps: int = 30) -> str:
+        """One crank turn of `design` slowed to `seconds`, as a self-contained HTML page.
+
+        Raises:
+            DesignError: the design is rejected.
+            ValueError: more than `HTML_MAX_FRAMES` frames requested.
+        """
+        frames = max(8, round(seconds * fps))
+        if frames > HTML_MAX_FRAMES:
+            raise ValueError(f"at most {HTML_MAX_FRAMES} frames, got {frames}")
+        cycle = solve(design, frames)
+        with self._lock:
+            if self._server is None:
+                self._server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+            return _record_turn(self._server, design, cycle, seconds / frames)
+
+    def close(self) -> None:
+        with self._lock:
+            if self._server is not None:
+                self._server.stop()
+                self._server = None
+
+
+def cycle_html(design: Design, seconds: float = 2.0, fps: int = 30,
+               recorder: TurnRecorder | None = None) -> str:
+    """One crank turn as a self-contained HTML page that plays offline (viser's player).
+
+    The turn is slowed to last `seconds` (38 Hz cannot be seen); scene units are metres.
+    Without a `recorder`, a temporary one is started and stopped (about 0.1 s).
+
+    Raises:
+        DesignError: the design is rejected.
+        ValueError: more than `HTML_MAX_FRAMES` frames requested.
+    """
+    if recorder is not None:
+        return recorder.html(design, seconds, fps)
+    recorder = TurnRecorder()
+    try:
+        return recorder.html(design, seconds, fps)
+    finally:
+        recorder.close()
+
+
+def _record_turn(server: viser.ViserServer, design: Design, cycle: Cycle, dt: float) -> str:
+    parts = part_meshes(design)
+    _frame_camera(server, parts)
+    bodies = {p.body for p in parts.values()} - {"ground"}
+    handles = {b: server.scene.add_frame(f"/mechanism/{b}", show_axes=False) for b in bodies}
+    for name, part in parts.items():
+        parent = "/mechanism" if part.body == "ground" else f"/mechanism/{part.body}"
+        server.scene.add_mesh_simple(
+            f"{parent}/{name}", part.mesh.vertices * MM_TO_M, part.mesh.faces,
+            color=part.color, opacity=part.opacity if part.opacity < 1.0 else None)
+    serializer = server.get_scene_serializer()
+    for k in range(cycle.samples):
+        for body, handle in handles.items():
+            pose = cycle.poses[body][k]
+            handle.wxyz = trimesh.transformations.quaternion_from_matrix(pose)
+            handle.position = pose[:3, 3] * MM_TO_M
+        serializer.insert_sleep(dt)
+    return serializer.as_html()
+
+
+def _frame_camera(server: viser.ViserServer, parts: dict) -> None:
+    """Point the initial camera at the mechanism from the front, a little above, z up."""
+    bounds = np.array([p.mesh.bounds for p in parts.values()]) * MM_TO_M
+    lo, hi = bounds[:, 0].min(axis=0), bounds[:, 1].max(axis=0)
+    centre, size = (lo + hi) / 2.0, float(np.linalg.norm(hi - lo))
+    server.scene.set_up_direction("+z")
+    server.initial_camera.look_at = tuple(centre)
+    server.initial_camera.position = tuple(centre + size * np.array([1.1, -0.5, 0.6]))
+    server.initial_camera.near = size / 100.0
+    server.initial_camera.far = size * 20.0
+    server.initial_camera.fov = math.radians(40.0)
+
+
+def _stl_name(name: str) -> str:
+    """A part name STL readers keep: no spaces, no keywords of the format."""
+    clean = re.sub(r"[^A-Za-z0-9_-]", "_", name)
+    for word in ("solid", "facet", "vertex", "normal", "loop"):
+        clean = re.sub(word, word[0].upper() + word[1:], clean, flags=re.IGNORECASE)
+    return clean or "part"
+
+
+def _solid(name: str, mesh: trimesh.Trimesh) -> str:
+    facets = np.concatenate([mesh.face_normals[:, None, :], mesh.triangles], axis=1)
+    lines = [f"solid {name}\n"]
+    for n, a, b, c in facets:
+        lines.append(
+            f"facet normal {n[0]:.7g} {n[1]:.7g} {n[2]:.7g}\nouter loop\n"
+            f"vertex {a[0]:.9g} {a[1]:.9g} {a[2]:.9g}\nvertex {b[0]:.9g} {b[1]:.9g} {b[2]:.9g}\n"
+            f"vertex {c[0]:.9g} {c[1]:.9g} {c[2]:.9g}\nendloop\nendfacet\n")
+    lines.append(f"endsolid {name}\n")
+    return "".join(lines)

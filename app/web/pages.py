@@ -1,0 +1,66 @@
+"""The pages: the landing page, `/share?...` links, and the viewer's page under /viewer/.
+
+A share link is `/share?preset=<name>&<param>=<value>...`. Opening it makes that design the
+shared one (through `SharedDesign.propose`, so every open browser follows, as in a design
+review) and redirects (303) to the plain `/viewer/`: reloading the viewer later does not
+re-apply an old link over newer changes. `/viewer/?preset=...` is accepted too and redirected
+through `/share`.
+"""
+
+from __future__ import annotations
+
+import functools
+from pathlib import Path
+from typing import Annotated
+
+import viser
+from fastapi import APIRouter, Depends, Request
+from fastapi.responses import FileResponse, HTMLResponse, RedirectResponse, Response
+
+from ..kinematics import DesignError
+from ..state import SharedDesign
+from .api.deps import get_shared
+from .errors import design_rejected
+from .share import SHARE_PATH, design_from_query, has_design_parameters
+
+VIEWER_PATH = "/viewer/"
+
+
+@functools.cache
+def viewer_page() -> bytes:
+    """viser's client page, from the installed package (the same version as the server)."""
+    return (Path(viser.__file__).parent / "client" / "build" / "index.html").read_bytes()
+
+
+def landing(request: Request) -> FileResponse:
+    """What FlapLab is, the viewer, the API (static/index.html)."""
+    return FileResponse(request.app.state.static_dir / "index.html", media_type="text/html")
+
+
+def viewer(request: Request) -> Response:
+    """The viewer page; it opens its websocket at /viewer, which is proxied to viser."""
+    if has_design_parameters(request.query_params):
+        return RedirectResponse(f"{SHARE_PATH}?{request.url.query}", status_code=303)
+    return HTMLResponse(viewer_page(), headers={"Cache-Control": "no-cache"})
+
+
+def share(request: Request, shared: Annotated[SharedDesign, Depends(get_shared)]) -> Response:
+    """Open a shared design: apply the link's design to the shared one, then show the viewer.
+
+    Only the link's own names count (`websocket`, which viser's page adds to its URL, is
+    ignored). An invalid link is a 422 with its reason, and changes nothing.
+    """
+    try:
+        design = design_from_query(request.query_params.multi_items(), ignore=("websocket",))
+        shared.propose(design, source="share")
+    except DesignError as err:
+        raise design_rejected(err) from None
+    return RedirectResponse(VIEWER_PATH, status_code=303)
+
+
+def build_router() -> APIRouter:
+    router = APIRouter(tags=["pages"], include_in_schema=False)
+    router.add_api_route("/", landing, methods=["GET"])
+    router.add_api_route(VIEWER_PATH, viewer, methods=["GET"])
+    router.add_api_route(SHARE_PATH, share, methods=["GET"])
+    return router
