@@ -1,0 +1,421 @@
+"""Trimesh solids of every part, in the ground frame at the reference assembly (crank angle 0).
+
+Each builder is a small `design -> trimesh.Trimesh` function sized from the `Design` and placed
+on the axis lines of `reference_geometry(design)`; lengths in mm. Because every pose in
+`Cycle.poses[body]` is world-from-body relative to the reference (identity at sample 0), a part
+built here moves by applying its body's pose, and ground parts never move.
+
+The primitives are built with numpy and `process=False` (about 20 us each, against about
+0.4 ms for `trimesh.creation.cylinder`), so a geometry slider can rebuild every part well
+inside one frame. Every part is a closed, consistently wound solid (`is_volume`).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+
+from .kinematics import Cycle, Design
+from .kinematics.geometry import ReferenceGeometry, reference_geometry
+
+EZ = np.array([0.0, 0.0, 1.0])
+SECTIONS = 32  # facets around a round part
+
+# Part sizes, mm: a millimetre-scale prototype (the paper's crank radius is 1.5 mm).
+ROD_RADIUS = 0.3            # c1 inner rod and the c2 bar of the frame
+SLEEVE_INNER, SLEEVE_OUTER, SLEEVE_LENGTH = 0.36, 0.62, 2.4
+SHAFT_RADIUS = 0.34         # fixed c3 shaft on the ground support
+DISC_THICKNESS, DISC_MARGIN = 0.6, 1.0
+BOSS_RADIUS, BOSS_HEIGHT = 0.75, 0.35
+MOTOR_RADIUS, MOTOR_LENGTH, MOTOR_GAP = 3.5, 8.5, 1.0
+PLATE_THICKNESS, POST_WIDTH = 1.0, 1.0
+LEVER_WIDTH = 0.6
+WING_THICKNESS = 0.12
+
+BODY_COLORS = {
+    "ground": (118, 124, 134),
+    "crank": (236, 138, 36),
+    "rod": (46, 112, 222),
+    "frame": (34, 160, 84),
+}
+
+
+@dataclass(frozen=True)
+class PartMesh:
+    """One part: the body it rides on, its solid (mm, ground frame at the reference), colour.
+
+    Attributes:
+        body: "ground", "crank", "rod" or "frame" (the key of `Cycle.poses`, or ground).
+        mesh: the solid, vertices (V, 3) in mm.
+        color: RGB, 0-255.
+        opacity: 1 for opaque parts; below 1 for the wing membrane.
+    """
+
+    body: str
+    mesh: trimesh.Trimesh
+    color: tuple[int, int, int]
+    opacity: float = 1.0
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Where the parts go: the reference geometry plus the feet of the common normals (mm).
+
+    Attributes:
+        geom: the reference axes and tip points.
+        foot1, foot2: closest points of c1 and of c2 to each other (3,).
+        foot3: the point of c3 where the frame is mounted (= geom.p3).
+        frame_normal: unit vector from the c2 line to the c3 line (3,).
+        bar_half: half-length of the frame's c2 bar: sleeve plus the stroke limit.
+        shaft_half: half-length of the fixed c3 shaft.
+    """
+
+    geom: ReferenceGeometry
+    foot1: np.ndarray
+    foot2: np.ndarray
+    foot3: np.ndarray
+    frame_normal: np.ndarray
+    bar_half: float
+    shaft_half: float
+
+
+# ----------------------------------------------------------------------------- primitives
+
+
+def prism(profile: np.ndarray, start: np.ndarray, end: np.ndarray,
+          across: np.ndarray | None = None) -> trimesh.Trimesh:
+    """A straight prism from `start` to `end` (3,) mm with a convex cross-section.
+
+    Args:
+        profile: (K, 2) counter-clockwise polygon in the (across, axis x across) plane, mm.
+        start, end: (3,) centres of the two caps.
+        across: (3,) direction of the profile's first coordinate; any perpendicular if None.
+
+    Raises:
+        ValueError: profile is not (K, 2) with K >= 3, or start and end coincide.
+    """
+    profile = np.asarray(profile, dtype=float)
+    if profile.ndim != 2 or profile.shape[1] != 2 or len(profile) < 3:
+        raise ValueError(f"profile must be (K, 2) with K >= 3, got {profile.shape}")
+    e1, e2, axis = _basis(np.asarray(end, float) - np.asarray(start, float), across)
+    ring = profile[:, :1] * e1 + profile[:, 1:] * e2
+    k = len(profile)
+    vertices = np.concatenate([start + ring, end + ring, [start, end]])
+    i = np.arange(k)
+    j = (i + 1) % k
+    faces = np.concatenate([
+        np.column_stack([i, j, k + j]), np.column_stack([i, k + j, k + i]),   # sides
+        np.column_stack([np.full(k, 2 * k), j, i]),                           # start cap
+        np.column_stack([np.full(k, 2 * k + 1), k + i, k + j]),               # end cap
+    ])
+    return trimesh.Trimesh(vertices, faces, process=False)
+
+
+def cylinder(radius: float, start: np.ndarray, end: np.ndarray,
+             sections: int = SECTIONS) -> trimesh.Trimesh:
+    """A solid round bar of `radius` mm from `start` to `end` (3,) mm."""
+    return prism(_circle(radius, sections), start, end)
+
+
+def bar(width: float, height: float, start: np.ndarray, end: np.ndarray,
+        across: np.ndarray) -> trimesh.Trimesh:
+    """A rectangular bar, `width` mm along `across` and `height` mm across both."""
+    w, h = width / 2.0, height / 2.0
+    return prism(np.array([[-w, -h], [w, -h], [w, h], [-w, h]]), start, end, across)
+
+
+def tube(inner: float, outer: float, start: np.ndarray, end: np.ndarray,
+         sections: int = SECTIONS) -> trimesh.Trimesh:
+    """A sleeve: radii `inner` < `outer` mm, from `start` to `end` (3,) mm.
+
+    Raises:
+        ValueError: the radii are not 0 < inner < outer.
+    """
+    if not 0.0 < inner < outer:
+        raise ValueError(f"tube needs 0 < inner < outer, got {inner}, {outer}")
+    e1, e2, _ = _basis(np.asarray(end, float) - np.asarray(start, float))
+    unit = _circle(1.0, sections)
+    ring = unit[:, :1] * e1 + unit[:, 1:] * e2
+    k = sections
+    vertices = np.concatenate([start + outer * ring, end + outer * ring,
+                               start + inner * ring, end + inner * ring])
+    i = np.arange(k)
+    j = (i + 1) % k
+    o0, o1, n0, n1 = 0, k, 2 * k, 3 * k
+    faces = np.concatenate([
+        np.column_stack([o0 + i, o0 + j, o1 + j]), np.column_stack([o0 + i, o1 + j, o1 + i]),
+        np.column_stack([n0 + i, n1 + j, n0 + j]), np.column_stack([n0 + i, n1 + i, n1 + j]),
+        np.column_stack([o0 + i, n0 + j, o0 + j]), np.column_stack([o0 + i, n0 + i, n0 + j]),
+        np.column_stack([o1 + i, o1 + j, n1 + j]), np.column_stack([o1 + i, n1 + j, n1 + i]),
+    ])
+    return trimesh.Trimesh(vertices, faces, process=False)
+
+
+def sphere(radius: float, centre: np.ndarray) -> trimesh.Trimesh:
+    """A ball of `radius` mm at `centre` (3,) mm."""
+    unit = _unit_sphere()
+    return trimesh.Trimesh(unit.vertices * radius + centre, unit.faces, process=False)
+
+
+def join(meshes: list[trimesh.Trimesh]) -> trimesh.Trimesh:
+    """Several closed solids as one mesh (each stays closed, so the whole is a volume)."""
+    offsets = np.cumsum([0] + [len(m.vertices) for m in meshes[:-1]])
+    vertices = np.concatenate([m.vertices for m in meshes])
+    faces = np.concatenate([m.faces + o for m, o in zip(meshes, offsets)])
+    return trimesh.Trimesh(vertices, faces, process=False)
+
+
+# ----------------------------------------------------------------------------- layout
+
+
+@functools.lru_cache(maxsize=16)
+def layout(design: Design) -> Layout:
+    """Place the parts of `design` (cached: the builders below share one layout).
+
+    Raises:
+        DesignError: the reference assembly does not exist (see `reference_geometry`).
+    """
+    geom = reference_geometry(design)
+    foot1, foot2 = _closest_points(geom.pin, geom.u1, geom.q2, geom.u2)
+    foot3 = geom.p3
+    to_c3 = foot3 - foot2 - geom.u2 * (geom.u2 @ (foot3 - foot2))
+    normal = to_c3 if to_c3 @ to_c3 > 1e-12 else np.cross(geom.u2, geom.u3)
+    half = SLEEVE_LENGTH / 2.0
+    return Layout(
+        geom=geom, foot1=foot1, foot2=foot2, foot3=foot3,
+        frame_normal=normal / np.linalg.norm(normal),
+        bar_half=half + design.stroke_limit_mm,
+        shaft_half=max(half + design.stroke_limit_mm + 0.6,
+                       design.crank_radius_mm + DISC_MARGIN + POST_WIDTH))
+
+
+# ----------------------------------------------------------------------------- parts
+
+
+def motor_mesh(design: Design) -> trimesh.Trimesh:
+    """Motor can under the crank plane, and its shaft up to the crank disc (ground)."""
+    top = -DISC_THICKNESS
+    return join([
+        cylinder(MOTOR_RADIUS, EZ * (top - MOTOR_GAP - MOTOR_LENGTH), EZ * (top - MOTOR_GAP)),
+        cylinder(0.5, EZ * (top - MOTOR_GAP - 0.1), EZ * top),
+    ])
+
+
+def base_mesh(design: Design) -> trimesh.Trimesh:
+    """Base plate under the motor, the posts of the c3 support and the fixed c3 shaft (ground)."""
+    lay = layout(design)
+    g = lay.geom
+    ends = [g.p3 - lay.shaft_half * g.u3, g.p3 + lay.shaft_half * g.u3]
+    shaft = cylinder(SHAFT_RADIUS, ends[0], ends[1])
+    if abs(g.u3[2]) > 0.7:      # hinge nearly upright: one post, under its lower end
+        ends = [min(ends, key=lambda p: p[2])]
+    plate_top = -DISC_THICKNESS - MOTOR_GAP - MOTOR_LENGTH
+    posts = [bar(POST_WIDTH, POST_WIDTH, np.array([p[0], p[1], plate_top]),
+                 p + SHAFT_RADIUS * EZ, np.array([1.0, 0.0, 0.0]))
+             for p in ends if p[2] > plate_top + 0.1]
+    return join([_plate(ends, plate_top), *posts, shaft])
+
+
+def crank_mesh(design: Design) -> trimesh.Trimesh:
+    """Crank disc on the motor shaft and the boss that carries the c1 sleeve (crank)."""
+    pin = layout(design).geom.pin
+    radius = design.crank_radius_mm + DISC_MARGIN
+    return join([cylinder(radius, -DISC_THICKNESS * EZ, np.zeros(3), 48),
+                 cylinder(BOSS_RADIUS, pin, pin + BOSS_HEIGHT * EZ)])
+
+
+def c1_sleeve_mesh(design: Design) -> trimesh.Trimesh:
+    """Outer sleeve of c1, tilted on the crank along the c1 axis (crank)."""
+    g = layout(design).geom
+    start = g.pin + BOSS_HEIGHT * g.u1
+    return tube(SLEEVE_INNER, SLEEVE_OUTER, start, start + SLEEVE_LENGTH * g.u1)
+
+
+def c1_rod_mesh(design: Design) -> trimesh.Trimesh:
+    """Inner rod of c1: along the c1 axis from the crank pin up to c2 (rod)."""
+    lay = layout(design)
+    g = lay.geom
+    start = g.pin + 0.2 * g.u1
+    end = lay.foot1 if (lay.foot1 - start) @ g.u1 > SLEEVE_LENGTH else \
+        start + (SLEEVE_LENGTH + 1.0) * g.u1
+    return cylinder(ROD_RADIUS, start, end)
+
+
+def rod_link_mesh(design: Design) -> trimesh.Trimesh:
+    """The rod's link from the c1 line to the c2 sleeve: the c1-c2 common normal (rod)."""
+    lay = layout(design)
+    if np.linalg.norm(lay.foot2 - lay.foot1) < SLEEVE_OUTER:
+        return sphere(SLEEVE_OUTER * 1.05, lay.foot1)
+    return join([sphere(ROD_RADIUS * 1.4, lay.foot1),
+                 cylinder(ROD_RADIUS * 1.2, lay.foot1, lay.foot2)])
+
+
+def c2_sleeve_mesh(design: Design) -> trimesh.Trimesh:
+    """Outer sleeve of c2, carried by the rod, centred on the c2 axis (rod)."""
+    lay = layout(design)
+    half = SLEEVE_LENGTH / 2.0 * lay.geom.u2
+    return tube(SLEEVE_INNER, SLEEVE_OUTER, lay.foot2 - half, lay.foot2 + half)
+
+
+def frame_mesh(design: Design) -> trimesh.Trimesh:
+    """Rectangular frame: the c2 bar (inner part of c2), two arms and the side under c3."""
+    lay = layout(design)
+    u2, n = lay.geom.u2, lay.frame_normal
+    parts = [cylinder(ROD_RADIUS, lay.foot2 - lay.bar_half * u2, lay.foot2 + lay.bar_half * u2)]
+    reach = design.frame_width_mm - SLEEVE_OUTER - LEVER_WIDTH / 2.0
+    if reach > 0.05:
+        top = lay.foot2 + reach * n
+        parts.append(bar(LEVER_WIDTH, LEVER_WIDTH, top - lay.bar_half * u2,
+                         top + lay.bar_half * u2, n))
+        for side in (-1.0, 1.0):
+            corner = lay.foot2 + side * lay.bar_half * u2
+            parts.append(bar(LEVER_WIDTH, LEVER_WIDTH, corner,
+                             corner + (reach + LEVER_WIDTH / 2.0) * n, u2))
+        parts.append(bar(LEVER_WIDTH, LEVER_WIDTH, top, lay.foot3 - SLEEVE_INNER * n, u2))
+    return join(parts)
+
+
+def c3_sleeve_mesh(design: Design) -> trimesh.Trimesh:
+    """Outer sleeve of c3, on the frame, turning and sliding on the fixed shaft (frame)."""
+    lay = layout(design)
+    half = SLEEVE_LENGTH / 2.0 * lay.geom.u3
+    return tube(SLEEVE_INNER + 0.04, SLEEVE_OUTER + 0.08, lay.foot3 - half, lay.foot3 + half)
+
+
+def lever_mesh(design: Design) -> trimesh.Trimesh:
+    """Flapping lever: from the c3 sleeve to the lever tip along the lever direction (frame)."""
+    g = layout(design).geom
+    return join([bar(LEVER_WIDTH, LEVER_WIDTH, g.p3 + SLEEVE_OUTER * g.lever_dir, g.lever_tip,
+                     g.u3),
+                 sphere(LEVER_WIDTH * 0.8, g.lever_tip)])
+
+
+def wing_mesh(design: Design) -> trimesh.Trimesh:
+    """Wing membrane, span x chord: leading edge on the lever line, chord along -c3 (frame)."""
+    lay = layout(design)
+    g = lay.geom
+    root = g.p3 + (lay.bar_half + 1.0) * g.lever_dir
+    if (g.wing_tip - root) @ g.lever_dir < 1.0:
+        root = g.wing_tip - 1.0 * g.lever_dir
+    chord = design.wing_chord_mm
+    offset = -0.5 * chord * g.u3
+    return bar(chord, WING_THICKNESS, root + offset, g.wing_tip + offset, g.u3)
+
+
+#: part name -> (body, builder, colour, opacity), in drawing order.
+PARTS: dict[str, tuple[str, Callable[[Design], trimesh.Trimesh], tuple[int, int, int], float]] = {
+    "base": ("ground", base_mesh, BODY_COLORS["ground"], 1.0),
+    "motor": ("ground", motor_mesh, (72, 76, 86), 1.0),
+    "crank": ("crank", crank_mesh, BODY_COLORS["crank"], 1.0),
+    "c1_sleeve": ("crank", c1_sleeve_mesh, (250, 184, 92), 1.0),
+    "c1_rod": ("rod", c1_rod_mesh, BODY_COLORS["rod"], 1.0),
+    "rod_link": ("rod", rod_link_mesh, BODY_COLORS["rod"], 1.0),
+    "c2_sleeve": ("rod", c2_sleeve_mesh, (120, 170, 250), 1.0),
+    "frame": ("frame", frame_mesh, BODY_COLORS["frame"], 1.0),
+    "c3_sleeve": ("frame", c3_sleeve_mesh, (110, 210, 140), 1.0),
+    "lever": ("frame", lever_mesh, (22, 120, 60), 1.0),
+    "wing": ("frame", wing_mesh, (150, 196, 232), 0.6),
+}
+
+
+def part_meshes(design: Design) -> dict[str, PartMesh]:
+    """Every part of `design` at the reference assembly, by part name (see `PARTS`).
+
+    Raises:
+        DesignError: the reference assembly does not exist.
+    """
+    return {name: PartMesh(body, build(design), color, opacity)
+            for name, (body, build, color, opacity) in PARTS.items()}
+
+
+def mechanism_scene(design: Design, cycle: Cycle, sample: int = 0) -> trimesh.Scene:
+    """The mechanism posed at `cycle` sample `sample`, one named node per part (for STL/GLB).
+
+    Raises:
+        IndexError: `sample` is outside 0..cycle.samples-1.
+    """
+    if not -cycle.samples <= sample < cycle.samples:
+        raise IndexError(f"sample {sample} outside 0..{cycle.samples - 1}")
+    scene = trimesh.Scene()
+    for name, part in part_meshes(design).items():
+        mesh = part.mesh.copy()
+        mesh.visual.face_colors = (*part.color, round(255 * part.opacity))
+        pose = np.eye(4) if part.body == "ground" else cycle.poses[part.body][sample]
+        scene.add_geometry(mesh, node_name=name, geom_name=name, transform=pose)
+    return scene
+
+
+def axis_segments(design: Design) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Where to draw each joint axis line at the reference: joint -> (start, end) (3,) mm.
+
+    The crank axis runs from below the disc to the c3 hinge; c1 from the pin past c2; c2
+    along the frame's bar; c3 along the fixed shaft, each a little beyond its parts.
+    """
+    lay = layout(design)
+    g = lay.geom
+    height = float(g.p3[2]) + 3.0
+    return {
+        "crank": (-3.0 * EZ, max(height, 4.0) * EZ),
+        "c1": (g.pin - 2.0 * g.u1, lay.foot1 + 3.0 * g.u1),
+        "c2": (lay.foot2 - (lay.bar_half + 2.0) * g.u2, lay.foot2 + (lay.bar_half + 2.0) * g.u2),
+        "c3": (g.p3 - (lay.shaft_half + 3.0) * g.u3, g.p3 + (lay.shaft_half + 3.0) * g.u3),
+    }
+
+
+# ----------------------------------------------------------------------------- helpers
+
+
+def _plate(ends: list[np.ndarray], top: float) -> trimesh.Trimesh:
+    """Base plate under the motor and the post feet."""
+    xs = [p[0] for p in ends] + [-MOTOR_RADIUS, MOTOR_RADIUS]
+    ys = [p[1] for p in ends] + [-MOTOR_RADIUS, MOTOR_RADIUS]
+    margin = 1.0
+    x0, x1 = min(xs) - margin, max(xs) + margin
+    y0, y1 = min(ys) - margin, max(ys) + margin
+    centre = np.array([(x0 + x1) / 2.0, (y0 + y1) / 2.0, 0.0])
+    return bar(x1 - x0, y1 - y0, centre + (top - PLATE_THICKNESS) * EZ, centre + top * EZ,
+               np.array([1.0, 0.0, 0.0]))
+
+
+def _closest_points(p: np.ndarray, u: np.ndarray, q: np.ndarray,
+                    v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Closest points of the lines p + s u and q + t v (unit u, v); p and q if parallel."""
+    w = p - q
+    b = float(u @ v)
+    denom = 1.0 - b * b
+    if denom < 1e-12:
+        return p.copy(), q + v * float(v @ w)
+    d, e = float(u @ w), float(v @ w)
+    s = (b * e - d) / denom
+    t = (e - b * d) / denom
+    return p + s * u, q + t * v
+
+
+def _basis(axis_vec: np.ndarray, across: np.ndarray | None = None):
+    """Right-handed unit vectors (e1, e2, axis) with e1 as close to `across` as possible."""
+    length = float(np.linalg.norm(axis_vec))
+    if length < 1e-9:
+        raise ValueError("start and end of a part coincide")
+    axis = axis_vec / length
+    if across is None:
+        across = EZ if abs(axis[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    e1 = across - axis * float(axis @ across)
+    if e1 @ e1 < 1e-12:
+        e1 = np.cross(axis, [1.0, 0.0, 0.0] if abs(axis[0]) < 0.9 else [0.0, 1.0, 0.0])
+    e1 = e1 / np.linalg.norm(e1)
+    return e1, np.cross(axis, e1), axis
+
+
+def _circle(radius: float, sections: int) -> np.ndarray:
+    t = 2.0 * math.pi * np.arange(sections) / sections
+    return radius * np.column_stack([np.cos(t), np.sin(t)])
+
+
+@functools.cache
+def _unit_sphere() -> trimesh.Trimesh:
+    return trimesh.creation.icosphere(subdivisions=2)

@@ -1,0 +1,133 @@
+"""Part meshes: closed solids, sized from the design, riding correctly on the solved poses."""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+import pytest
+import trimesh
+
+from app import meshes
+from app.kinematics import PRESETS, Design, solve
+from app.kinematics.geometry import reference_geometry
+from app.meshes import PARTS, PartMesh, mechanism_scene, part_meshes
+
+PROTOTYPE = PRESETS["paper-prototype"]
+BODIES = {"ground", "crank", "rod", "frame"}
+
+
+def _line_distance(points: np.ndarray, point: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    rel = points - point
+    return np.linalg.norm(rel - np.outer(rel @ direction, direction), axis=1)
+
+
+def _posed(part: PartMesh, cycle, k: int) -> np.ndarray:
+    if part.body == "ground":
+        return part.mesh.vertices
+    T = cycle.poses[part.body][k]
+    return part.mesh.vertices @ T[:3, :3].T + T[:3, 3]
+
+
+@pytest.mark.parametrize("name", sorted(PRESETS))
+def test_every_part_is_a_closed_solid(name):
+    parts = part_meshes(PRESETS[name])
+    assert list(parts) == list(PARTS)
+    for part_name, part in parts.items():
+        assert part.body in BODIES, part_name
+        assert part.mesh.is_volume, part_name
+        assert part.mesh.volume > 0, part_name
+        assert np.isfinite(part.mesh.vertices).all(), part_name
+
+
+def test_bodies_are_told_apart_by_colour():
+    body_colors = {}
+    for part in part_meshes(PROTOTYPE).values():
+        body_colors.setdefault(part.body, set()).add(part.color)
+    for body, colors in body_colors.items():
+        others = set().union(*(c for b, c in body_colors.items() if b != body))
+        assert not colors & others, body
+
+
+def test_wing_is_span_by_chord_on_the_hinge():
+    d = PROTOTYPE.replace(wing_span_mm=50.0, wing_chord_mm=12.0)
+    g = reference_geometry(d)
+    wing = part_meshes(d)["wing"].mesh.vertices - g.p3
+    along_span = wing @ g.lever_dir
+    assert along_span.max() == pytest.approx(50.0)
+    assert np.ptp(wing @ g.u3) == pytest.approx(12.0)
+    assert np.ptp(wing @ np.cross(g.u3, g.lever_dir)) == pytest.approx(meshes.WING_THICKNESS)
+
+
+def test_crank_disc_follows_the_crank_radius():
+    small = part_meshes(PROTOTYPE)["crank"].mesh
+    big = part_meshes(PROTOTYPE.replace(crank_radius_mm=2.5))["crank"].mesh
+    assert small.extents[0] == pytest.approx(2 * (1.5 + meshes.DISC_MARGIN), rel=1e-3)
+    assert big.extents[0] == pytest.approx(2 * (2.5 + meshes.DISC_MARGIN), rel=1e-3)
+
+
+def test_lever_reaches_the_lever_tip():
+    d = PROTOTYPE.replace(lever_length_mm=30.0)
+    g = reference_geometry(d)
+    lever = part_meshes(d)["lever"].mesh.vertices - g.p3
+    assert (lever @ g.lever_dir).max() == pytest.approx(30.0 + 0.8 * meshes.LEVER_WIDTH,
+                                                        rel=1e-3)
+
+
+def test_drive_frequency_changes_no_mesh():
+    a = part_meshes(PROTOTYPE)
+    b = part_meshes(PROTOTYPE.replace(crank_hz=5.0))
+    for name in a:
+        assert np.array_equal(a[name].mesh.vertices, b[name].mesh.vertices), name
+
+
+@pytest.mark.parametrize("name", ["paper-prototype", "figure-eight", "quick-return"])
+def test_sleeves_stay_on_their_axes_through_the_cycle(name):
+    """Meshes built at the reference and moved by the poses keep every joint together."""
+    d = PRESETS[name]
+    cycle = solve(d, 36)
+    parts = part_meshes(d)
+    g = reference_geometry(d)
+    for k in range(0, 36, 5):
+        # c3: the frame's sleeve turns and slides on the fixed c3 line.
+        r = _line_distance(_posed(parts["c3_sleeve"], cycle, k), g.p3, g.u3)
+        assert r.min() >= meshes.SLEEVE_INNER - 1e-9 and r.max() <= meshes.SLEEVE_OUTER + 0.1
+        # c1: the rod's inner rod stays inside the crank's c1 sleeve line.
+        T = cycle.poses["crank"][k]
+        c1_point, c1_dir = T[:3, :3] @ g.pin + T[:3, 3], T[:3, :3] @ g.u1
+        rod = _line_distance(_posed(parts["c1_rod"], cycle, k), c1_point, c1_dir)
+        assert rod.max() <= meshes.ROD_RADIUS + 1e-9
+
+
+def test_scene_has_one_posed_node_per_part():
+    cycle = solve(PROTOTYPE, 72)
+    scene = mechanism_scene(PROTOTYPE, cycle, 20)
+    assert set(scene.graph.nodes_geometry) == set(PARTS)
+    transform, _ = scene.graph["wing"]
+    assert np.allclose(transform, cycle.poses["frame"][20])
+    base, _ = scene.graph["base"]
+    assert np.allclose(base, np.eye(4))
+    glb = io.BytesIO(scene.export(file_type="glb"))
+    loaded = trimesh.load(glb, file_type="glb")
+    assert len(loaded.geometry) == len(PARTS)
+
+
+def test_scene_rejects_a_sample_outside_the_cycle():
+    cycle = solve(PROTOTYPE, 36)
+    with pytest.raises(IndexError):
+        mechanism_scene(PROTOTYPE, cycle, 36)
+
+
+def test_primitives_check_their_input():
+    with pytest.raises(ValueError, match="profile"):
+        meshes.prism(np.zeros((2, 2)), np.zeros(3), np.ones(3))
+    with pytest.raises(ValueError, match="inner < outer"):
+        meshes.tube(0.5, 0.4, np.zeros(3), np.ones(3))
+    with pytest.raises(ValueError, match="coincide"):
+        meshes.cylinder(1.0, np.ones(3), np.ones(3))
+    assert meshes.cylinder(1.0, np.zeros(3), np.array([0, 0, 2.0])).volume == pytest.approx(
+        2 * np.pi, rel=0.01)
+
+
+def test_default_design_builds():
+    assert part_meshes(Design())["frame"].body == "frame"
