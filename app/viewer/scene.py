@@ -1,0 +1,152 @@
+"""The 3D scene: every node added once; per frame only the three moving bodies get a pose.
+
+Scene tree (mm, z up = the crank axis):
+    /mechanism/<body>/<part>       meshes, built at the reference assembly (`app.meshes`)
+    /mechanism/<body>/axis_<joint> joint axis lines and labels, riding on the body they move with
+    /mechanism/frame/<tip>_marker  a ball at each tip (the frame carries it along the trail)
+    /trails/<tip>                  tip paths over one cycle, coloured by speed
+"""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+import viser
+import viser.transforms as tf
+
+from ..kinematics import BODIES, Cycle, Design
+from ..meshes import PartMesh, axis_segments, part_meshes
+from .text import speed_colors
+
+AXIS_COLORS = {"crank": (30, 30, 30), "c1": (200, 50, 150), "c2": (0, 140, 170),
+               "c3": (150, 90, 20)}
+AXIS_BODY = {"crank": "ground", "c1": "crank", "c2": "rod", "c3": "ground"}
+AXIS_TEXT = {"crank": "crank axis (R)", "c1": "c1 (C)", "c2": "c2 (C)", "c3": "c3 hinge (C)"}
+TIPS = {"wing": ("wing_tip_mm", "wing_tip_velocity_m_s", 4.0, 0.8),
+        "lever": ("lever_tip_mm", "lever_tip_velocity_m_s", 2.0, 0.55)}
+MARKER_COLOR = (214, 30, 40)
+VIEW_DIRECTION = np.array([0.9, -1.0, 0.6])   # from the look-at point towards the camera
+VIEW_DISTANCE = 1.9   # bounding radii: fits the 3D area left between the two side panels
+
+
+def pose_table(cycle: Cycle) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """body -> (wxyz (N, 4), position (N, 3) mm) of every moving body over the cycle."""
+    out = {}
+    for body in BODIES:
+        T = cycle.poses[body]
+        out[body] = (tf.SO3.from_matrix(T[:, :3, :3]).wxyz, np.ascontiguousarray(T[:, :3, 3]))
+    return out
+
+
+def trail_segments(points: np.ndarray) -> np.ndarray:
+    """Closed polyline (N, 3) -> its N segments (N, 2, 3)."""
+    return np.stack([points, np.roll(points, -1, axis=0)], axis=1)
+
+
+def camera_view(design: Design) -> tuple[np.ndarray, np.ndarray]:
+    """(camera position, look-at point), mm: the whole mechanism in a 75 deg field of view."""
+    bounds = np.array([p.mesh.bounds for p in part_meshes(design).values()])
+    lo, hi = bounds[:, 0].min(axis=0), bounds[:, 1].max(axis=0)
+    centre = 0.5 * (lo + hi)
+    radius = 0.5 * float(np.linalg.norm(hi - lo))
+    direction = VIEW_DIRECTION / np.linalg.norm(VIEW_DIRECTION)
+    return centre + VIEW_DISTANCE * radius * direction, centre
+
+
+class MechanismScene:
+    """The shared scene of one viewer; thread-safe (design updates and frames may overlap)."""
+
+    def __init__(self, server: viser.ViserServer, cycle: Cycle):
+        self._server = server
+        self._lock = threading.Lock()
+        scene = server.scene
+        scene.set_up_direction("+z")
+        self.bodies = {b: scene.add_frame(f"/mechanism/{b}", show_axes=False)
+                       for b in ("ground", *BODIES)}
+        self.meshes = {name: self._add_mesh(name, part)
+                       for name, part in part_meshes(cycle.design).items()}
+        self.axes = self._add_axes(cycle.design)
+        self.trails = {tip: scene.add_line_segments(
+            f"/trails/{tip}", np.zeros((1, 2, 3)), (0, 0, 0), thickness=width,
+            thickness_units="screen") for tip, (_, _, width, _) in TIPS.items()}
+        self.markers = {tip: scene.add_icosphere(
+            f"/mechanism/frame/{tip}_marker", radius=radius, color=MARKER_COLOR)
+            for tip, (_, _, _, radius) in TIPS.items()}
+        self.cycle = cycle
+        self._poses = pose_table(cycle)
+        self.speed_top_m_s = 1.0
+        self.set_cycle(cycle, rebuild=False)
+
+    def _add_mesh(self, name: str, part: PartMesh) -> viser.MeshHandle:
+        opaque = part.opacity >= 1.0
+        return self._server.scene.add_mesh_simple(
+            f"/mechanism/{part.body}/{name}", part.mesh.vertices, part.mesh.faces,
+            color=part.color, opacity=None if opaque else part.opacity, flat_shading=True,
+            side="front" if opaque else "double")
+
+    def _add_axes(self, design: Design) -> dict[str, tuple]:
+        out = {}
+        for joint, (start, end) in axis_segments(design).items():
+            base = f"/mechanism/{AXIS_BODY[joint]}/axis_{joint}"
+            line = self._server.scene.add_line_segments(
+                f"{base}/line", np.array([[start, end]]), AXIS_COLORS[joint], thickness=2.0,
+                thickness_units="screen", visible=False)
+            label = self._server.scene.add_label(f"{base}/label", AXIS_TEXT[joint],
+                                                 position=end, visible=False)
+            out[joint] = (line, label)
+        return out
+
+    def set_cycle(self, cycle: Cycle, rebuild: bool) -> None:
+        """Show a new cycle: trails and poses always, meshes and axes if `rebuild`."""
+        poses = pose_table(cycle)
+        with self._lock, self._server.atomic():
+            if rebuild:
+                self._rebuild(cycle.design)
+            self._set_trails(cycle)
+            self.cycle, self._poses = cycle, poses
+
+    def _rebuild(self, design: Design) -> None:
+        for name, part in part_meshes(design).items():
+            handle = self.meshes[name]
+            if handle.faces.shape == part.mesh.faces.shape:
+                handle.vertices = part.mesh.vertices
+                handle.faces = part.mesh.faces
+            else:   # another topology: a new node, never vertices and faces out of step
+                handle.remove()
+                self.meshes[name] = self._add_mesh(name, part)
+        for joint, (start, end) in axis_segments(design).items():
+            line, label = self.axes[joint]
+            line.points = np.array([[start, end]])
+            label.position = end
+
+    def _set_trails(self, cycle: Cycle) -> None:
+        """Trails on one speed scale: 0 to the fastest wing-tip speed of the cycle."""
+        self.speed_top_m_s = max(cycle.summary.wing_tip_speed_max_m_s,
+                                 cycle.summary.lever_tip_speed_max_m_s, 1e-9)
+        for tip, (points_field, velocity_field, _, _) in TIPS.items():
+            points = getattr(cycle, points_field)
+            speed = np.linalg.norm(getattr(cycle, velocity_field), axis=1)
+            self.trails[tip].points = trail_segments(points)
+            self.trails[tip].colors = trail_segments(speed_colors(speed, self.speed_top_m_s))
+            self.markers[tip].position = points[0]
+
+    def show_sample(self, sample: int) -> None:
+        """Pose the three moving bodies at `sample` of the current cycle and send it now."""
+        with self._lock, self._server.atomic():
+            for body, (wxyz, position) in self._poses.items():
+                frame = self.bodies[body]
+                frame.wxyz = wxyz[sample]
+                frame.position = position[sample]
+        self._server.flush()
+
+    def show_axes(self, visible: bool) -> None:
+        with self._server.atomic():
+            for line, label in self.axes.values():
+                line.visible = visible
+                label.visible = visible
+
+    def show_trails(self, visible: bool) -> None:
+        with self._server.atomic():
+            for handle in (*self.trails.values(), *self.markers.values()):
+                handle.visible = visible

@@ -1,0 +1,188 @@
+"""Headless GUI wiring: assign widget values in Python, check what the viewer then shows.
+
+Each test starts a viewer on a free loopback port; no browser is involved (see tests/browser).
+"""
+
+from __future__ import annotations
+
+import socket
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from app.kinematics import PRESETS, solve
+from app.meshes import part_meshes
+from app.state import SharedDesign
+from app.viewer import start_viewer
+from app.viewer.plots import PLOTS
+from app.viewer.scene import pose_table, trail_segments
+from app.viewer.text import LESSONS
+
+
+@pytest.fixture
+def viewer():
+    v = start_viewer(SharedDesign(), port=0)
+    try:
+        yield v
+    finally:
+        v.stop()
+
+
+def _expected(viewer, **changes):
+    return solve(PRESETS["paper-prototype"].replace(**changes), viewer.shared.samples)
+
+
+def _plot(viewer, key):
+    return viewer.gui.plots[key].data
+
+
+def test_listens_on_loopback_at_the_reported_port(viewer):
+    assert viewer.port == viewer.server.get_port()
+    with socket.create_connection(("127.0.0.1", viewer.port), timeout=2):
+        pass
+
+
+def test_start_shows_the_shared_design(viewer):
+    cycle = viewer.shared.snapshot.cycle
+    assert np.allclose(_plot(viewer, "flap")[1], cycle.flap_deg)
+    assert f"{cycle.summary.flap_pp_deg:.2f}°" in viewer.gui.readouts.content
+    assert viewer.gui.params["crank_radius_mm"].value == pytest.approx(1.5)
+
+
+def test_geometry_slider_updates_plots_trail_readouts_and_meshes(viewer):
+    before = viewer.scene.meshes["crank"].vertices.copy()
+    viewer.gui.params["crank_radius_mm"].value = 2.0
+    expected = _expected(viewer, crank_radius_mm=2.0)
+    assert viewer.shared.design.crank_radius_mm == 2.0
+    assert viewer.generation == viewer.shared.snapshot.generation == 1
+    for key, spec in PLOTS.items():
+        for got, want in zip(_plot(viewer, key), spec.data(expected)):
+            assert np.allclose(got, want), key
+    assert np.allclose(viewer.scene.trails["wing"].points, trail_segments(expected.wing_tip_mm),
+                       atol=1e-4)
+    assert np.allclose(viewer.scene.trails["lever"].points,
+                       trail_segments(expected.lever_tip_mm), atol=1e-4)
+    s = expected.summary
+    text = viewer.gui.readouts.content
+    assert f"{s.flap_pp_deg:.2f}°" in text and f"{s.wing_tip_speed_max_m_s:.3f} m/s" in text
+    assert s.flap_pp_deg > 20.0      # 2 asin(2 / 9.6177): the swing really grew
+    new = part_meshes(expected.design)["crank"].mesh.vertices
+    assert np.allclose(viewer.scene.meshes["crank"].vertices, new, atol=1e-5)
+    assert not np.allclose(before, new)
+
+
+def test_frequency_slider_rescales_time_but_keeps_the_meshes(viewer):
+    meshes = {name: h.vertices.copy() for name, h in viewer.scene.meshes.items()}
+    viewer.gui.params["crank_hz"].value = 19.0
+    expected = _expected(viewer, crank_hz=19.0)
+    time_ms, speed = _plot(viewer, "tip_speed")[:2]
+    assert time_ms[-1] == pytest.approx(1e3 * expected.time_s[-1])
+    assert speed.max() == pytest.approx(expected.summary.wing_tip_speed_max_m_s)
+    assert "19 Hz" in viewer.gui.speed_note.content
+    for name, vertices in meshes.items():
+        assert np.array_equal(viewer.scene.meshes[name].vertices, vertices), name
+
+
+def test_rejected_value_shows_the_reason_and_keeps_the_last_valid_design(viewer):
+    flap_before = _plot(viewer, "flap")[1].copy()
+    readouts_before = viewer.gui.readouts.content
+    viewer.gui.params["crank_radius_mm"].value = 4.9
+    assert viewer.shared.design.crank_radius_mm == 1.5
+    assert viewer.generation == 0
+    status = viewer.gui.status.content
+    assert "Rejected (stroke-exceeded)" in status and "last valid design" in status
+    note = viewer.gui.group_errors["crank"]
+    assert note.visible and "stroke-exceeded" in note.content
+    assert not viewer.gui.group_errors["wing"].visible
+    assert np.array_equal(_plot(viewer, "flap")[1], flap_before)
+    assert viewer.gui.readouts.content == readouts_before
+    # The next accepted change clears the error and brings the slider back in line.
+    viewer.gui.params["wing_span_mm"].value = 40.0
+    assert "Rejected" not in viewer.gui.status.content
+    assert not note.visible
+    assert viewer.gui.params["crank_radius_mm"].value == pytest.approx(1.5)
+
+
+def test_external_change_updates_every_widget_without_echo(viewer):
+    viewer.shared.propose(PRESETS["figure-eight"], source="api")
+    assert viewer.shared.snapshot.generation == 1     # widget echoes proposed nothing new
+    assert viewer.gui.params["hinge_offset_mm"].value == pytest.approx(2.0)
+    assert viewer.gui.params["c2_offset_mm"].value == pytest.approx(0.0)
+    assert "figure-eight" in viewer.gui.readouts.content
+    assert np.allclose(_plot(viewer, "flap")[1], viewer.shared.snapshot.cycle.flap_deg)
+
+
+def test_table_1_preset_is_rejected_with_its_lesson(viewer):
+    viewer.gui.preset.value = "table-1-literal"
+    assert viewer.shared.design.reading == "spatial"
+    assert "Rejected (no-flapping)" in viewer.gui.status.content
+    assert "Table 1 taken literally cannot flap" in viewer.gui.lesson.content
+    viewer.gui.preset.value = "paper-prototype"
+    assert viewer.gui.lesson.content.startswith(LESSONS["spatial"][:40])
+
+
+def test_planar_reading_warns_and_disables_unused_sliders(viewer):
+    viewer.gui.preset.value = "planar-reading"
+    assert viewer.shared.design.reading == "planar"
+    assert viewer.gui.params["reading"].value == "planar"
+    assert viewer.gui.params["hinge_angle_deg"].disabled
+    assert not viewer.gui.params["crank_radius_mm"].disabled
+    assert "idle freedom" in viewer.gui.status.content
+    assert "idle slide" in viewer.gui.lesson.content
+
+
+def test_branch_dropdown_maps_to_the_design(viewer):
+    viewer.gui.params["branch"].value = "-1"
+    assert viewer.shared.design.branch == -1
+
+
+def test_concurrent_proposals_end_on_the_newest_design(viewer):
+    values = np.linspace(1.0, 2.0, 12)
+    threads = [threading.Thread(target=viewer.propose, args=("crank_radius_mm", float(v)))
+               for v in values]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(10)
+    final = viewer.shared.snapshot
+    assert viewer.generation == final.generation
+    assert np.allclose(_plot(viewer, "flap")[1], final.cycle.flap_deg)
+    assert viewer.gui.params["crank_radius_mm"].value == final.design.crank_radius_mm
+
+
+def test_pause_and_scrub_pose_the_bodies(viewer):
+    g = viewer.gui
+    assert g.crank_angle.disabled
+    g.playing.value = False
+    assert not g.crank_angle.disabled
+    g.crank_angle.value = 90.0
+    wxyz, position = pose_table(viewer.shared.snapshot.cycle)["frame"]
+    assert np.allclose(viewer.scene.bodies["frame"].wxyz, wxyz[90])
+    assert np.allclose(viewer.scene.bodies["frame"].position, position[90])
+    g.playing.value = True
+    assert g.crank_angle.disabled
+
+
+def test_animation_turns_the_crank_while_playing(viewer):
+    viewer.gui.slowdown.value = 10.0          # 3.8 turns/s: a visible change within 0.2 s
+    start = viewer.scene.bodies["crank"].wxyz.copy()
+    deadline = time.monotonic() + 2.0
+    while time.monotonic() < deadline and np.allclose(viewer.scene.bodies["crank"].wxyz, start):
+        time.sleep(0.02)
+    assert not np.allclose(viewer.scene.bodies["crank"].wxyz, start)
+    assert "**10×** slower: 3.8 turns/s" in viewer.gui.speed_note.content
+
+
+def test_joint_axes_toggle(viewer):
+    line, label = viewer.scene.axes["c3"]
+    assert not line.visible
+    viewer.gui.show_axes.value = True
+    assert line.visible and label.visible and label.text.startswith("c3")
+
+
+def test_stop_ends_the_animation_thread():
+    v = start_viewer(SharedDesign())
+    v.stop()
+    assert not v._thread.is_alive()
