@@ -22,6 +22,10 @@ from ..kinematics.design import parameter_names
 SERVICE_REASONS = ("invalid-request", "body-too-large", "not-found", "method-not-allowed")
 
 
+_STATUS_REASONS = {400: "invalid-request", 404: "not-found", 405: "method-not-allowed",
+                   413: "body-too-large"}
+
+
 def error_body(reason: str, message: str, parameter: str | None = None) -> dict[str, Any]:
     return {"reason": reason, "message": message, "parameter": parameter}
 
@@ -45,7 +49,7 @@ async def _http_error(request: Request, exc: StarletteHTTPException) -> JSONResp
     detail = exc.detail
     if not (isinstance(detail, dict) and "reason" in detail):
         status = HTTPStatus(exc.status_code)
-        reason = status.phrase.lower().replace(" ", "-")
+        reason = _STATUS_REASONS.get(exc.status_code, status.phrase.lower().replace(" ", "-"))
         message = str(detail) if detail and detail != status.phrase else status.description
         if exc.status_code == 404:
             message = f"Nothing is served at {request.url.path}."

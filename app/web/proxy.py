@@ -4,7 +4,9 @@ viser's page at /viewer/ derives its websocket URL from its own address: ws://<h
 This endpoint accepts that socket, opens one to ws://127.0.0.1:<viewer_port> offering the same
 `viser-v<version>` subprotocol, and then copies frames both ways (binary and text) until either
 side closes; the other side is then closed too. A socket whose Origin is another site is
-refused, so a foreign web page cannot drive the shared design through a visitor's browser.
+refused at the handshake (HTTP 403), so a foreign web page cannot drive the shared design
+through a visitor's browser. If the viewer is down, the socket is accepted and closed with
+1011 (viser's page then retries).
 """
 
 from __future__ import annotations
@@ -43,6 +45,7 @@ async def viewer_socket(ws: WebSocket) -> None:
                                  max_size=MAX_MESSAGE_BYTES, open_timeout=5)
     except (OSError, asyncio.TimeoutError, websockets.WebSocketException) as err:
         log.warning("viewer unreachable at %s: %s", url, err)
+        await ws.accept(subprotocol=offered[0] if offered else None)
         await ws.close(code=1011, reason="viewer unavailable")
         return
     async with upstream:
