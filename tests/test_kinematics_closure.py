@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 from hypothesis import given, settings
+from kin_helpers import closure_residuals, designs, periodic_rate, workable_designs
 
 from app.kinematics import PRESETS, REASONS, Cycle, DesignError, solve
-from kin_helpers import closure_residuals, designs, periodic_rate, workable_designs
 
 MOVING = [n for n in PRESETS if n != "table-1-literal"]
 

@@ -9,9 +9,14 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from app.kinematics import (DESCRIPTIONS, GROUPS, PRESETS, Design, DesignError, solve)
-from app.kinematics.design import (parameter_choices, parameter_doc, parameter_group,
-                                   parameter_names, parameter_range)
+from app.kinematics import DESCRIPTIONS, GROUPS, PRESETS, Design, DesignError, solve
+from app.kinematics.design import (
+    parameter_choices,
+    parameter_doc,
+    parameter_group,
+    parameter_names,
+    parameter_range,
+)
 
 CONTRACT = {  # KINEMATICS.md section 4: name -> paper prototype value
     "reading": "spatial", "crank_radius_mm": 1.5, "rod_length_mm": math.hypot(1.5, 9.5),

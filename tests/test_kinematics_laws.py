@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from hypothesis import assume, given
 from hypothesis import strategies as st
-
-from app.kinematics import PRESETS, Design, DesignError, solve
 from kin_helpers import closure_residuals
+
+from app.kinematics import PRESETS, DesignError, solve
 
 PROTOTYPE = PRESETS["paper-prototype"]
 

@@ -11,9 +11,8 @@ import numpy as np
 from . import se3
 from .design import Design
 from .errors import Warning
-from .geometry import ReferenceGeometry
-from .loop import LoopState, frame_point_motion
-from .summary import Summary, flap_extremes, trail_shape, upstroke_fraction
+from .loop import LoopState
+from .summary import Summary, flap_extremes, periodic_peak, trail_shape, upstroke_fraction
 
 BODIES = ("crank", "rod", "frame")
 
@@ -72,23 +71,60 @@ class Cycle:
         return {name: getattr(self, name) for name in ARRAY_FIELDS}
 
 
-def build_cycle(design: Design, geom: ReferenceGeometry, state: LoopState, method: str,
-                flap: Callable[[np.ndarray], np.ndarray],
-                warnings: tuple[Warning, ...] = ()) -> Cycle:
-    """Assemble the `Cycle` of a solved loop; `flap` evaluates psi(theta) for refinements."""
-    pos, vel, acc = frame_point_motion(state, np.stack([geom.lever_tip, geom.wing_tip]),
-                                       geom.p3, geom.u3)
-    lever, wing = (pos[:, 0], vel[:, 0], acc[:, 0]), (pos[:, 1], vel[:, 1], acc[:, 1])
+@dataclass(frozen=True)
+class Figures:
+    """Per-cycle numbers of M designs (each (M,) or (M, 3)), shared by `solve` and the sweep.
+
+    Angles in rad, speeds in mm/s, strokes in mm.
+    """
+
+    theta_min: np.ndarray
+    theta_max: np.ndarray
+    psi_min: np.ndarray
+    psi_max: np.ndarray
+    lever_speed_max: np.ndarray
+    wing_speed_max: np.ndarray
+    slide_strokes: np.ndarray
+
+
+def cycle_figures(state: LoopState, lever_mm: np.ndarray, span_mm: np.ndarray,
+                  flap: Callable[[np.ndarray], np.ndarray] | None) -> Figures:
+    """Figures of a batched state (M designs); lever and span (M,) in mm.
+
+    A point of the frame at distance R from c3 moves at speed sqrt((R psi_rate)^2 + (c3 slide
+    rate)^2): the frame only turns about c3 and slides along it. Maxima and strokes are refined
+    between samples by parabolas, so a coarse sweep and a fine solve report the same figures.
+    """
     theta_ext, psi_ext = flap_extremes(state.theta, state.psi, flap)
-    up = upstroke_fraction(theta_ext[0], theta_ext[1])
-    strokes = np.ptp(state.slides, axis=0)
+    rate2, slide2 = state.psi_rate**2, state.slide3_rate**2
+    slides = np.moveaxis(state.slides, -1, 0)  # (3, M, N)
+    strokes = [periodic_peak(s) + periodic_peak(-s) for s in slides]
+    return Figures(
+        theta_min=theta_ext[:, 0], theta_max=theta_ext[:, 1],
+        psi_min=psi_ext[:, 0], psi_max=psi_ext[:, 1],
+        lever_speed_max=np.sqrt(periodic_peak(lever_mm[:, None] ** 2 * rate2 + slide2)),
+        wing_speed_max=np.sqrt(periodic_peak(span_mm[:, None] ** 2 * rate2 + slide2)),
+        slide_strokes=np.stack(strokes, axis=-1))
+
+
+def build_cycle(design: Design, state: LoopState, tips: tuple[np.ndarray, ...],
+                figures: Figures, method: str, warnings: tuple[Warning, ...] = ()) -> Cycle:
+    """Assemble the `Cycle` of one design from batch-of-one results.
+
+    Args:
+        tips: position, velocity, acceleration of (lever tip, wing tip), each (1, N, 2, 3).
+    """
+    state = state.at(0)
+    pos, vel, acc = (t[0] for t in tips)
+    up = float(upstroke_fraction(figures.theta_min[0], figures.theta_max[0]))
     summary = Summary(
-        flap_min_deg=math.degrees(psi_ext[0]), flap_max_deg=math.degrees(psi_ext[1]),
-        flap_pp_deg=math.degrees(psi_ext[1] - psi_ext[0]),
+        flap_min_deg=math.degrees(figures.psi_min[0]),
+        flap_max_deg=math.degrees(figures.psi_max[0]),
+        flap_pp_deg=math.degrees(figures.psi_max[0] - figures.psi_min[0]),
         upstroke_fraction=up, downstroke_fraction=1.0 - up,
-        lever_tip_speed_max_m_s=float(np.linalg.norm(lever[1], axis=1).max()) / 1e3,
-        wing_tip_speed_max_m_s=float(np.linalg.norm(wing[1], axis=1).max()) / 1e3,
-        slide_stroke_mm=tuple(float(s) for s in strokes),
+        lever_tip_speed_max_m_s=float(figures.lever_speed_max[0]) / 1e3,
+        wing_tip_speed_max_m_s=float(figures.wing_speed_max[0]) / 1e3,
+        slide_stroke_mm=tuple(float(s) for s in figures.slide_strokes[0]),
         stroke_limit_mm=design.stroke_limit_mm,
         trail_shape=trail_shape(state.psi, state.slides[:, 2]))
     poses = {b: se3.transforms(state.rot[b], state.trans[b]) for b in BODIES}
@@ -96,10 +132,12 @@ def build_cycle(design: Design, geom: ReferenceGeometry, state: LoopState, metho
         crank_deg=np.degrees(state.theta), time_s=state.theta / design.crank_rad_s,
         flap_deg=np.degrees(state.psi), flap_rate_rad_s=state.psi_rate,
         flap_accel_rad_s2=state.psi_accel,
-        lever_tip_mm=lever[0], wing_tip_mm=wing[0],
-        lever_tip_velocity_m_s=lever[1] / 1e3, wing_tip_velocity_m_s=wing[1] / 1e3,
-        lever_tip_accel_m_s2=lever[2] / 1e3, wing_tip_accel_m_s2=wing[2] / 1e3,
+        lever_tip_mm=pos[:, 0], wing_tip_mm=pos[:, 1],
+        lever_tip_velocity_m_s=vel[:, 0] / 1e3, wing_tip_velocity_m_s=vel[:, 1] / 1e3,
+        lever_tip_accel_m_s2=acc[:, 0] / 1e3, wing_tip_accel_m_s2=acc[:, 1] / 1e3,
         joint_angles_deg=np.degrees(state.joint_angles), slides_mm=state.slides)
+    for name, value in list(arrays.items()):
+        arrays[name] = np.ascontiguousarray(value)
     for value in list(arrays.values()) + list(poses.values()):
         value.setflags(write=False)
     return Cycle(design=design, method=method, poses=poses, summary=summary,

@@ -16,6 +16,8 @@ import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
 from .errors import DesignError
 
 if TYPE_CHECKING:
@@ -223,3 +225,68 @@ def _validate(design: Design) -> None:
             f"The rod ({design.rod_length_mm:g} mm) must be longer than the crank radius "
             f"({design.crank_radius_mm:g} mm), or the rod cannot reach the crank axis.",
             "rod_length_mm")
+
+
+@dataclass(frozen=True)
+class Batch:
+    """M designs of one reading: every numeric parameter (and the branch) as an (M,) array.
+
+    The vectorised solvers read this; `Design` stays the public, validated, single design.
+    """
+
+    reading: str
+    values: dict[str, np.ndarray]
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        try:
+            return self.__dict__["values"][name]
+        except KeyError:
+            raise AttributeError(name) from None
+
+    @property
+    def size(self) -> int:
+        return len(self.values["crank_radius_mm"])
+
+    @property
+    def tilt_rad(self) -> np.ndarray:
+        """Tilt delta of c1 (0 for the planar and table-1 readings)."""
+        if self.reading != "spatial":
+            return np.zeros(self.size)
+        with np.errstate(invalid="ignore"):
+            return np.arcsin(np.clip(self.crank_radius_mm / self.rod_length_mm, -1.0, 1.0))
+
+    @property
+    def crank_rad_s(self) -> np.ndarray:
+        return 2.0 * np.pi * self.crank_hz
+
+    def invalid(self) -> np.ndarray:
+        """(M,) True where a parameter is non-finite, out of its range, or r <= L1
+        (the vectorised twin of the checks `Design` makes on construction)."""
+        bad = np.zeros(self.size, dtype=bool)
+        for name in numeric_names():
+            rng = parameter_range(name)
+            value = self.values[name]
+            bad |= ~np.isfinite(value) | (value < rng.min) | (value > rng.max)
+        return bad | (self.rod_length_mm <= self.crank_radius_mm * (1.0 + 1e-9))
+
+
+def batch_of(design: Design, **overrides: np.ndarray) -> Batch:
+    """The batch of `design` with some numeric parameters replaced by arrays (all one length).
+
+    Without overrides: a batch of one.
+    """
+    size = max((np.size(v) for v in overrides.values()), default=1)
+    values = {name: np.full(size, float(getattr(design, name))) for name in numeric_names()}
+    values["branch"] = np.full(size, float(design.branch))
+    for name, value in overrides.items():
+        if name not in values or name == "branch":
+            raise DesignError("invalid-parameter", f"{name} is not a numeric parameter of the "
+                              "design.", name)
+        values[name] = np.asarray(value, dtype=float).reshape(size)
+    return Batch(design.reading, values)
+
+
+@functools.cache
+def numeric_names() -> tuple[str, ...]:
+    """The parameters with a numeric range (all but the reading and the branch)."""
+    return tuple(n for n in parameter_names() if parameter_range(n) is not None)

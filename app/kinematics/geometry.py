@@ -1,22 +1,24 @@
-"""The reference assembly (crank angle 0): where each joint axis is, built from a `Design`.
+"""The reference assembly (crank angle 0): where each joint axis is, built from the parameters.
 
 Ground frame: z = crank axis, origin at the crank centre, crank pin at (L1, 0, 0).
-Everything here is in mm and unit vectors; angles are radians.
+Everything here is in mm and unit vectors; angles are radians. `build_geometry` works on a
+`Batch` of M designs (fields (M, 3)); `reference_geometry` is the single-design view (fields
+(3,)) with its axes, raising the design's rejection if it has one.
 """
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, fields
+from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .errors import DesignError
-from .se3 import cross
+from .reasons import Codes, code_of, reject
+from .se3 import cross, dot, solve_rows, unit
 
 if TYPE_CHECKING:
-    from .design import Design
+    from .design import Batch, Design
 
 EZ = np.array([0.0, 0.0, 1.0])
 
@@ -44,7 +46,8 @@ class JointAxis:
 
 @dataclass(frozen=True)
 class ReferenceGeometry:
-    """Axis lines and tip points of one design at the reference assembly."""
+    """Axis lines and tip points at the reference: each vector (3,) for one design, (M, 3) for
+    a batch; `cos_twist_12` a float or (M,)."""
 
     reading: str
     pin: np.ndarray          # crank pin, on c1 (mm)
@@ -56,99 +59,139 @@ class ReferenceGeometry:
     lever_dir: np.ndarray    # direction of the lever and the wing span from c3
     lever_tip: np.ndarray    # mm
     wing_tip: np.ndarray     # mm
-    cos_twist_12: float      # cosine of the c1-c2 angle, kept by the rod
-    axes: dict[str, JointAxis] = field(repr=False)
+    cos_twist_12: np.ndarray  # cosine of the c1-c2 angle, kept by the rod
+
+    def at(self, i: int) -> ReferenceGeometry:
+        """Design i of a batch."""
+        return ReferenceGeometry(**{f.name: getattr(self, f.name) if f.name == "reading"
+                                    else getattr(self, f.name)[i] for f in fields(self)})
+
+    @cached_property
+    def axes(self) -> dict[str, JointAxis]:
+        """The four joint axes of a single design."""
+        lines = {"crank": (np.zeros(3), EZ), "c1": (self.pin, self.u1),
+                 "c2": (self.q2, self.u2), "c3": (self.p3, self.u3)}
+        out = {}
+        for name, (point, direction) in lines.items():
+            point, direction = np.array(point, dtype=float), np.array(direction, dtype=float)
+            point.setflags(write=False)
+            direction.setflags(write=False)
+            out[name] = JointAxis(point, direction, JOINT_BODIES[name])
+        return out
 
 
 def reference_geometry(design: Design) -> ReferenceGeometry:
-    """Place the four axes for `design` (KINEMATICS.md section 4).
+    """Place the four axes of one design (KINEMATICS.md section 4).
 
     Raises:
         DesignError: c2 cannot be placed at the given angles and distances (not-assemblable),
-            or c1, c2, c3 are coplanar at the reference (jams).
+            or the axes are degenerate at the reference (jams).
     """
-    if design.reading == "planar":
-        return _planar(design)
-    return _spatial(design)
+    from .design import batch_of
+
+    geom, codes = build_geometry(batch_of(design))
+    if codes[0]:
+        raise reject(int(codes[0]), design)
+    return geom.at(0)
 
 
-def _spatial(d: Design) -> ReferenceGeometry:
-    delta = math.radians(d.tilt_deg)
-    chi = math.radians(d.c1_skew_deg)
-    gamma = math.radians(d.hinge_angle_deg)
-    pin = np.array([d.crank_radius_mm, 0.0, 0.0])
-    u1 = np.array([-math.sin(delta) * math.cos(chi), -math.sin(delta) * math.sin(chi),
-                   math.cos(delta)])
-    u3 = np.array([math.sin(gamma), 0.0, math.cos(gamma)])
-    p3 = np.array([0.0, d.hinge_offset_mm, d.axial_length_mm + d.c2_offset_mm + d.frame_width_mm])
-    c12, c23 = math.cos(math.radians(d.twist_c1_c2_deg)), math.cos(math.radians(d.twist_c2_c3_deg))
-    u2 = _cone_intersection(u1, u3, c12, c23, d.branch)
-    n12 = _unit(cross(u1, u2))
-    n23 = _unit(cross(u2, u3))
+def build_geometry(batch: Batch) -> tuple[ReferenceGeometry, np.ndarray]:
+    """Place the axes of every design of a batch.
+
+    Returns:
+        the geometry (fields (M, 3)) and rejection codes (M,) (0 where the reference exists;
+        the geometry of a rejected design is filled with harmless finite values).
+    """
+    with np.errstate(invalid="ignore", divide="ignore"):
+        if batch.reading == "planar":
+            geom, codes = _planar(batch)
+        else:
+            geom, codes = _spatial(batch)
+    return _finite(geom, codes), codes
+
+
+def _spatial(b: Batch) -> tuple[ReferenceGeometry, np.ndarray]:
+    codes = Codes(b.size)
+    delta = b.tilt_rad
+    chi, gamma = np.radians(b.c1_skew_deg), np.radians(b.hinge_angle_deg)
+    zero = np.zeros(b.size)
+    pin = np.stack([b.crank_radius_mm, zero, zero], axis=-1)
+    u1 = np.stack([-np.sin(delta) * np.cos(chi), -np.sin(delta) * np.sin(chi), np.cos(delta)],
+                  axis=-1)
+    u3 = np.stack([np.sin(gamma), zero, np.cos(gamma)], axis=-1)
+    height = b.rod_length_mm * np.cos(delta) + b.c2_offset_mm + b.frame_width_mm
+    p3 = np.stack([zero, b.hinge_offset_mm, height], axis=-1)
+    c12, c23 = np.cos(np.radians(b.twist_c1_c2_deg)), np.cos(np.radians(b.twist_c2_c3_deg))
+    u2 = _cone_intersection(u1, u3, c12, c23, b.branch, codes)
+    n12, n23 = unit(cross(u1, u2)), unit(cross(u2, u3))
     # c2 lies at frame_width from c3 towards the crank plane, rod_offset from c1.
-    side = -1.0 if n23[2] > 1e-12 else 1.0
-    lhs = np.stack([n12, n23, u2])
-    if abs(np.linalg.det(lhs)) < 1e-9:
-        raise DesignError("jams", "c1, c2 and c3 lie in one plane at the start, so the crank "
-                          "cannot drive the frame: the joints lock or jam.")
-    rhs = np.array([n12 @ pin + d.rod_offset_mm, n23 @ p3 + side * d.frame_width_mm, u2 @ p3])
-    q2 = np.linalg.solve(lhs, rhs)
+    side = np.where(n23[:, 2] > 1e-12, -1.0, 1.0)
+    rhs = np.stack([dot(n12, pin) + b.rod_offset_mm, dot(n23, p3) + side * b.frame_width_mm,
+                    dot(u2, p3)], axis=-1)
+    q2, det = solve_rows(n12, n23, u2, rhs)
+    codes.add(~(np.abs(det) >= 1e-9), "jams-coplanar")
     sideways = cross(EZ, u3)
-    lever_dir = _unit(sideways) if sideways @ sideways > 1e-18 else np.array([0.0, 1.0, 0.0])
-    return _assemble(d, pin, u1, q2, u2, p3, u3, lever_dir, c12)
+    lever_dir = np.where(dot(sideways, sideways)[:, None] > 1e-18, unit(sideways),
+                         np.array([0.0, 1.0, 0.0]))
+    return _assemble(b, pin, u1, q2, u2, p3, u3, lever_dir, c12), codes.codes
 
 
-def _planar(d: Design) -> ReferenceGeometry:
-    pin = np.array([d.crank_radius_mm, 0.0, 0.0])
-    hinge = np.array([d.rod_length_mm, 0.0, 0.0])
-    eps = d.frame_width_mm + d.rod_offset_mm
-    to_hinge = hinge - pin
-    dist = float(np.linalg.norm(to_hinge))
-    if dist <= eps:
-        raise DesignError("not-assemblable", "The slot passes too far from the crank pin: "
-                          "the hinge must be further from the pin than the slot offset.")
-    phi = math.acos(eps / dist)
-    d_hat = to_hinge / dist
-    d_perp = cross(EZ, d_hat)
-    normal = math.cos(phi) * d_hat + d.branch * math.sin(phi) * d_perp
+def _planar(b: Batch) -> tuple[ReferenceGeometry, np.ndarray]:
+    codes = Codes(b.size)
+    zero = np.zeros(b.size)
+    pin = np.stack([b.crank_radius_mm, zero, zero], axis=-1)
+    hinge = np.stack([b.rod_length_mm, zero, zero], axis=-1)
+    eps = b.frame_width_mm + b.rod_offset_mm
+    dist = b.rod_length_mm - b.crank_radius_mm
+    codes.add(~(dist > eps), "slot-too-far")
+    phi = np.arccos(np.clip(eps / dist, -1.0, 1.0))
+    normal = np.stack([np.cos(phi), b.branch * np.sin(phi), zero], axis=-1)
     u2 = cross(EZ, normal)
-    q2 = pin + d.rod_offset_mm * normal + np.array([0.0, 0.0, d.c2_offset_mm])
-    p3 = hinge + np.array([0.0, 0.0, d.c2_offset_mm])
-    return _assemble(d, pin, EZ.copy(), q2, u2, p3, EZ.copy(), np.array([1.0, 0.0, 0.0]), 0.0)
+    lift = np.stack([zero, zero, b.c2_offset_mm], axis=-1)
+    q2 = pin + b.rod_offset_mm[:, None] * normal + lift
+    ez = np.broadcast_to(EZ, pin.shape)
+    x = np.broadcast_to(np.array([1.0, 0.0, 0.0]), pin.shape)
+    return _assemble(b, pin, ez, q2, u2, hinge + lift, ez, x, zero), codes.codes
 
 
-def _assemble(d: Design, pin, u1, q2, u2, p3, u3, lever_dir, c12) -> ReferenceGeometry:
-    axes = {
-        "crank": JointAxis(np.zeros(3), EZ.copy(), JOINT_BODIES["crank"]),
-        "c1": JointAxis(pin, u1, JOINT_BODIES["c1"]),
-        "c2": JointAxis(q2, u2, JOINT_BODIES["c2"]),
-        "c3": JointAxis(p3, u3, JOINT_BODIES["c3"]),
-    }
-    for axis in axes.values():
-        axis.point.setflags(write=False)
-        axis.direction.setflags(write=False)
+def _assemble(b: Batch, pin, u1, q2, u2, p3, u3, lever_dir, c12) -> ReferenceGeometry:
     return ReferenceGeometry(
-        reading=d.reading, pin=pin, u1=u1, q2=q2, u2=u2, p3=p3, u3=u3, lever_dir=lever_dir,
-        lever_tip=p3 + d.lever_length_mm * lever_dir, wing_tip=p3 + d.wing_span_mm * lever_dir,
-        cos_twist_12=c12, axes=axes)
+        reading=b.reading, pin=pin, u1=u1, q2=q2, u2=u2, p3=p3, u3=u3, lever_dir=lever_dir,
+        lever_tip=p3 + b.lever_length_mm[:, None] * lever_dir,
+        wing_tip=p3 + b.wing_span_mm[:, None] * lever_dir, cos_twist_12=c12)
 
 
-def _cone_intersection(u1, u3, c12: float, c23: float, branch: int) -> np.ndarray:
-    """The unit vector at angle acos(c12) from u1 and acos(c23) from u3, on the `branch` side."""
-    cb = float(u1 @ u3)
+def _cone_intersection(u1, u3, c12, c23, branch, codes: Codes) -> np.ndarray:
+    """Unit vectors at angle acos(c12) from u1 and acos(c23) from u3, on the `branch` side."""
+    cb = dot(u1, u3)
     n = cross(u1, u3)
-    sn = math.sqrt(n @ n)
-    if sn < 1e-6:
-        raise DesignError("jams", "c1 is parallel to the c3 hinge at the start: the two "
-                          "assembly modes meet here and the joints jam.")
-    a, b = np.linalg.solve(np.array([[1.0, cb], [cb, 1.0]]), np.array([c12, c23]))
-    in_plane = a * u1 + b * u3
-    rest = 1.0 - float(in_plane @ in_plane)
-    if rest < 1e-12:
-        raise DesignError("not-assemblable", "c2 cannot be at the chosen angles to both c1 and "
-                          "c3 at the start: the rod and the frame cannot be put together.")
-    return _unit(in_plane + branch * math.sqrt(rest) * n / sn)
+    sn = np.sqrt(dot(n, n))
+    codes.add(sn < 1e-6, "jams-parallel")
+    a = (c12 - cb * c23) / (1.0 - cb**2)
+    b = (c23 - cb * c12) / (1.0 - cb**2)
+    in_plane = a[:, None] * u1 + b[:, None] * u3
+    rest = 1.0 - dot(in_plane, in_plane)
+    codes.add(~(rest >= 1e-12), "c2-unplaceable")
+    out = in_plane + (branch * np.sqrt(np.maximum(rest, 0.0)) / sn)[:, None] * n
+    return unit(out)
 
 
-def _unit(v: np.ndarray) -> np.ndarray:
-    return v / math.sqrt(v @ v)
+def _finite(geom: ReferenceGeometry, codes: np.ndarray) -> ReferenceGeometry:
+    """Replace the values of rejected designs by a harmless finite stand-in."""
+    bad = codes != 0
+    if not bad.any():
+        return geom
+    stand_in = {"u1": EZ, "u2": np.array([0.0, 1.0, 0.0]), "u3": np.array([1.0, 0.0, 0.0])}
+    changes = {}
+    for f in fields(geom):
+        if f.name == "reading":
+            continue
+        value = np.array(getattr(geom, f.name), dtype=float)
+        fill = stand_in.get(f.name, 0.0)
+        value[bad] = fill
+        changes[f.name] = value
+    return ReferenceGeometry(reading=geom.reading, **changes)
+
+
+__all__ = ["EZ", "JOINT_BODIES", "JointAxis", "ReferenceGeometry", "build_geometry",
+           "reference_geometry", "code_of"]

@@ -22,8 +22,9 @@ TOLERANCE = 1e-13
 FD_STEP = 1e-7
 
 
-def solve_numeric(design, geom: ReferenceGeometry, theta: np.ndarray) -> LoopState:
-    """Solve the loop at crank angles theta (N,) rad, increasing from 0, by continuation."""
+def solve_numeric(geom: ReferenceGeometry, omega: float, theta: np.ndarray) -> LoopState:
+    """Solve one design's loop at crank angles theta (N,) rad, increasing from 0, by
+    continuation; returned as a batch of one, like the closed-form solvers."""
     x = np.zeros(6)
     prev = x.copy()
     out = np.empty((len(theta), 6))
@@ -32,7 +33,7 @@ def solve_numeric(design, geom: ReferenceGeometry, theta: np.ndarray) -> LoopSta
         prev = x
         x = _newton(geom, th, guess)
         out[k] = x
-    return _state(design, geom, theta, out)
+    return _state(geom, omega, theta, out)
 
 
 def loop_residual(geom: ReferenceGeometry, theta: float, x: np.ndarray) -> np.ndarray:
@@ -95,19 +96,20 @@ def _loop_transform(geom: ReferenceGeometry, theta: float, x: np.ndarray) -> np.
     return np.linalg.inv(p["frame"] @ c2) @ p["rod"]
 
 
-def _state(design, geom: ReferenceGeometry, theta: np.ndarray, x: np.ndarray) -> LoopState:
+def _state(geom: ReferenceGeometry, omega: float, theta: np.ndarray, x: np.ndarray
+           ) -> LoopState:
     poses = [_partials(geom, th, xk) for th, xk in zip(theta, x)]
     rot = {b: np.stack([p[b][:3, :3] for p in poses]) for b in ("crank", "rod", "frame")}
     trans = {b: np.stack([p[b][:3, 3] for p in poses]) for b in ("crank", "rod", "frame")}
-    omega = design.crank_rad_s
     psi, s3 = x[:, 4], x[:, 5]
-    return LoopState(
-        theta=theta, rot=rot, trans=trans,
+    one = LoopState(
+        theta=theta, psi=psi, rot=rot, trans=trans,
         joint_angles=np.column_stack([theta, x[:, 0], x[:, 2], psi]),
         slides=x[:, [1, 3, 5]],
         psi_rate=periodic_derivative(psi, omega, 1), psi_accel=periodic_derivative(psi, omega, 2),
         slide3_rate=periodic_derivative(s3, omega, 1),
         slide3_accel=periodic_derivative(s3, omega, 2))
+    return one.batch_of_one()
 
 
 def periodic_derivative(values: np.ndarray, omega: float, order: int) -> np.ndarray:

@@ -1,13 +1,22 @@
-"""Small vectorised rigid-body helpers (rotations and screws), radians throughout."""
+"""Small vectorised rigid-body helpers, radians throughout.
+
+Every function broadcasts over leading axes, so the same code serves one design (N samples)
+and a batch of designs (M designs x N samples).
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
 
+def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a . b over the last axis, broadcasting."""
+    return np.einsum("...i,...i->...", a, b)
+
+
 def unit(v: np.ndarray) -> np.ndarray:
     """Normalise the last axis."""
-    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+    return v / np.sqrt(dot(v, v))[..., None]
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -23,9 +32,9 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def rot_z(theta: np.ndarray) -> np.ndarray:
-    """Rotations about +z, (N,) rad -> (N, 3, 3)."""
+    """Rotations about +z, (...) rad -> (..., 3, 3)."""
     c, s = np.cos(theta), np.sin(theta)
-    out = np.zeros(theta.shape + (3, 3))
+    out = np.zeros(np.shape(theta) + (3, 3))
     out[..., 0, 0], out[..., 0, 1] = c, -s
     out[..., 1, 0], out[..., 1, 1] = s, c
     out[..., 2, 2] = 1.0
@@ -33,17 +42,17 @@ def rot_z(theta: np.ndarray) -> np.ndarray:
 
 
 def rot_axis(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    """Rodrigues: rotations by `angle` (N,) rad about the fixed unit `axis` (3,) -> (N, 3, 3)."""
+    """Rodrigues: rotations by `angle` (...) about unit axes (..., 3) -> (..., 3, 3)."""
     k = hat(axis)
     s, c = np.sin(angle)[..., None, None], np.cos(angle)[..., None, None]
     return np.eye(3) + s * k + (1.0 - c) * (k @ k)
 
 
 def turn(axis: np.ndarray, cos: np.ndarray, sin: np.ndarray, vec: np.ndarray) -> np.ndarray:
-    """A fixed vector vec (3,) turned about the fixed unit axis (3,) by angles given by their
-    cosines and sines (N,) -> (N, 3) (Rodrigues, without forming matrices)."""
-    along = axis * (axis @ vec)
-    return (along + (vec - along) * cos[:, None] + cross(axis, vec) * sin[:, None])
+    """Vectors (..., 3) turned about unit axes (..., 3) by angles given by their cosines and
+    sines (...) (Rodrigues, without forming matrices); everything broadcasts."""
+    along = axis * dot(axis, vec)[..., None]
+    return along + (vec - along) * cos[..., None] + cross(axis, vec) * sin[..., None]
 
 
 def hat(v: np.ndarray) -> np.ndarray:
@@ -55,20 +64,37 @@ def hat(v: np.ndarray) -> np.ndarray:
     return out
 
 
-def inverse_columns(c0: np.ndarray, c1: np.ndarray, c2: np.ndarray):
-    """Inverse and determinant of 3x3 matrices (N, 3, 3) given by their columns (N, 3) each.
+class ColumnSolver:
+    """Solves [c0 c1 c2] x = r for many 3x3 matrices given by their columns (..., 3) each.
+
+    Cramer's rule with cross products: cheap, vectorised, and `det` says how far from
+    singular each matrix is (zero where the slides jam).
+    """
+
+    def __init__(self, c0: np.ndarray, c1: np.ndarray, c2: np.ndarray):
+        self.rows = (cross(c1, c2), cross(c2, c0), cross(c0, c1))
+        self.det = dot(c0, self.rows[0])
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.stack([dot(r, rhs) for r in self.rows], axis=-1) / self.det[..., None]
+
+
+def solve_rows(r0: np.ndarray, r1: np.ndarray, r2: np.ndarray, rhs: np.ndarray):
+    """Solve [r0; r1; r2] x = rhs for 3x3 matrices given by their rows (..., 3).
 
     Returns:
-        (inverse (N, 3, 3), det (N,)); the inverse is inf/nan where det = 0.
+        (x (..., 3), det (...)); x is inf/nan where det = 0.
     """
-    rows = np.stack([cross(c1, c2), cross(c2, c0), cross(c0, c1)], axis=-2)
-    det = np.einsum("ni,ni->n", c0, rows[:, 0])
+    det = dot(r0, cross(r1, r2))
+    num = (rhs[..., :1] * cross(r1, r2) + rhs[..., 1:2] * cross(r2, r0)
+           + rhs[..., 2:3] * cross(r0, r1))
     with np.errstate(divide="ignore", invalid="ignore"):
-        return rows / det[:, None, None], det
+        return num / det[..., None], det
 
 
 def transforms(rot: np.ndarray, trans: np.ndarray) -> np.ndarray:
-    """Homogeneous transforms (N, 4, 4) from rotations (N, 3, 3) and translations (N, 3)."""
+    """Homogeneous transforms (..., 4, 4) from rotations (..., 3, 3), translations (..., 3)."""
     out = np.zeros(rot.shape[:-2] + (4, 4))
     out[..., :3, :3] = rot
     out[..., :3, 3] = trans

@@ -1,29 +1,47 @@
-"""`solve(design)`: one crank turn of the closed loop, or a `DesignError` saying why not."""
+"""`solve(design)`: one crank turn of the closed loop, or a `DesignError` saying why not.
+
+`evaluate` is the one pipeline behind it, vectorised over a `Batch` of designs: checks, the
+reading's closed-form solver, tip motion, per-cycle figures and the checks that need the
+cycle. `solve` runs it on a batch of one; the sweep runs it on many.
+"""
 
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from functools import partial
 
 import numpy as np
 
 from . import planar, spatial
-from .cycle import Cycle, build_cycle
-from .design import Design
+from .cycle import Cycle, Figures, build_cycle, cycle_figures
+from .design import Batch, Design, batch_of
 from .errors import DesignError, Warning
-from .geometry import reference_geometry
-from .loop import LoopState
+from .geometry import ReferenceGeometry, build_geometry
+from .loop import LoopState, frame_point_motion
 from .numeric import solve_numeric
+from .reasons import Codes, reject
 
 MIN_SAMPLES, MAX_SAMPLES = 8, 100_000
 METHODS = ("closed-form", "numeric")
 
-#: Below this peak-to-peak flapping (deg) the frame does not turn at all.
-NO_FLAP_DEG = 1e-6
+#: Below this peak-to-peak flapping (rad) the frame does not turn at all.
+NO_FLAP_RAD = math.radians(1e-6)
 QUICK_RETURN = 0.005       # |upstroke share - 0.5| that counts as a quick return
 NEAR_SINGULAR_DET = 0.1    # |det [u1, v, u3]| below which the slides are sensitive
 NEAR_STROKE = 0.9          # share of the stroke limit that earns a warning
+JOINTS = ("c1", "c2", "c3")
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Everything `evaluate` found for M designs; `codes` (M,) is 0 where accepted."""
+
+    geom: ReferenceGeometry
+    state: LoopState
+    tips: tuple[np.ndarray, np.ndarray, np.ndarray] | None   # only with poses
+    figures: Figures
+    codes: np.ndarray
 
 
 def solve(design: Design, samples: int = 360, method: str = "closed-form") -> Cycle:
@@ -38,23 +56,61 @@ def solve(design: Design, samples: int = 360, method: str = "closed-form") -> Cy
         DesignError: with `.reason` saying why the design cannot run.
     """
     _check_request(samples, method)
-    geom = reference_geometry(design)
-    theta = 2.0 * math.pi * np.arange(samples) / samples
-    if design.reading == "planar":
-        eps = design.frame_width_mm + design.rod_offset_mm
-        flap = partial(planar.flap_angle, geom, eps, design.branch)
-        solver = planar.solve_planar
-    else:
-        spatial.check_spatial(design, geom)
-        flap = partial(spatial.flap_angle, geom)
-        solver = spatial.solve_spatial
-    if method == "numeric":
-        solver = solve_numeric
-    state = solver(design, geom, theta)
-    _check_state(design, state)
-    cycle = build_cycle(design, geom, state, method, flap)
-    _check_cycle(design, cycle)
-    return replace(cycle, warnings=_warnings(design, state, cycle))
+    batch = batch_of(design)
+    prepared = prepare(batch)
+    if prepared[1].codes[0]:
+        raise _rejection(int(prepared[1].codes[0]), design, None)
+    ev = evaluate(batch, crank_angles(samples), method=method, prepared=prepared)
+    if ev.codes[0]:
+        raise _rejection(int(ev.codes[0]), design, ev)
+    cycle = build_cycle(design, ev.state, ev.tips, ev.figures, method)
+    return replace(cycle, warnings=_warnings(design, ev.state.at(0), cycle))
+
+
+def crank_angles(samples: int) -> np.ndarray:
+    """The sampled crank angles (samples,), rad."""
+    return 2.0 * math.pi * np.arange(samples) / samples
+
+
+def evaluate(batch: Batch, theta: np.ndarray, method: str = "closed-form",
+             accelerations: bool = True, poses: bool = True,
+             prepared: tuple[ReferenceGeometry, Codes] | None = None) -> Evaluation:
+    """Run every check and the solver on M designs at crank angles theta (N,).
+
+    Rejected designs are still computed on harmless stand-in values (so the batch stays
+    rectangular); their `codes` say why they are rejected. The numeric method takes a batch
+    of one design that passed the checks made before solving. `prepared`: the result of
+    `prepare(batch)` when the caller already has it.
+    """
+    geom, codes = prepared or prepare(batch)
+    with np.errstate(all="ignore"):
+        if batch.reading == "planar":
+            flap = partial(planar.flap_angle, geom, planar.slot_offset(batch), batch.branch)
+            closed_form = partial(planar.solve_planar, geom, batch)
+        else:
+            flap = partial(spatial.flap_angle, geom)
+            closed_form = partial(spatial.solve_spatial, geom, batch.crank_rad_s)
+        if method == "numeric":
+            state = solve_numeric(geom.at(0), float(batch.crank_rad_s[0]), theta)
+        else:
+            state = closed_form(theta, accelerations, poses)
+        tips = (frame_point_motion(state, np.stack([geom.lever_tip, geom.wing_tip], axis=1),
+                                   geom.p3, geom.u3) if poses else None)
+        figures = cycle_figures(state, batch.lever_length_mm, batch.wing_span_mm, flap)
+    _check_cycle(batch, state, figures, codes)
+    return Evaluation(geom, state, tips, figures, codes.codes)
+
+
+def prepare(batch: Batch) -> tuple[ReferenceGeometry, Codes]:
+    """The reference geometry and the rejections known before solving (M designs)."""
+    codes = Codes(batch.size)
+    codes.add(batch.invalid(), "invalid")
+    geom, geom_codes = build_geometry(batch)
+    codes.merge(geom_codes)
+    if batch.reading != "planar":
+        with np.errstate(invalid="ignore"):
+            spatial.check_spatial(batch, codes)
+    return geom, codes
 
 
 def _check_request(samples: int, method: str) -> None:
@@ -67,31 +123,24 @@ def _check_request(samples: int, method: str) -> None:
                           f"not {method!r}.", "method")
 
 
-def _check_state(design: Design, state: LoopState) -> None:
-    values = (state.joint_angles, state.slides, state.psi_rate, state.psi_accel,
-              state.slide3_rate, state.slide3_accel)
-    if not all(np.isfinite(v).all() for v in values):
-        raise DesignError("jams", "Somewhere in the turn the three slide axes fall into one "
-                          "plane and the slides would have to be infinite: the mechanism jams.")
-    pp = math.degrees(np.ptp(state.psi))
-    if pp < NO_FLAP_DEG:
-        shuttle = float(np.ptp(state.slides[:, 2]))
-        lesson = (" This is Table 1 of the paper taken literally." if design.reading == "table-1"
-                  else "")
-        raise DesignError(
-            "no-flapping", "The frame cannot turn about the hinge: with c1 parallel to the "
-            f"crank axis the rotations lock, and the frame only shuttles {shuttle:.2f} mm along "
-            f"c3.{lesson} Tilt c1 on the crank (spatial reading) to make the wing flap.",
-            "reading")
+def _check_cycle(batch: Batch, state: LoopState, figures: Figures, codes: Codes) -> None:
+    finite = np.isfinite(state.slides).all(axis=(-1, -2)) & np.isfinite(state.psi_rate).all(-1)
+    codes.add(~finite, "slides-infinite")
+    codes.add(figures.psi_max - figures.psi_min < NO_FLAP_RAD, "no-flapping")
+    over = figures.slide_strokes > batch.stroke_limit_mm[:, None] * (1.0 + 1e-9)
+    codes.add(over.any(axis=-1), "stroke-exceeded")
 
 
-def _check_cycle(design: Design, cycle: Cycle) -> None:
-    for name, stroke in zip(("c1", "c2", "c3"), cycle.summary.slide_stroke_mm):
-        if stroke > design.stroke_limit_mm * (1.0 + 1e-9):
-            raise DesignError(
-                "stroke-exceeded", f"Joint {name} would have to slide {stroke:.2f} mm per turn, "
-                f"more than the {design.stroke_limit_mm:g} mm it has: the joint hits its end "
-                "stop. Raise the stroke limit or make the offsets smaller.", "stroke_limit_mm")
+def _rejection(code: int, design: Design, ev: Evaluation | None) -> DesignError:
+    """The rejection of design 0 of an evaluation, with its numbers in the sentence."""
+    if ev is None:
+        return reject(code, design)
+    strokes = ev.figures.slide_strokes[0]
+    worst = int(np.argmax(strokes / design.stroke_limit_mm))
+    lesson = " This is Table 1 of the paper taken literally." if design.reading == "table-1" \
+        else ""
+    return reject(code, design, shuttle=float(np.ptp(ev.state.slides[0, :, 2])),
+                  lesson=lesson, joint=JOINTS[worst], stroke=float(strokes[worst]))
 
 
 def _warnings(design: Design, state: LoopState, cycle: Cycle) -> tuple[Warning, ...]:
@@ -114,7 +163,7 @@ def _warnings(design: Design, state: LoopState, cycle: Cycle) -> tuple[Warning, 
         out.append(Warning("quick-return", f"The upstroke takes {100 * s.upstroke_fraction:.1f}%"
                            f" of the turn and the downstroke {100 * s.downstroke_fraction:.1f}%: "
                            "a quick return."))
-    for name, stroke in zip(("c1", "c2", "c3"), s.slide_stroke_mm):
+    for name, stroke in zip(JOINTS, s.slide_stroke_mm):
         if stroke > NEAR_STROKE * design.stroke_limit_mm:
             out.append(Warning("stroke-near-limit", f"Joint {name} uses {stroke:.2f} mm of its "
                                f"{design.stroke_limit_mm:g} mm stroke."))

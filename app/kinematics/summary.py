@@ -36,38 +36,59 @@ class Summary:
 
 
 def flap_extremes(theta: np.ndarray, psi: np.ndarray,
-                  flap: Callable[[np.ndarray], np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-    """Crank angles and values (rad) of the flapping minimum and maximum, refined between
-    samples by parabolic steps on the closed-form `flap` (psi as a function of theta)."""
-    n = len(theta)
-    idx = np.array([np.argmin(psi), np.argmax(psi)])
+                  flap: Callable[[np.ndarray], np.ndarray] | None
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Crank angles and values (rad) of the flapping minimum and maximum, each (M, 2) for
+    psi (M, N) sampled at theta (N,), refined between samples by parabolic steps on the
+    closed-form `flap` (psi (M, K) of theta (M, K)); by the samples alone if `flap` is None."""
+    m, n = psi.shape
+    rows = np.arange(m)[:, None]
+    idx = np.stack([np.argmin(psi, axis=1), np.argmax(psi, axis=1)], axis=1)
     h = 2.0 * math.pi / n
-    centre = theta[idx]
-    values = psi[(idx[:, None] + np.array([-1, 0, 1])) % n]
-    # One parabola through the samples, then one through closed-form points 1/100 as far apart:
-    # the vertex is then within ~1e-7 rad and the extreme value exact to rounding.
-    centre = centre + _vertex(values, h)
-    h = h * 1e-2
-    values = flap((centre[:, None] + h * np.array([-1.0, 0.0, 1.0])).ravel()).reshape(2, 3)
+    values = psi[rows[..., None], (idx[..., None] + np.array([-1, 0, 1])) % n]
     step = _vertex(values, h)
-    lo, mid, hi = values.T
+    centre = theta[idx] + step
+    if flap is not None:
+        # One parabola through the samples, then one through closed-form points 1/100 as far
+        # apart: the vertex is then within ~1e-7 rad and the extreme value exact to rounding.
+        h = h * 1e-2
+        grid = (centre[..., None] + h * np.array([-1.0, 0.0, 1.0])).reshape(m, 6)
+        values = flap(grid).reshape(m, 2, 3)
+        step = _vertex(values, h)
+        centre = centre + step
+    lo, mid, hi = values[..., 0], values[..., 1], values[..., 2]
     peak = mid + 0.25 * (hi - lo) * step / h
     # Never report an extreme less extreme than a sample.
-    best = np.array([min(peak[0], psi[idx[0]]), max(peak[1], psi[idx[1]])])
-    return np.mod(centre + step, 2.0 * math.pi), best
+    sampled = psi[rows, idx]
+    best = np.stack([np.minimum(peak[:, 0], sampled[:, 0]),
+                     np.maximum(peak[:, 1], sampled[:, 1])], axis=1)
+    return np.mod(centre, 2.0 * math.pi), best
+
+
+def periodic_peak(values: np.ndarray) -> np.ndarray:
+    """Maximum (M,) of periodic samples (M, N), refined by the parabola through the largest
+    sample and its neighbours (never below the largest sample)."""
+    m, n = values.shape
+    rows = np.arange(m)
+    i = np.argmax(values, axis=1)
+    lo, mid, hi = values[rows, (i - 1) % n], values[rows, i], values[rows, (i + 1) % n]
+    curv = lo - 2.0 * mid + hi
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lift = np.where(curv < 0.0, -0.125 * (hi - lo) ** 2 / curv, 0.0)
+    return mid + np.clip(np.nan_to_num(lift), 0.0, None)
 
 
 def _vertex(values: np.ndarray, h: float) -> np.ndarray:
-    """Offset of the vertex of the parabola through (-h, 0, h) -> values (2, 3), at most h."""
-    lo, mid, hi = values.T
+    """Offset of the vertex of the parabola through (-h, 0, h) -> values (..., 3), at most h."""
+    lo, mid, hi = values[..., 0], values[..., 1], values[..., 2]
     curv = lo - 2.0 * mid + hi
     safe = np.where(curv == 0.0, 1.0, curv)
     return np.clip(np.where(curv == 0.0, 0.0, 0.5 * h * (lo - hi) / safe), -h, h)
 
 
-def upstroke_fraction(theta_min: float, theta_max: float) -> float:
+def upstroke_fraction(theta_min: np.ndarray, theta_max: np.ndarray) -> np.ndarray:
     """Share of the turn from the flapping minimum to the maximum (crank turns uniformly)."""
-    return float(np.mod(theta_max - theta_min, 2.0 * math.pi) / (2.0 * math.pi))
+    return np.mod(theta_max - theta_min, 2.0 * math.pi) / (2.0 * math.pi)
 
 
 def trail_shape(psi: np.ndarray, slide: np.ndarray) -> str:

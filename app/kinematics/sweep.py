@@ -1,0 +1,121 @@
+"""Sweep maps: two parameters over a grid, every cell solved by the same vectorised pipeline.
+
+Each cell is exactly what `solve(design, samples)` gives for that design (same code, run on
+a batch): peak-to-peak flapping, max wing-tip speed, or the reason the design is rejected.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from .design import Design, batch_of, numeric_names, parameter_range
+from .errors import DesignError
+from .reasons import reason_of
+from .solver import crank_angles, evaluate
+
+MAX_CELLS = 250_000         # 500 x 500
+MAX_AXIS = 1_000
+SWEEP_SAMPLES = 36          # crank angles per design in a map (solve with the same samples)
+CHUNK = 512                 # designs per vectorised block (bounds memory, paces progress)
+
+
+@dataclass(frozen=True)
+class SweepMap:
+    """A map over x (columns) and y (rows) of one base design.
+
+    Attributes:
+        flap_pp_deg, wing_tip_speed_max_m_s: (ny, nx), NaN where rejected.
+        reason: (ny, nx) rejection reason code, "" where accepted.
+    """
+
+    base: Design
+    x_param: str
+    x_values: np.ndarray
+    y_param: str
+    y_values: np.ndarray
+    samples: int
+    flap_pp_deg: np.ndarray
+    wing_tip_speed_max_m_s: np.ndarray
+    reason: np.ndarray
+
+    def as_dict(self) -> dict:
+        def listed(a):
+            return [[None if isinstance(v, float) and math.isnan(v) else v for v in row]
+                    for row in a.tolist()]
+        return {
+            "base": self.base.as_dict(), "x_param": self.x_param, "y_param": self.y_param,
+            "x_values": self.x_values.tolist(), "y_values": self.y_values.tolist(),
+            "samples": self.samples, "flap_pp_deg": listed(self.flap_pp_deg),
+            "wing_tip_speed_max_m_s": listed(self.wing_tip_speed_max_m_s),
+            "reason": self.reason.tolist(),
+        }
+
+
+def sweep(design: Design, x_param: str, x_values, y_param: str, y_values,
+          samples: int = SWEEP_SAMPLES,
+          progress: Callable[[int, int], None] | None = None) -> SweepMap:
+    """Solve every design of the grid `design` with x_param = x, y_param = y.
+
+    Args:
+        x_values, y_values: 1-D sequences (nx,), (ny,) in the parameters' units.
+        samples: crank angles per design (8..360).
+        progress: called with (cells done, cells in all) after each block.
+
+    Raises:
+        DesignError: a parameter that cannot be swept, or a grid over the size bound.
+    """
+    xs, ys = _axis(x_param, x_values), _axis(y_param, y_values)
+    if x_param == y_param:
+        raise DesignError("invalid-parameter", "Pick two different parameters to sweep.",
+                          y_param)
+    if xs.size * ys.size > MAX_CELLS:
+        raise DesignError("invalid-parameter", f"A map of {xs.size} x {ys.size} cells is too "
+                          f"large: at most {MAX_CELLS} cells.", "x_values")
+    if not 8 <= samples <= 360:
+        raise DesignError("invalid-parameter", "samples must be from 8 to 360 for a map.",
+                          "samples")
+    gx, gy = np.meshgrid(xs, ys)
+    flat_x, flat_y = gx.ravel(), gy.ravel()
+    total = flat_x.size
+    pp, speed = np.full(total, np.nan), np.full(total, np.nan)
+    codes = np.zeros(total, dtype=np.int16)
+    theta = crank_angles(samples)
+    for start in range(0, total, CHUNK):
+        part = slice(start, min(start + CHUNK, total))
+        batch = batch_of(design, **{x_param: flat_x[part], y_param: flat_y[part]})
+        ev = evaluate(batch, theta, accelerations=False, poses=False)
+        ok = ev.codes == 0
+        codes[part] = ev.codes
+        pp[part] = np.where(ok, np.degrees(ev.figures.psi_max - ev.figures.psi_min), np.nan)
+        speed[part] = np.where(ok, ev.figures.wing_speed_max / 1e3, np.nan)
+        if progress is not None:
+            progress(part.stop, total)
+    shape = gy.shape
+    return SweepMap(design, x_param, xs, y_param, ys, samples, pp.reshape(shape),
+                    speed.reshape(shape), reason_of(codes).reshape(shape))
+
+
+def _axis(name: str, values) -> np.ndarray:
+    if name not in numeric_names():
+        raise DesignError("invalid-parameter", f"{name!r} cannot be swept; pick one of "
+                          f"{', '.join(numeric_names())}.", name)
+    try:
+        out = np.asarray(values, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise DesignError("invalid-parameter", f"The values of {name} must be numbers.",
+                          name) from None
+    if not 1 <= out.size <= MAX_AXIS:
+        raise DesignError("invalid-parameter", f"Give 1 to {MAX_AXIS} values of {name}.", name)
+    if not np.isfinite(out).all():
+        raise DesignError("invalid-parameter", f"The values of {name} must be finite.", name)
+    return out
+
+
+def axis_values(name: str, count: int) -> np.ndarray:
+    """`count` evenly spaced values over a parameter's whole range."""
+    rng = parameter_range(name)
+    return np.linspace(rng.min, rng.max, count)
