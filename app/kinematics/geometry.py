@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .reasons import Codes, code_of, reject
+from .reasons import Codes, reject
 from .se3 import cross, dot, solve_rows, unit
 
 if TYPE_CHECKING:
@@ -194,4 +194,4 @@ def _finite(geom: ReferenceGeometry, codes: np.ndarray) -> ReferenceGeometry:
 
 
 __all__ = ["EZ", "JOINT_BODIES", "JointAxis", "ReferenceGeometry", "build_geometry",
-           "reference_geometry", "code_of"]
+           "reference_geometry"]

@@ -76,14 +76,19 @@ def solve_spatial(geom: ReferenceGeometry, omega: np.ndarray, theta: np.ndarray,
         return se3.turn(g.u3, cos_p, sin_p, vec)
 
     mat = se3.ColumnSolver(u1, -v, -np.broadcast_to(g.u3, u1.shape))
-    slides = mat.solve(g.p3 + frame(g.q2 - g.p3) - rod(g.q2 - g.pin) - pin)
-    q2 = frame(g.q2 - g.p3) + g.p3 + slides[..., 2:3] * g.u3
+    c2_arm = frame(g.q2 - g.p3)
+    slides = mat.solve(g.p3 + c2_arm - rod(g.q2 - g.pin) - pin)
+    q2 = c2_arm + g.p3 + slides[..., 2:3] * g.u3
     moments = (cross(pin, u1), cross(q2, v), cross(g.p3, g.u3))
-    w_crank = -omega[:, None, None] * EZ
-    turn, slide = _rates(mat, w_crank, np.zeros_like(u1), moments)
+    # Velocity closure: the turns balance the crank's turn -Omega e_z (no moment: the crank
+    # axis passes through the origin), so M^-1 applied to it is just -Omega times z-components.
+    omega_ = omega[:, None, None]
+    turn = -omega_ * np.stack([r[..., 2] for r in mat.rows], axis=-1) / mat.det[..., None]
+    slide = _slides(mat, np.zeros_like(u1), turn, moments, full=accelerations or poses)
     if accelerations:
-        bias = _acceleration_bias(-w_crank, turn, slide, moments, u1, v, g.u3)
-        turn2, slide2 = _rates(mat, *bias, moments)
+        bias_w, bias_v = _acceleration_bias(omega_ * EZ, turn, slide, moments, u1, v, g.u3)
+        turn2 = mat.solve(bias_w)
+        slide2 = _slides(mat, bias_v, turn2, moments)
     else:
         turn2 = slide2 = np.full_like(turn, np.nan)
     angles = _joint_angles(theta, cos_t, sin_t, u1, v, e0, e2, frame, g, psi) if poses else None
@@ -159,18 +164,18 @@ def _frame_of(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.
     return a, e2, cross(a, e2)
 
 
-def _rates(mat: se3.ColumnSolver, rhs_w, rhs_v, moments):
-    """Joint rates x that make sum_j x_j S_j equal the twist (rhs_w; rhs_v), senses as in
-    `LoopState`: u1 a1 - v a2 - u3 a3 = rhs_w for the turns a (c1, c2, c3) with M = [u1, -v, -u3],
-    then the same matrix for the slides once the turns' moments are moved to the right.
-
-    Returns:
-        turns (M, N, 3) and slides (M, N, 3) of c1, c2, c3 (rad/s, mm/s or their derivatives).
-    """
+def _slides(mat: se3.ColumnSolver, rhs_v, turn, moments, full: bool = True) -> np.ndarray:
+    """Slide rates (M, N, 3) of c1, c2, c3 that, with the turn rates (M, N, 3), make the
+    translational part of sum_j x_j S_j equal rhs_v: the same matrix M = [u1, -v, -u3] once
+    the turns' moments are moved to the right. `full=False` gives only c3's (others NaN)."""
     m1, m2, m3 = moments
-    turn = mat.solve(np.broadcast_to(rhs_w, m1.shape))
-    moment = m1 * turn[..., :1] - m2 * turn[..., 1:2] - m3 * turn[..., 2:3]
-    return turn, mat.solve(rhs_v - moment)
+    rhs = rhs_v - (m1 * turn[..., :1] - m2 * turn[..., 1:2] - m3 * turn[..., 2:3])
+    if full:
+        return mat.solve(rhs)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        c3 = dot(mat.rows[2], rhs) / mat.det
+    nan = np.full_like(c3, np.nan)
+    return np.stack([nan, nan, c3], axis=-1)
 
 
 def _acceleration_bias(w_crank, turn, slide, moments, u1, v, u3):
