@@ -74,10 +74,9 @@ def test_any_two_parameters_of_any_preset(x_param, y_param, preset, nx, ny):
 
 
 def test_planar_map_matches_the_swing_law():
-    m = sweep(PRESETS["planar-reading"], "crank_radius_mm", [0.5, 1.0, 1.5],
-              "rod_length_mm", [8.0, 12.0])
-    expected = 2 * np.degrees(np.arcsin(np.array([0.5, 1.0, 1.5])[None, :]
-                                        / np.array([8.0, 12.0])[:, None]))
+    crank, rod = np.array([0.5, 1.0, 1.5, 2.0]), np.array([8.0, 12.0, 16.0])
+    m = sweep(PRESETS["planar-reading"], "crank_radius_mm", crank, "rod_length_mm", rod)
+    expected = 2 * np.degrees(np.arcsin(crank[None, :] / rod[:, None]))
     assert np.allclose(m.flap_pp_deg, expected, atol=1e-9)
 
 

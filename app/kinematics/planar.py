@@ -20,7 +20,12 @@ from .loop import LoopState
 
 def flap_angle(geom: ReferenceGeometry, eps: np.ndarray, branch: np.ndarray,
                theta: np.ndarray) -> np.ndarray:
-    """Flapping angle psi (M, K) rad at crank angles theta (M, K) rad; psi(0) = 0."""
+    """Flapping angle psi (M, K) rad at crank angles theta (M, K) rad; psi(0) = 0.
+
+    Args:
+        eps, branch: (M,) slot offsets and assembly modes.
+    """
+    eps, branch = eps[:, None], branch[:, None]
     return _beta(geom, eps, branch, theta) - _beta(geom, eps, branch, np.zeros((len(eps), 1)))
 
 

@@ -46,15 +46,17 @@ def flap_extremes(theta: np.ndarray, psi: np.ndarray,
     idx = np.stack([np.argmin(psi, axis=1), np.argmax(psi, axis=1)], axis=1)
     h = 2.0 * math.pi / n
     values = psi[rows[..., None], (idx[..., None] + np.array([-1, 0, 1])) % n]
-    step = _vertex(values, h)
+    h0 = h
+    step = _vertex(values, h, h0)
     centre = theta[idx] + step
-    if flap is not None:
-        # One parabola through the samples, then one through closed-form points 1/100 as far
-        # apart: the vertex is then within ~1e-7 rad and the extreme value exact to rounding.
-        h = h * 1e-2
+    # One parabola through the samples, then two through closed-form points ever closer:
+    # the vertex is then within ~1e-9 rad and the extreme value exact to rounding, however
+    # coarse the sampling (a sweep uses few samples).
+    for shrink in ((1e-2, 1e-2) if flap is not None else ()):
+        h = h * shrink
         grid = (centre[..., None] + h * np.array([-1.0, 0.0, 1.0])).reshape(m, 6)
         values = flap(grid).reshape(m, 2, 3)
-        step = _vertex(values, h)
+        step = _vertex(values, h, h0)
         centre = centre + step
     lo, mid, hi = values[..., 0], values[..., 1], values[..., 2]
     peak = mid + 0.25 * (hi - lo) * step / h
@@ -78,12 +80,13 @@ def periodic_peak(values: np.ndarray) -> np.ndarray:
     return mid + np.clip(np.nan_to_num(lift), 0.0, None)
 
 
-def _vertex(values: np.ndarray, h: float) -> np.ndarray:
-    """Offset of the vertex of the parabola through (-h, 0, h) -> values (..., 3), at most h."""
+def _vertex(values: np.ndarray, h: float, limit: float) -> np.ndarray:
+    """Offset of the vertex of the parabola through (-h, 0, h) -> values (..., 3), at most
+    `limit` either way."""
     lo, mid, hi = values[..., 0], values[..., 1], values[..., 2]
     curv = lo - 2.0 * mid + hi
     safe = np.where(curv == 0.0, 1.0, curv)
-    return np.clip(np.where(curv == 0.0, 0.0, 0.5 * h * (lo - hi) / safe), -h, h)
+    return np.clip(np.where(curv == 0.0, 0.0, 0.5 * h * (lo - hi) / safe), -limit, limit)
 
 
 def upstroke_fraction(theta_min: np.ndarray, theta_max: np.ndarray) -> np.ndarray:
