@@ -52,9 +52,13 @@ def run(host: str = LOOPBACK, port: int = 8000, preset: str = "paper-prototype",
 
 
 def bind_socket(host: str, port: int) -> socket.socket:
-    """A listening TCP socket on host:port (IPv6 when the host is an IPv6 address)."""
+    """A listening TCP socket on host:port (IPv6 when the host is an IPv6 address).
+
+    The protocol is given explicitly: asyncio sets TCP_NODELAY only on sockets whose `proto`
+    is IPPROTO_TCP, and without it every small response waits ~40 ms for a delayed ACK.
+    """
     family = socket.AF_INET6 if ":" in host else socket.AF_INET
-    sock = socket.socket(family, socket.SOCK_STREAM)
+    sock = socket.socket(family, socket.SOCK_STREAM, socket.IPPROTO_TCP)
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
     try:
         sock.bind((host, port))

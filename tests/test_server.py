@@ -171,6 +171,19 @@ def free_port() -> int:
 # ---------------------------------------------------------------- run()
 
 
+def test_small_responses_do_not_wait_for_a_delayed_ack(proxied):
+    """bind_socket's sockets get TCP_NODELAY from asyncio (a bare socket would add ~40 ms)."""
+    with contextlib.closing(bind_socket("127.0.0.1", 0)) as sock:
+        assert sock.proto == socket.IPPROTO_TCP
+    with httpx.Client(base_url=f"http://{proxied}", timeout=10) as client:
+        times = []
+        for _ in range(9):
+            start = time.perf_counter()
+            client.get("/api/health")
+            times.append(time.perf_counter() - start)
+    assert sorted(times)[4] < 0.025, times
+
+
 def test_public_url():
     assert public_url("127.0.0.1", 8000) == "http://127.0.0.1:8000/"
     assert public_url("0.0.0.0", 80) == "http://localhost:80/"
