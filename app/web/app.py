@@ -43,7 +43,7 @@ def create_app(shared: SharedDesign, viewer_port: int, static_dir: Path = STATIC
         app.state.recorder.close()
 
     app = FastAPI(title="FlapLab", version="0.1.0", description=DESCRIPTION,
-                  lifespan=lifespan)
+                  lifespan=lifespan, docs_url=None, redoc_url=None)
     app.state.shared = shared
     app.state.viewer_port = viewer_port
     app.state.static_dir = Path(static_dir)
