@@ -87,8 +87,24 @@ class Layout:
 # ----------------------------------------------------------------------------- primitives
 
 
+@dataclass(frozen=True)
+class Solid:
+    """A closed, outward-wound solid as bare arrays (cheaper than a Trimesh until joined).
+
+    Attributes:
+        vertices: (V, 3) mm.
+        faces: (F, 3) vertex indices, counter-clockwise seen from outside.
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray
+
+    def mesh(self) -> trimesh.Trimesh:
+        return trimesh.Trimesh(self.vertices, self.faces, process=False)
+
+
 def prism(profile: np.ndarray, start: np.ndarray, end: np.ndarray,
-          across: np.ndarray | None = None) -> trimesh.Trimesh:
+          across: np.ndarray | None = None) -> Solid:
     """A straight prism from `start` to `end` (3,) mm with a convex cross-section.
 
     Args:
@@ -102,35 +118,27 @@ def prism(profile: np.ndarray, start: np.ndarray, end: np.ndarray,
     profile = np.asarray(profile, dtype=float)
     if profile.ndim != 2 or profile.shape[1] != 2 or len(profile) < 3:
         raise ValueError(f"profile must be (K, 2) with K >= 3, got {profile.shape}")
-    e1, e2, axis = _basis(np.asarray(end, float) - np.asarray(start, float), across)
+    e1, e2, _ = _basis(np.asarray(end, float) - np.asarray(start, float), across)
     ring = profile[:, :1] * e1 + profile[:, 1:] * e2
-    k = len(profile)
     vertices = np.concatenate([start + ring, end + ring, [start, end]])
-    i = np.arange(k)
-    j = (i + 1) % k
-    faces = np.concatenate([
-        np.column_stack([i, j, k + j]), np.column_stack([i, k + j, k + i]),   # sides
-        np.column_stack([np.full(k, 2 * k), j, i]),                           # start cap
-        np.column_stack([np.full(k, 2 * k + 1), k + i, k + j]),               # end cap
-    ])
-    return trimesh.Trimesh(vertices, faces, process=False)
+    return Solid(vertices, _prism_faces(len(profile)))
 
 
 def cylinder(radius: float, start: np.ndarray, end: np.ndarray,
-             sections: int = SECTIONS) -> trimesh.Trimesh:
+             sections: int = SECTIONS) -> Solid:
     """A solid round bar of `radius` mm from `start` to `end` (3,) mm."""
     return prism(_circle(radius, sections), start, end)
 
 
 def bar(width: float, height: float, start: np.ndarray, end: np.ndarray,
-        across: np.ndarray) -> trimesh.Trimesh:
+        across: np.ndarray) -> Solid:
     """A rectangular bar, `width` mm along `across` and `height` mm across both."""
     w, h = width / 2.0, height / 2.0
     return prism(np.array([[-w, -h], [w, -h], [w, h], [-w, h]]), start, end, across)
 
 
 def tube(inner: float, outer: float, start: np.ndarray, end: np.ndarray,
-         sections: int = SECTIONS) -> trimesh.Trimesh:
+         sections: int = SECTIONS) -> Solid:
     """A sleeve: radii `inner` < `outer` mm, from `start` to `end` (3,) mm.
 
     Raises:
@@ -141,9 +149,42 @@ def tube(inner: float, outer: float, start: np.ndarray, end: np.ndarray,
     e1, e2, _ = _basis(np.asarray(end, float) - np.asarray(start, float))
     unit = _circle(1.0, sections)
     ring = unit[:, :1] * e1 + unit[:, 1:] * e2
-    k = sections
     vertices = np.concatenate([start + outer * ring, end + outer * ring,
                                start + inner * ring, end + inner * ring])
+    return Solid(vertices, _tube_faces(sections))
+
+
+def sphere(radius: float, centre: np.ndarray) -> Solid:
+    """A ball of `radius` mm at `centre` (3,) mm."""
+    vertices, faces = _unit_sphere()
+    return Solid(vertices * radius + centre, faces)
+
+
+def join(solids: list[Solid]) -> trimesh.Trimesh:
+    """Several closed solids as one mesh (each stays closed, so the whole is a volume)."""
+    offsets = np.cumsum([0] + [len(s.vertices) for s in solids[:-1]])
+    vertices = np.concatenate([s.vertices for s in solids])
+    faces = np.concatenate([s.faces + o for s, o in zip(solids, offsets)])
+    return trimesh.Trimesh(vertices, faces, process=False)
+
+
+@functools.cache
+def _prism_faces(k: int) -> np.ndarray:
+    """Faces of a k-sided prism: rings 0..k-1 (start), k..2k-1 (end), caps' centres 2k, 2k+1."""
+    i = np.arange(k)
+    j = (i + 1) % k
+    faces = np.concatenate([
+        np.column_stack([i, j, k + j]), np.column_stack([i, k + j, k + i]),   # sides
+        np.column_stack([np.full(k, 2 * k), j, i]),                           # start cap
+        np.column_stack([np.full(k, 2 * k + 1), k + i, k + j]),               # end cap
+    ])
+    faces.setflags(write=False)
+    return faces
+
+
+@functools.cache
+def _tube_faces(k: int) -> np.ndarray:
+    """Faces of a k-sided tube: outer rings (start, end), then inner rings (start, end)."""
     i = np.arange(k)
     j = (i + 1) % k
     o0, o1, n0, n1 = 0, k, 2 * k, 3 * k
@@ -153,21 +194,8 @@ def tube(inner: float, outer: float, start: np.ndarray, end: np.ndarray,
         np.column_stack([o0 + i, n0 + j, o0 + j]), np.column_stack([o0 + i, n0 + i, n0 + j]),
         np.column_stack([o1 + i, o1 + j, n1 + j]), np.column_stack([o1 + i, n1 + j, n1 + i]),
     ])
-    return trimesh.Trimesh(vertices, faces, process=False)
-
-
-def sphere(radius: float, centre: np.ndarray) -> trimesh.Trimesh:
-    """A ball of `radius` mm at `centre` (3,) mm."""
-    unit = _unit_sphere()
-    return trimesh.Trimesh(unit.vertices * radius + centre, unit.faces, process=False)
-
-
-def join(meshes: list[trimesh.Trimesh]) -> trimesh.Trimesh:
-    """Several closed solids as one mesh (each stays closed, so the whole is a volume)."""
-    offsets = np.cumsum([0] + [len(m.vertices) for m in meshes[:-1]])
-    vertices = np.concatenate([m.vertices for m in meshes])
-    faces = np.concatenate([m.faces + o for m, o in zip(meshes, offsets)])
-    return trimesh.Trimesh(vertices, faces, process=False)
+    faces.setflags(write=False)
+    return faces
 
 
 # ----------------------------------------------------------------------------- layout
@@ -184,7 +212,7 @@ def layout(design: Design) -> Layout:
     foot1, foot2 = _closest_points(geom.pin, geom.u1, geom.q2, geom.u2)
     foot3 = geom.p3
     to_c3 = foot3 - foot2 - geom.u2 * (geom.u2 @ (foot3 - foot2))
-    normal = to_c3 if to_c3 @ to_c3 > 1e-12 else np.cross(geom.u2, geom.u3)
+    normal = to_c3 if to_c3 @ to_c3 > 1e-12 else _cross(geom.u2, geom.u3)
     half = SLEEVE_LENGTH / 2.0
     return Layout(
         geom=geom, foot1=foot1, foot2=foot2, foot3=foot3,
@@ -233,7 +261,7 @@ def c1_sleeve_mesh(design: Design) -> trimesh.Trimesh:
     """Outer sleeve of c1, tilted on the crank along the c1 axis (crank)."""
     g = layout(design).geom
     start = g.pin + BOSS_HEIGHT * g.u1
-    return tube(SLEEVE_INNER, SLEEVE_OUTER, start, start + SLEEVE_LENGTH * g.u1)
+    return join([tube(SLEEVE_INNER, SLEEVE_OUTER, start, start + SLEEVE_LENGTH * g.u1)])
 
 
 def c1_rod_mesh(design: Design) -> trimesh.Trimesh:
@@ -243,14 +271,14 @@ def c1_rod_mesh(design: Design) -> trimesh.Trimesh:
     start = g.pin + 0.2 * g.u1
     end = lay.foot1 if (lay.foot1 - start) @ g.u1 > SLEEVE_LENGTH else \
         start + (SLEEVE_LENGTH + 1.0) * g.u1
-    return cylinder(ROD_RADIUS, start, end)
+    return join([cylinder(ROD_RADIUS, start, end)])
 
 
 def rod_link_mesh(design: Design) -> trimesh.Trimesh:
     """The rod's link from the c1 line to the c2 sleeve: the c1-c2 common normal (rod)."""
     lay = layout(design)
     if np.linalg.norm(lay.foot2 - lay.foot1) < SLEEVE_OUTER:
-        return sphere(SLEEVE_OUTER * 1.05, lay.foot1)
+        return join([sphere(SLEEVE_OUTER * 1.05, lay.foot1)])
     return join([sphere(ROD_RADIUS * 1.4, lay.foot1),
                  cylinder(ROD_RADIUS * 1.2, lay.foot1, lay.foot2)])
 
@@ -259,7 +287,7 @@ def c2_sleeve_mesh(design: Design) -> trimesh.Trimesh:
     """Outer sleeve of c2, carried by the rod, centred on the c2 axis (rod)."""
     lay = layout(design)
     half = SLEEVE_LENGTH / 2.0 * lay.geom.u2
-    return tube(SLEEVE_INNER, SLEEVE_OUTER, lay.foot2 - half, lay.foot2 + half)
+    return join([tube(SLEEVE_INNER, SLEEVE_OUTER, lay.foot2 - half, lay.foot2 + half)])
 
 
 def frame_mesh(design: Design) -> trimesh.Trimesh:
@@ -284,7 +312,8 @@ def c3_sleeve_mesh(design: Design) -> trimesh.Trimesh:
     """Outer sleeve of c3, on the frame, turning and sliding on the fixed shaft (frame)."""
     lay = layout(design)
     half = SLEEVE_LENGTH / 2.0 * lay.geom.u3
-    return tube(SLEEVE_INNER + 0.04, SLEEVE_OUTER + 0.08, lay.foot3 - half, lay.foot3 + half)
+    return join([tube(SLEEVE_INNER + 0.04, SLEEVE_OUTER + 0.08, lay.foot3 - half,
+                      lay.foot3 + half)])
 
 
 def lever_mesh(design: Design) -> trimesh.Trimesh:
@@ -304,7 +333,7 @@ def wing_mesh(design: Design) -> trimesh.Trimesh:
         root = g.wing_tip - 1.0 * g.lever_dir
     chord = design.wing_chord_mm
     offset = -0.5 * chord * g.u3
-    return bar(chord, WING_THICKNESS, root + offset, g.wing_tip + offset, g.u3)
+    return join([bar(chord, WING_THICKNESS, root + offset, g.wing_tip + offset, g.u3)])
 
 
 #: part name -> (body, builder, colour, opacity), in drawing order.
@@ -370,7 +399,7 @@ def axis_segments(design: Design) -> dict[str, tuple[np.ndarray, np.ndarray]]:
 # ----------------------------------------------------------------------------- helpers
 
 
-def _plate(ends: list[np.ndarray], top: float) -> trimesh.Trimesh:
+def _plate(ends: list[np.ndarray], top: float) -> Solid:
     """Base plate under the motor and the post feet."""
     xs = [p[0] for p in ends] + [-MOTOR_RADIUS, MOTOR_RADIUS]
     ys = [p[1] for p in ends] + [-MOTOR_RADIUS, MOTOR_RADIUS]
@@ -406,9 +435,9 @@ def _basis(axis_vec: np.ndarray, across: np.ndarray | None = None):
         across = EZ if abs(axis[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
     e1 = across - axis * float(axis @ across)
     if e1 @ e1 < 1e-12:
-        e1 = np.cross(axis, [1.0, 0.0, 0.0] if abs(axis[0]) < 0.9 else [0.0, 1.0, 0.0])
+        e1 = _cross(axis, [1.0, 0.0, 0.0] if abs(axis[0]) < 0.9 else [0.0, 1.0, 0.0])
     e1 = e1 / np.linalg.norm(e1)
-    return e1, np.cross(axis, e1), axis
+    return e1, _cross(axis, e1), axis
 
 
 def _circle(radius: float, sections: int) -> np.ndarray:
@@ -417,5 +446,13 @@ def _circle(radius: float, sections: int) -> np.ndarray:
 
 
 @functools.cache
-def _unit_sphere() -> trimesh.Trimesh:
-    return trimesh.creation.icosphere(subdivisions=2)
+def _unit_sphere() -> tuple[np.ndarray, np.ndarray]:
+    ball = trimesh.creation.icosphere(subdivisions=2)
+    return np.asarray(ball.vertices), np.asarray(ball.faces)
+
+
+def _cross(a: np.ndarray, b) -> np.ndarray:
+    """a x b for two 3-vectors (np.cross costs ~20x more on vectors this small)."""
+    a0, a1, a2 = a
+    b0, b1, b2 = b
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])

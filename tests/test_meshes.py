@@ -125,8 +125,10 @@ def test_primitives_check_their_input():
         meshes.tube(0.5, 0.4, np.zeros(3), np.ones(3))
     with pytest.raises(ValueError, match="coincide"):
         meshes.cylinder(1.0, np.ones(3), np.ones(3))
-    assert meshes.cylinder(1.0, np.zeros(3), np.array([0, 0, 2.0])).volume == pytest.approx(
-        2 * np.pi, rel=0.01)
+    rod = meshes.cylinder(1.0, np.zeros(3), np.array([0, 0, 2.0])).mesh()
+    assert rod.is_volume and rod.volume == pytest.approx(2 * np.pi, rel=0.01)
+    sleeve = meshes.tube(0.5, 1.0, np.zeros(3), np.array([0, 0, 2.0])).mesh()
+    assert sleeve.is_volume and sleeve.volume == pytest.approx(2 * np.pi * 0.75, rel=0.01)
 
 
 def test_default_design_builds():

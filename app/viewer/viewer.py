@@ -2,9 +2,10 @@
 
 Every change, from any browser or from outside (the REST API), goes through
 `SharedDesign.propose`; the viewer listens and redraws everything from the accepted snapshot,
-newest generation only. Widgets are set back to the shared design on every snapshot; a widget
-assignment re-enters `propose` with an unchanged value, which is a no-op, so there is no
-feedback loop. A rejected proposal changes nothing on screen but the banners.
+newest generation only. Widgets are set back to the shared design on every snapshot; such an
+assignment runs the widget's callback at once in the same thread, which a thread-local flag
+turns into a no-op, so there is no feedback loop (and a stale widget value can never be
+proposed back). A rejected proposal changes nothing on screen but the banners.
 """
 
 from __future__ import annotations
@@ -54,11 +55,12 @@ class Viewer:
         self._phase = 0.0              # crank turns shown, 0..1
         self._applied = -1             # newest generation on screen
         self._apply_lock = threading.Lock()
+        self._syncing = threading.local()   # set while this thread sets widgets itself
         self._stop = threading.Event()
         self._frame_view(snap.design)
         self._wire()
-        self._apply(snap)
         shared.subscribe(self._on_snapshot)
+        self._apply(shared.snapshot)        # the newest, even if it changed meanwhile
         self._thread = threading.Thread(target=self._animate, name="flaplab-animation",
                                         daemon=True)
         self._thread.start()
@@ -92,11 +94,13 @@ class Viewer:
     def propose(self, name: str, gui_value: Any, client: viser.ClientHandle | None = None
                 ) -> DesignError | None:
         """Propose one parameter change from a widget; returns the rejection, if any."""
+        if getattr(self._syncing, "active", False):     # our own widget sync: no proposal
+            return None
         try:
             value = from_gui(name, gui_value)
         except StopIteration:
             return None
-        if getattr(self.shared.design, name) == value:   # an echo of a sync, or no change
+        if getattr(self.shared.design, name) == value:   # nothing changes
             self._show_rejection(None)
             return None
         _, err = self.shared.try_propose(source="viewer", **{name: value})
@@ -156,11 +160,15 @@ class Viewer:
     def _sync_inputs(self, design: Design) -> None:
         """Widgets follow the shared design; parameters this reading ignores are disabled."""
         active = set(design.active_parameters())
-        for name, handle in self.gui.params.items():
-            value = to_gui(name, getattr(design, name))
-            if handle.value != value:
-                handle.value = value       # its callback sees an unchanged design: no-op
-            handle.disabled = name not in active
+        self._syncing.active = True
+        try:
+            for name, handle in self.gui.params.items():
+                value = to_gui(name, getattr(design, name))
+                if handle.value != value:
+                    handle.value = value       # runs its callback here, which skips it
+                handle.disabled = name not in active
+        finally:
+            self._syncing.active = False
 
     def _show_rejection(self, err: DesignError | None, group: str | None = None,
                         reading: str | None = None,
