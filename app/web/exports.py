@@ -10,6 +10,8 @@ both open at the right size elsewhere. Part names are those of `app.meshes.PARTS
 
 from __future__ import annotations
 
+import contextlib
+import io
 import math
 import re
 import threading
@@ -46,6 +48,11 @@ def posed_scene(design: Design, crank_deg: float) -> tuple[trimesh.Scene, float]
 def mechanism_stl(design: Design, crank_deg: float = 0.0) -> bytes:
     """ASCII STL, one `solid <part>` per part (the only way STL names parts), in mm."""
     scene, _ = posed_scene(design, crank_deg)
+    return scene_stl(scene)
+
+
+def scene_stl(scene: trimesh.Scene) -> bytes:
+    """Every geometry node of `scene`, in world coordinates, as one named ASCII `solid`."""
     blocks = []
     for node in scene.graph.nodes_geometry:
         transform, geom_name = scene.graph[node]
@@ -64,8 +71,8 @@ def mechanism_glb(design: Design, crank_deg: float = 0.0) -> bytes:
 class TurnRecorder:
     """A private, loopback-only `ViserServer` that records turns as HTML, one at a time.
 
-    Started on first use (viser prints its banner once), reused afterwards: every recording
-    replaces the same named nodes, so nothing accumulates. Thread-safe; `close()` stops it.
+    Started on first use, reused afterwards: every recording replaces the same named nodes,
+    so nothing accumulates. Thread-safe; `close()` stops it.
     """
 
     def __init__(self) -> None:
@@ -85,7 +92,7 @@ class TurnRecorder:
         cycle = solve(design, frames)
         with self._lock:
             if self._server is None:
-                self._server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+                self._server = _quiet_server()
             return _record_turn(self._server, design, cycle, seconds / frames)
 
     def close(self) -> None:
@@ -113,6 +120,13 @@ def cycle_html(design: Design, seconds: float = 2.0, fps: int = 30,
         return recorder.html(design, seconds, fps)
     finally:
         recorder.close()
+
+
+def _quiet_server() -> viser.ViserServer:
+    """A viser server on a free loopback port, without the banner: its URL is not one to open
+    (viser prints it whatever `verbose` says)."""
+    with contextlib.redirect_stdout(io.StringIO()):
+        return viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
 
 
 def _record_turn(server: viser.ViserServer, design: Design, cycle: Cycle, dt: float) -> str:
@@ -149,10 +163,11 @@ def _frame_camera(server: viser.ViserServer, parts: dict) -> None:
 
 
 def _stl_name(name: str) -> str:
-    """A part name STL readers keep: no spaces, no keywords of the format."""
+    """A part name STL readers keep: ASCII without spaces, and no keyword of the format
+    (readers such as trimesh's split the text on them, whatever their case)."""
     clean = re.sub(r"[^A-Za-z0-9_-]", "_", name)
     for word in ("solid", "facet", "vertex", "normal", "loop"):
-        clean = re.sub(word, word[0].upper() + word[1:], clean, flags=re.IGNORECASE)
+        clean = re.sub(word, word[0] + "_" + word[1:], clean, flags=re.IGNORECASE)
     return clean or "part"
 
 
@@ -164,5 +179,5 @@ def _solid(name: str, mesh: trimesh.Trimesh) -> str:
             f"facet normal {n[0]:.7g} {n[1]:.7g} {n[2]:.7g}\nouter loop\n"
             f"vertex {a[0]:.9g} {a[1]:.9g} {a[2]:.9g}\nvertex {b[0]:.9g} {b[1]:.9g} {b[2]:.9g}\n"
             f"vertex {c[0]:.9g} {c[1]:.9g} {c[2]:.9g}\nendloop\nendfacet\n")
-    lines.append(f"endsolid {name}\n")
+    lines.append("endsolid\n")   # bare, as trimesh writes it: a name here is read as a solid
     return "".join(lines)
