@@ -27,7 +27,7 @@ TIPS = {"wing": ("wing_tip_mm", "wing_tip_velocity_m_s", 4.0, 0.8),
         "lever": ("lever_tip_mm", "lever_tip_velocity_m_s", 2.0, 0.55)}
 MARKER_COLOR = (214, 30, 40)
 VIEW_DIRECTION = np.array([0.9, -1.0, 0.6])   # from the look-at point towards the camera
-VIEW_DISTANCE = 1.9   # bounding radii: fits the 3D area left between the two side panels
+VIEW_DISTANCE = 2.1   # bounding radii: fits the 3D area left between the two side panels
 
 
 def pose_table(cycle: Cycle) -> dict[str, tuple[np.ndarray, np.ndarray]]:
