@@ -9,7 +9,8 @@ Timings:
   solved the cycle, rebuilt what changed, queued everything and flushed it.
 - update, received: from the assignment until the last byte of the update reached a page.
 - frame: one `show_sample` (poses of the three moving bodies, atomic, flushed).
-- sustained fps: frames produced back to back for a while, and how many each page received.
+- sustained fps: frames produced back to back (server bound), and the highest paced rate at
+  which the slowest page still got at least 95 % of the frames as separate messages.
 """
 
 from __future__ import annotations
@@ -98,19 +99,30 @@ def measure_frames(viewer, n: int) -> list[float]:
     return cost
 
 
-def sustained_fps(viewer, pages: list[Page], seconds: float = 2.0) -> tuple[float, float, int]:
-    """Frames back to back for `seconds`: (server frames/s, slowest page's messages/s, bytes)."""
+def burst_rate(viewer, pages: list[Page], seconds: float = 1.0) -> float:
+    """Frames back to back for `seconds`: frames/s the server can produce (pages attached)."""
     settle(pages, quiet=0.1)
     t0 = time.perf_counter()
     frames = 0
     while time.perf_counter() - t0 < seconds:
         viewer.scene.show_sample(frames % viewer.scene.cycle.samples)
         frames += 1
-    elapsed = time.perf_counter() - t0
-    settle(pages, quiet=0.2)
-    received = min(len(p.since(t0)) for p in pages)
-    per_frame = sum(n for _, n in pages[0].since(t0)) / max(1, len(pages[0].since(t0)))
-    return frames / elapsed, received / elapsed, int(per_frame)
+    rate = frames / (time.perf_counter() - t0)
+    settle(pages, quiet=0.3)
+    return rate
+
+
+def paced_delivery(viewer, pages: list[Page], fps: float, seconds: float = 1.0) -> float:
+    """Frames at `fps` for `seconds`; share of them that reached the slowest page as their own
+    message (viser merges frames a page falls behind on, so 1.0 means every frame arrived)."""
+    settle(pages, quiet=0.1)
+    t0 = time.perf_counter()
+    n = int(fps * seconds)
+    for i in range(n):
+        viewer.scene.show_sample(i % viewer.scene.cycle.samples)
+        time.sleep(max(0.0, t0 + (i + 1) / fps - time.perf_counter()))
+    settle(pages, quiet=0.3)
+    return min(len(p.since(t0)) for p in pages) / n
 
 
 def stats(values: list[float]) -> str:
@@ -145,9 +157,12 @@ def main() -> None:
             while len(pages) < count:
                 pages.append(Page(viewer.port))
             settle(pages, quiet=0.5)
-            made, got, size = sustained_fps(viewer, pages)
-            print(f"sustained with {count} page(s): server {made:7.0f} frames/s, "
-                  f"slowest page received {got:7.0f} messages/s, {size} bytes/frame")
+            burst = burst_rate(viewer, pages)
+            delivered = {fps: paced_delivery(viewer, pages, fps) for fps in (30, 60, 120, 240)}
+            sustained = max((f for f, share in delivered.items() if share >= 0.95), default=0)
+            shares = ", ".join(f"{f} fps {100 * d:.0f}%" for f, d in delivered.items())
+            print(f"{count} page(s): server produces {burst:.0f} frames/s back to back; "
+                  f"every frame delivered up to {sustained} fps ({shares})")
     finally:
         for p in pages:
             p.close()
