@@ -54,6 +54,12 @@ class SharedDesign:
         with self._lock:
             self._listeners.append(listener)
 
+    def unsubscribe(self, listener: Listener) -> None:
+        """Stop telling `listener` (no error if it was not subscribed)."""
+        with self._lock:
+            if listener in self._listeners:
+                self._listeners.remove(listener)
+
     def propose(self, design: Design | None = None, source: str = "",
                 **changes: Any) -> Snapshot:
         """Make `design` (or the current design with `changes`) the shared one.
