@@ -96,15 +96,18 @@ def cycle_figures(state: LoopState, lever_mm: np.ndarray, span_mm: np.ndarray,
     between samples by parabolas, so a coarse sweep and a fine solve report the same figures.
     """
     theta_ext, psi_ext = flap_extremes(state.theta, state.psi, flap)
+    m, n = state.psi.shape
     rate2, slide2 = state.psi_rate**2, state.slide3_rate**2
     slides = np.moveaxis(state.slides, -1, 0)  # (3, M, N)
-    strokes = [periodic_peak(s) + periodic_peak(-s) for s in slides]
+    # One refinement call for all eight maxima: +-slides, lever and wing speed squared.
+    peaks = periodic_peak(np.concatenate([
+        slides, -slides, (lever_mm[:, None] ** 2 * rate2 + slide2)[None],
+        (span_mm[:, None] ** 2 * rate2 + slide2)[None]]).reshape(-1, n)).reshape(8, m)
     return Figures(
         theta_min=theta_ext[:, 0], theta_max=theta_ext[:, 1],
         psi_min=psi_ext[:, 0], psi_max=psi_ext[:, 1],
-        lever_speed_max=np.sqrt(periodic_peak(lever_mm[:, None] ** 2 * rate2 + slide2)),
-        wing_speed_max=np.sqrt(periodic_peak(span_mm[:, None] ** 2 * rate2 + slide2)),
-        slide_strokes=np.stack(strokes, axis=-1))
+        lever_speed_max=np.sqrt(peaks[6]), wing_speed_max=np.sqrt(peaks[7]),
+        slide_strokes=(peaks[0:3] + peaks[3:6]).T)
 
 
 def build_cycle(design: Design, state: LoopState, tips: tuple[np.ndarray, ...],

@@ -57,7 +57,7 @@ def solve(design: Design, samples: int = 360, method: str = "closed-form") -> Cy
     """
     _check_request(samples, method)
     batch = batch_of(design)
-    prepared = prepare(batch)
+    prepared = prepare(batch, validated=True)
     if prepared[1].codes[0]:
         raise _rejection(int(prepared[1].codes[0]), design, None)
     ev = evaluate(batch, crank_angles(samples), method=method, prepared=prepared)
@@ -101,10 +101,14 @@ def evaluate(batch: Batch, theta: np.ndarray, method: str = "closed-form",
     return Evaluation(geom, state, tips, figures, codes.codes)
 
 
-def prepare(batch: Batch) -> tuple[ReferenceGeometry, Codes]:
-    """The reference geometry and the rejections known before solving (M designs)."""
+def prepare(batch: Batch, validated: bool = False) -> tuple[ReferenceGeometry, Codes]:
+    """The reference geometry and the rejections known before solving (M designs).
+
+    `validated`: the batch holds `Design`s, which check their parameters on construction.
+    """
     codes = Codes(batch.size)
-    codes.add(batch.invalid(), "invalid")
+    if not validated:
+        codes.add(batch.invalid(), "invalid")
     geom, geom_codes = build_geometry(batch)
     codes.merge(geom_codes)
     if batch.reading != "planar":
