@@ -25,6 +25,21 @@ def canvas_pixels(page) -> np.ndarray:
     return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=float)
 
 
+def _coloured_share(pixels: np.ndarray) -> float:
+    return float((np.linalg.norm(pixels - 255.0, axis=2) > 60).mean())
+
+
+def _rendered_canvas(page, at_least: float = 0.02) -> np.ndarray:
+    """The canvas once the scene has streamed in (the file's scene loads after the page)."""
+    pixels = canvas_pixels(page)
+    for _ in range(40):
+        if _coloured_share(pixels) > at_least:
+            break
+        page.wait_for_timeout(500)
+        pixels = canvas_pixels(page)
+    return pixels
+
+
 def test_exported_cycle_plays_offline_and_shows_the_mechanism(chromium, tmp_path):
     path = tmp_path / "flaplab-cycle.html"
     path.write_text(cycle_html(PRESETS["paper-prototype"], seconds=2.0))
@@ -39,14 +54,12 @@ def test_exported_cycle_plays_offline_and_shows_the_mechanism(chromium, tmp_path
         page.goto(path.as_uri(), wait_until="load")
         page.wait_for_function("() => document.querySelector('canvas') !== null",
                                timeout=WAIT_MS)
-        first = canvas_pixels(page)
+        first = _rendered_canvas(page)
         page.wait_for_timeout(700)                # about a third of the slowed turn later
         later = canvas_pixels(page)
     finally:
         page.close()
-    background = np.array([255.0, 255.0, 255.0])
-    coloured = np.linalg.norm(first - background, axis=2) > 60
-    assert coloured.mean() > 0.02, "blank canvas"
+    assert _coloured_share(first) > 0.02, "blank canvas"
     r, g, b = first[..., 0], first[..., 1], first[..., 2]
     assert ((r > 180) & (g > 90) & (g < 190) & (b < 110)).sum() > 20, "no orange crank"
     moved = np.abs(later - first).max(axis=2) > 40
