@@ -36,9 +36,11 @@ def test_every_pose_is_the_identity_at_the_reference(name):
     assert np.allclose(cycle.joint_angles_deg[0], 0, atol=1e-12)
 
 
+@settings(max_examples=200, deadline=5000)   # deadline: a hang guard, not a speed test
 @given(designs())
 def test_any_design_is_solved_or_rejected_with_a_reason(design):
-    """The whole parameter space: a finite cycle that closes, or a named rejection."""
+    """The whole parameter space: a finite cycle that closes, or a named rejection, each
+    within a bounded time (closed form: no iteration that could hang)."""
     try:
         cycle = solve(design, 120)
     except DesignError as err:
