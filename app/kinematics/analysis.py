@@ -115,8 +115,7 @@ def _bisect(design: Design, target_deg: float, parameter: str) -> float:
 def _amplitudes(design: Design, parameter: str, values: np.ndarray) -> np.ndarray:
     """Peak-to-peak flapping (deg) of the design with parameter = each value (NaN if the
     rotations cannot run; strokes are not limited here, they are checked on the proposal)."""
-    batch = batch_of(design.replace(stroke_limit_mm=parameter_range("stroke_limit_mm").max),
-                     **{parameter: values})
+    batch = batch_of(design, **{parameter: values})
     ev = evaluate(batch, crank_angles(36), accelerations=False, poses=False)
     pp = np.degrees(ev.figures.psi_max - ev.figures.psi_min)
     rotations_ok = (ev.codes == 0) | (ev.codes == code_of("stroke-exceeded"))
