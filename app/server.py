@@ -2,6 +2,9 @@
 
 The viser server listens on an internal loopback port; FastAPI (uvicorn) serves the landing
 page, the API and the viewer's page on the public port and proxies the viewer's websocket.
+With `--review`, a random editor token is made and two links are printed: the editor's
+(which sets the editor cookie) and the one to share with everyone else, who can watch but
+not change anything (see `app.web.review`).
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ import uvicorn
 
 from .kinematics import PRESETS
 from .state import SharedDesign
+from .web.review import EDITOR_QUERY, ReviewGate, gui_state_from
 
 LOOPBACK = "127.0.0.1"
 GRACEFUL_SHUTDOWN_S = 3
@@ -27,14 +31,10 @@ def run(host: str = LOOPBACK, port: int = 8000, preset: str = "paper-prototype",
         host: public interface; the default listens on this machine only.
         port: public port (0: any free port; the URL printed says which).
         preset: the design every browser starts with.
-        review: review mode (issue 5), not available yet: refused rather than ignored.
+        review: review mode: only the holder of the printed editor link may change the design.
     """
     from .viewer import start_viewer
 
-    if review:
-        print("FlapLab: review mode is not available yet; start without --review.",
-              file=sys.stderr)
-        return 2
     try:
         sock = bind_socket(host, port)
     except OSError as err:
@@ -43,8 +43,10 @@ def run(host: str = LOOPBACK, port: int = 8000, preset: str = "paper-prototype",
         return 1
     shared = SharedDesign(PRESETS[preset])
     viewer = start_viewer(shared, host=LOOPBACK, port=0)
+    gate = ReviewGate.start() if review else ReviewGate()
+    gate.gui_state = gui_state_from(viewer.gui)   # a refused browser's widget snaps back
     try:
-        serve(shared, viewer.port, sock)
+        serve(shared, viewer.port, sock, gate)
     finally:
         viewer.stop()
         sock.close()
@@ -78,15 +80,27 @@ def public_url(host: str, port: int) -> str:
     return f"http://{shown}:{port}/"
 
 
-def serve(shared: SharedDesign, viewer_port: int, sock: socket.socket) -> None:
+def review_links(url: str, gate: ReviewGate) -> tuple[str, str]:
+    """The editor link (carries the token; keep it) and the viewer link (share it)."""
+    return f"{url}viewer/?{EDITOR_QUERY}={gate.token}", f"{url}viewer/"
+
+
+def serve(shared: SharedDesign, viewer_port: int, sock: socket.socket,
+          review: ReviewGate | None = None) -> None:
     """Run uvicorn on `sock` until SIGINT / SIGTERM, then shut down gracefully."""
     from .web import create_app
 
+    review = review or ReviewGate()
     host, port = sock.getsockname()[:2]
     url = public_url(host, port)
     print(f"FlapLab is running: open {url}  (viewer {url}viewer/, API docs {url}docs)")
+    if review.enabled:
+        editor, viewer = review_links(url, review)
+        print("Review mode: only the editor can change the design.")
+        print(f"  editor link (keep it to yourself): {editor}")
+        print(f"  viewer link (share this):          {viewer}")
     print("Press Ctrl-C to stop.", flush=True)
-    config = uvicorn.Config(create_app(shared, viewer_port), log_level="warning",
+    config = uvicorn.Config(create_app(shared, viewer_port, review=review), log_level="warning",
                             timeout_graceful_shutdown=GRACEFUL_SHUTDOWN_S,
                             ws_max_size=16 * 1024 * 1024)
     server = uvicorn.Server(config)

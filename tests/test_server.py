@@ -10,42 +10,19 @@ import signal
 import socket
 import subprocess
 import sys
-import threading
 import time
 import urllib.request
 
 import httpx
 import pytest
-import uvicorn
 import viser
+from web_helpers import DEADLINE_S, SUBPROTOCOL, camera_message, decoded, serving, wait_for
 from websockets.exceptions import ConnectionClosed, InvalidStatus
 from websockets.sync.client import connect
 
 from app.server import bind_socket, public_url, run
 from app.state import SharedDesign
 from app.web import create_app
-
-SUBPROTOCOL = f"viser-v{viser.__version__}"
-DEADLINE_S = 30
-
-
-@contextlib.contextmanager
-def serving(app):
-    """`app` under uvicorn on a free loopback port, in a thread; yields the base URL."""
-    sock = bind_socket("127.0.0.1", 0)
-    server = uvicorn.Server(uvicorn.Config(app, log_level="warning"))
-    thread = threading.Thread(target=server.run, kwargs={"sockets": [sock]}, daemon=True)
-    thread.start()
-    deadline = time.monotonic() + DEADLINE_S
-    while not server.started and time.monotonic() < deadline:
-        time.sleep(0.02)
-    assert server.started, "uvicorn did not start"
-    try:
-        yield f"127.0.0.1:{sock.getsockname()[1]}"
-    finally:
-        server.should_exit = True
-        thread.join(DEADLINE_S)
-        sock.close()
 
 
 @pytest.fixture(scope="module")
@@ -68,32 +45,6 @@ def proxied(bare_viser):
 
 def receive_some(ws, count: int = 1) -> list[bytes | str]:
     return [ws.recv(timeout=10) for _ in range(count)]
-
-
-def camera_message() -> bytes:
-    """What viser's page sends first: its camera (viser counts a client from then on)."""
-    import msgspec
-    from viser import _messages
-
-    message = _messages.ViewerCameraMessage(
-        wxyz=(1.0, 0.0, 0.0, 0.0), position=(0.0, 0.0, 1.0), fov=1.0, near=0.01, far=100.0,
-        image_height=480, image_width=640, look_at=(0.0, 0.0, 0.0), up_direction=(0.0, 0.0, 1.0))
-    return msgspec.msgpack.encode(message.as_serializable_dict())
-
-
-def decoded(frame: bytes) -> bytes:
-    """The msgpack payload of one viser frame (a length header, then a zstd stream)."""
-    import zstandard
-
-    start = frame.find(b"\x28\xb5\x2f\xfd")   # zstd magic number
-    return zstandard.ZstdDecompressor().decompressobj().decompress(frame[start:])
-
-
-def wait_for(condition, timeout: float = 10.0) -> bool:
-    deadline = time.monotonic() + timeout
-    while not condition() and time.monotonic() < deadline:
-        time.sleep(0.02)
-    return condition()
 
 
 def test_proxy_echoes_the_viser_subprotocol_and_relays_the_scene(proxied):
@@ -196,11 +147,6 @@ def test_run_defaults_to_loopback():
     assert inspect.signature(run).parameters["host"].default == "127.0.0.1"
 
 
-def test_review_mode_is_refused_not_ignored(capsys):
-    assert run(port=0, review=True) == 2
-    assert "review mode" in capsys.readouterr().err
-
-
 def test_busy_port_is_an_error_not_a_silent_move(capsys):
     with contextlib.closing(bind_socket("127.0.0.1", 0)) as taken:
         assert run(port=taken.getsockname()[1]) == 1
@@ -227,10 +173,9 @@ def listening_addresses(pid: int) -> list[tuple[str, int]]:
     return found
 
 
-@pytest.fixture
-def running_app():
-    """`python -m app --port 0` in a subprocess; yields (process, base URL)."""
-    proc = subprocess.Popen([sys.executable, "-m", "app", "--port", "0"],
+def start_app(*options: str):
+    """`python -m app --port 0 <options>` in a subprocess; yields (process, base URL)."""
+    proc = subprocess.Popen([sys.executable, "-m", "app", "--port", "0", *options],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         line = proc.stdout.readline()   # blocks until the first line; the process flushes it
@@ -241,6 +186,16 @@ def running_app():
         if proc.poll() is None:
             proc.kill()
             proc.wait(DEADLINE_S)
+
+
+@pytest.fixture
+def running_app():
+    yield from start_app()
+
+
+@pytest.fixture
+def running_review():
+    yield from start_app("--review")
 
 
 def test_python_m_app_serves_everything_on_loopback_and_stops_on_ctrl_c(running_app):
@@ -262,3 +217,24 @@ def test_python_m_app_serves_everything_on_loopback_and_stops_on_ctrl_c(running_
     assert proc.wait(DEADLINE_S) == 0
     assert "FlapLab stopped." in proc.stdout.read()
     ws.close()
+
+
+def test_python_m_app_review_prints_both_links_and_refuses_others(running_review):
+    proc, url = running_review
+    lines = [proc.stdout.readline() for _ in range(3)]
+    editor = re.search(r"editor link.*?(http://\S+/viewer/\?editor=(\S+))", "".join(lines))
+    viewer = re.search(r"viewer link.*?(http://\S+/viewer/)\s", "".join(lines))
+    assert editor and viewer, lines
+    token = editor.group(2)
+    assert len(token) >= 32 and viewer.group(1) == f"{url}/viewer/"
+    refused = httpx.put(f"{url}/api/design", json={"crank_radius_mm": 2.0}, timeout=30)
+    assert refused.status_code == 403 and refused.json()["reason"] == "read-only"
+    accepted = httpx.put(f"{url}/api/design", json={"crank_radius_mm": 2.0}, timeout=30,
+                         headers={"Authorization": f"Bearer {token}"})
+    assert accepted.status_code == 200 and accepted.json()["design"]["crank_radius_mm"] == 2.0
+    with httpx.Client(timeout=30) as browser:
+        login = browser.get(editor.group(1), follow_redirects=False)
+        assert login.status_code == 303 and login.headers["location"] == "/viewer/"
+        assert browser.get(f"{url}/api/session").json() == {"review": True, "editor": True}
+    assert httpx.get(f"{url}/api/session", timeout=30).json() == {"review": True,
+                                                                   "editor": False}

@@ -11,10 +11,12 @@ from fastapi.staticfiles import StaticFiles
 
 from ..state import SharedDesign
 from . import pages, proxy
-from .api import design, export, health, presets, share, solve
+from .api import analysis, design, export, health, presets, session, share, solve, sweep
 from .errors import install_error_handlers
 from .exports import TurnRecorder
+from .jobs import SweepService
 from .limits import MAX_BODY_BYTES, BodyLimit
+from .review import ReviewGate
 
 #: The landing page and its assets (the repository's static/ directory).
 STATIC_DIR = Path(__file__).resolve().parents[2] / "static"
@@ -23,11 +25,14 @@ DESCRIPTION = """\
 FlapLab's REST API: the crank-driven triple-cylindrical-joint (R-C-C-C) flapping mechanism.
 Lengths in mm, angles in deg. A rejected design is HTTP 422 with
 `{"reason", "message", "parameter"}`; every other error carries a `reason` too.
+In review mode (`python -m app --review`) the routes that change the shared design answer
+403 `read-only` unless the request carries the editor cookie or `Authorization: Bearer <token>`.
 """
 
 
 def create_app(shared: SharedDesign, viewer_port: int, static_dir: Path = STATIC_DIR,
-               max_body_bytes: int = MAX_BODY_BYTES) -> FastAPI:
+               max_body_bytes: int = MAX_BODY_BYTES, review: ReviewGate | None = None
+               ) -> FastAPI:
     """The service: landing page, viewer proxy, /api routes and /docs.
 
     Args:
@@ -35,11 +40,13 @@ def create_app(shared: SharedDesign, viewer_port: int, static_dir: Path = STATIC
         viewer_port: loopback port of the viser server (`Viewer.port`).
         static_dir: landing page directory (only files inside it are ever served).
         max_body_bytes: larger request bodies are refused with 413 before parsing.
+        review: who may change the design (default: everyone, no review mode).
     """
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         yield
+        app.state.sweeps.close()
         app.state.recorder.close()
 
     app = FastAPI(title="FlapLab", version="0.1.0", description=DESCRIPTION,
@@ -48,8 +55,10 @@ def create_app(shared: SharedDesign, viewer_port: int, static_dir: Path = STATIC
     app.state.viewer_port = viewer_port
     app.state.static_dir = Path(static_dir)
     app.state.recorder = TurnRecorder()
+    app.state.review = review or ReviewGate()
+    app.state.sweeps = SweepService()
     install_error_handlers(app)
-    for module in (health, presets, design, solve, share, export):
+    for module in (health, session, presets, design, solve, share, export, sweep, analysis):
         app.include_router(module.build_router(), prefix="/api")
     app.include_router(pages.build_router())
     app.include_router(proxy.build_router())

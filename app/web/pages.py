@@ -5,6 +5,11 @@ shared one (through `SharedDesign.propose`, so every open browser follows, as in
 review) and redirects (303) to the plain `/viewer/`: reloading the viewer later does not
 re-apply an old link over newer changes. `/viewer/?preset=...` is accepted too and redirected
 through `/share`.
+
+Review mode: the editor link `/viewer/?editor=<token>` sets the HttpOnly, SameSite=Strict
+editor cookie and redirects (303) to the plain `/viewer/`, so the token does not stay in the
+address bar or the history; a wrong token is 403 `invalid-token`. Opening a share link
+applies a design, so in review mode it is the editor's only (403 `read-only` for others).
 """
 
 from __future__ import annotations
@@ -14,14 +19,15 @@ from pathlib import Path
 from typing import Annotated
 
 import viser
-from fastapi import APIRouter, Depends, Request
+from fastapi import APIRouter, Depends, HTTPException, Request
 from fastapi.openapi.docs import get_swagger_ui_html
 from fastapi.responses import FileResponse, HTMLResponse, RedirectResponse, Response
 
 from ..kinematics import DesignError
 from ..state import SharedDesign
 from .api.deps import get_shared
-from .errors import design_rejected
+from .errors import design_rejected, error_body
+from .review import EDITOR_COOKIE, EDITOR_QUERY, ReviewGate, get_review, require_editor
 from .share import SHARE_PATH, design_from_query, has_design_parameters
 
 VIEWER_PATH = "/viewer/"
@@ -40,9 +46,24 @@ def landing(request: Request) -> FileResponse:
 
 def viewer(request: Request) -> Response:
     """The viewer page; it opens its websocket at /viewer, which is proxied to viser."""
+    if EDITOR_QUERY in request.query_params:
+        return editor_login(get_review(request), request.query_params[EDITOR_QUERY])
     if has_design_parameters(request.query_params):
         return RedirectResponse(f"{SHARE_PATH}?{request.url.query}", status_code=303)
     return HTMLResponse(viewer_page(), headers={"Cache-Control": "no-cache"})
+
+
+def editor_login(review: ReviewGate, token: str) -> Response:
+    """Trade the editor link's token for the editor cookie, then show the plain viewer."""
+    if not review.enabled:
+        return RedirectResponse(VIEWER_PATH, status_code=303)   # everyone edits anyway
+    if not review.matches(token):
+        raise HTTPException(403, detail=error_body(
+            "invalid-token", "This editor link is not valid for this server (a new link is "
+            "printed each time FlapLab starts in review mode).", EDITOR_QUERY))
+    response = RedirectResponse(VIEWER_PATH, status_code=303)
+    response.set_cookie(EDITOR_COOKIE, token, httponly=True, samesite="strict", path="/")
+    return response
 
 
 def share(request: Request, shared: Annotated[SharedDesign, Depends(get_shared)]) -> Response:
@@ -73,5 +94,6 @@ def build_router() -> APIRouter:
     router.add_api_route("/", landing, methods=["GET"])
     router.add_api_route("/docs", docs, methods=["GET"])
     router.add_api_route(VIEWER_PATH, viewer, methods=["GET"])
-    router.add_api_route(SHARE_PATH, share, methods=["GET"])
+    router.add_api_route(SHARE_PATH, share, methods=["GET"],
+                         dependencies=[Depends(require_editor)])
     return router

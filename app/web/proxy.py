@@ -7,6 +7,11 @@ side closes; the other side is then closed too. A socket whose Origin is another
 refused at the handshake (HTTP 403), so a foreign web page cannot drive the shared design
 through a visitor's browser. If the viewer is down, the socket is accepted and closed with
 1011 (viser's page then retries).
+
+Review mode (`app.web.review`): a socket without the editor cookie (or bearer token) is
+read-only. Its browser's messages pass only if `viser_wire.allowed_read_only` says so (camera
+and replies); a dropped GUI update is answered, to that browser only, with the server's
+current state of the element (`ReviewGate.state_of`), and the gate's refusal listeners run.
 """
 
 from __future__ import annotations
@@ -19,6 +24,9 @@ from urllib.parse import urlsplit
 import websockets
 from fastapi import APIRouter, WebSocket, WebSocketDisconnect
 from websockets.asyncio.client import ClientConnection, connect
+
+from .review import Refusal, ReviewGate
+from .viser_wire import allowed_read_only, gui_update_frame, read_client_message
 
 VIEWER_SOCKET_PATH = "/viewer"
 MAX_MESSAGE_BYTES = 64 * 1024 * 1024   # viser allows 50 MB messages
@@ -48,14 +56,19 @@ async def viewer_socket(ws: WebSocket) -> None:
         await ws.accept(subprotocol=offered[0] if offered else None)
         await ws.close(code=1011, reason="viewer unavailable")
         return
+    review: ReviewGate = ws.app.state.review
+    gate = None if review.is_editor(ws.cookies, ws.headers) else review
     async with upstream:
         await ws.accept(subprotocol=upstream.subprotocol)
-        await _pump_both(ws, upstream)
+        await _pump_both(ws, upstream, gate)
 
 
-async def _pump_both(ws: WebSocket, upstream: ClientConnection) -> None:
-    tasks = [asyncio.create_task(_browser_to_viser(ws, upstream)),
-             asyncio.create_task(_viser_to_browser(upstream, ws))]
+async def _pump_both(ws: WebSocket, upstream: ClientConnection,
+                     read_only: ReviewGate | None) -> None:
+    """Copy frames both ways; with a `read_only` gate, filter the browser's frames."""
+    lock = asyncio.Lock()   # the pump and a re-sync may both send to the browser
+    tasks = [asyncio.create_task(_browser_to_viser(ws, upstream, read_only, lock)),
+             asyncio.create_task(_viser_to_browser(upstream, ws, lock))]
     try:
         await asyncio.wait(tasks, return_when=asyncio.FIRST_COMPLETED)
     finally:
@@ -66,23 +79,46 @@ async def _pump_both(ws: WebSocket, upstream: ClientConnection) -> None:
             await ws.close()
 
 
-async def _browser_to_viser(ws: WebSocket, upstream: ClientConnection) -> None:
-    with contextlib.suppress(WebSocketDisconnect, websockets.ConnectionClosed):
+async def _browser_to_viser(ws: WebSocket, upstream: ClientConnection,
+                            read_only: ReviewGate | None, lock: asyncio.Lock) -> None:
+    with contextlib.suppress(WebSocketDisconnect, websockets.ConnectionClosed, RuntimeError):
         while True:
             message = await ws.receive()
             if message["type"] == "websocket.disconnect":
                 return
             data = message.get("bytes")
-            await upstream.send(data if data is not None else message.get("text", ""))
+            data = data if data is not None else message.get("text", "")
+            if read_only is not None and not await _admit(data, ws, read_only, lock):
+                continue
+            await upstream.send(data)
 
 
-async def _viser_to_browser(upstream: ClientConnection, ws: WebSocket) -> None:
+async def _admit(data: bytes | str, ws: WebSocket, gate: ReviewGate,
+                 lock: asyncio.Lock) -> bool:
+    """Whether a read-only browser's frame may pass; if not, re-sync and tell the gate."""
+    decoded = read_client_message(data)
+    if allowed_read_only(decoded):
+        return True
+    refusal = Refusal(decoded.type if decoded else "undecodable",
+                      decoded.uuid if decoded else None, decoded.updates if decoded else {})
+    if refusal.uuid is not None and refusal.message_type == "GuiUpdateMessage":
+        state = await asyncio.to_thread(gate.state_of, refusal.uuid)
+        if state:
+            async with lock:
+                await ws.send_bytes(gui_update_frame(refusal.uuid, state))
+    await asyncio.to_thread(gate.refused, refusal)
+    return False
+
+
+async def _viser_to_browser(upstream: ClientConnection, ws: WebSocket,
+                            lock: asyncio.Lock) -> None:
     with contextlib.suppress(WebSocketDisconnect, websockets.ConnectionClosed, RuntimeError):
         async for data in upstream:
-            if isinstance(data, bytes):
-                await ws.send_bytes(data)
-            else:
-                await ws.send_text(data)
+            async with lock:
+                if isinstance(data, bytes):
+                    await ws.send_bytes(data)
+                else:
+                    await ws.send_text(data)
 
 
 def build_router() -> APIRouter:

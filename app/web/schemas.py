@@ -8,7 +8,7 @@ not at import time.
 from __future__ import annotations
 
 import functools
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, create_model
 
@@ -98,3 +98,90 @@ class ErrorBody(BaseModel):
     reason: str = Field(description="Machine-readable code, e.g. output-rotates.")
     message: str = Field(description="One sentence a student understands.")
     parameter: str | None = Field(None, description="The offending parameter, if any.")
+
+
+# ---------------------------------------------------------------- analysis requests
+
+#: Sweep maps over the API: at most 200 values per axis and 40,000 cells (a 200 x 200 map
+#: takes about 0.8 s on two cores), 8 to 72 crank angles per design.
+SWEEP_MAX_AXIS = 200
+SWEEP_MAX_CELLS = 40_000
+SWEEP_MIN_SAMPLES, SWEEP_MAX_SAMPLES, SWEEP_DEFAULT_SAMPLES = 8, 72, 36
+SWEEP_DEFAULT_COUNT = 41
+
+FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
+
+
+def _from_shared_field() -> Any:
+    return (bool, Field(False, strict=True, description=(
+        "Start from the shared design (what every browser shows) instead of the paper "
+        "prototype; not together with `preset`.")))
+
+
+def _axis_fields(axis: str) -> dict[str, Any]:
+    """x_values or (x_min, x_max, nx) for one axis; omitted: the parameter's whole range."""
+    n_max = SWEEP_MAX_AXIS
+    return {
+        f"{axis}_param": (sweep_parameter_type(), Field(description=(
+            f"The parameter along {axis} (any numeric design parameter)."))),
+        f"{axis}_values": (list[FiniteFloat] | None, Field(
+            None, min_length=1, max_length=n_max, description=(
+                f"Explicit {axis} values (1 to {n_max}), in the parameter's unit; "
+                f"or give {axis}_min, {axis}_max, n{axis}."))),
+        f"{axis}_min": (FiniteFloat | None, Field(None, description=(
+            "First value (default: the parameter's minimum)."))),
+        f"{axis}_max": (FiniteFloat | None, Field(None, description=(
+            "Last value (default: the parameter's maximum)."))),
+        f"n{axis}": (int | None, Field(None, ge=1, le=n_max, strict=True, description=(
+            f"Evenly spaced values from {axis}_min to {axis}_max (1 to {n_max}; default "
+            f"{SWEEP_DEFAULT_COUNT})."))),
+    }
+
+
+def sweep_parameter_type() -> Any:
+    from ..kinematics.design import numeric_names
+
+    return Literal[numeric_names()]  # type: ignore[valid-type]
+
+
+@functools.cache
+def sweep_request_model() -> type[BaseModel]:
+    """A base design (patch on the prototype, a preset or the shared design) and a grid."""
+    return create_model(
+        "SweepRequest", __base__=design_patch_model(),
+        __doc__=(f"A map of two parameters around a design: at most {SWEEP_MAX_AXIS} values "
+                 f"per axis and {SWEEP_MAX_CELLS} cells."),
+        from_shared=_from_shared_field(), **_axis_fields("x"), **_axis_fields("y"),
+        samples=(int, Field(SWEEP_DEFAULT_SAMPLES, ge=SWEEP_MIN_SAMPLES,
+                            le=SWEEP_MAX_SAMPLES, strict=True,
+                            description="Crank angles per design in the map.")))
+
+
+@functools.cache
+def synthesis_request_model() -> type[BaseModel]:
+    """A base design and the peak-to-peak flapping it should reach."""
+    from ..kinematics.analysis import SYNTHESIS_PARAMETERS
+
+    return create_model(
+        "SynthesisRequest", __base__=design_patch_model(),
+        __doc__=("Find the rod length (or crank radius) that gives a target peak-to-peak "
+                 "flapping; `hinge_angle_deg` among the design fields sets the hinge too."),
+        from_shared=_from_shared_field(),
+        target_pp_deg=(float, Field(gt=0.0, lt=180.0, allow_inf_nan=False, description=(
+            "Target peak-to-peak flapping angle [deg], between 0 and 180."))),
+        parameter=(Literal[SYNTHESIS_PARAMETERS], Field(  # type: ignore[valid-type]
+            SYNTHESIS_PARAMETERS[0], description="The parameter to change.")),
+        apply=(bool, Field(False, strict=True, description=(
+            "Make the proposed design the shared one (every browser updates; the editor "
+            "only, in review mode)."))))
+
+
+@functools.cache
+def jacobian_request_model() -> type[BaseModel]:
+    """A base design and the crank angle to evaluate the serial chain at."""
+    return create_model(
+        "JacobianRequest", __base__=design_patch_model(),
+        __doc__="The serial-chain Jacobian of a design at one crank angle.",
+        from_shared=_from_shared_field(),
+        crank_deg=(float, Field(0.0, ge=0.0, le=360.0, allow_inf_nan=False,
+                                description="Crank angle [deg], 0 to 360.")))

@@ -1,14 +1,18 @@
-"""Dependencies shared by the routers: the shared design, the recorder, the request's design."""
+"""Dependencies shared by the routers: the shared design, the recorder, the sweep service,
+the design a request names."""
 
 from __future__ import annotations
 
 from fastapi import Request
+from pydantic import BaseModel
 
-from ...kinematics import Design, DesignError
+from ...kinematics import PRESETS, Design, DesignError
 from ...state import SharedDesign
-from ..errors import design_rejected
+from ..errors import bad_parameter, design_rejected
 from ..exports import TurnRecorder
-from ..share import design_from_query
+from ..jobs import SweepService
+from ..schemas import patch_changes
+from ..share import DEFAULT_PRESET, design_from_query
 
 
 def get_shared(request: Request) -> SharedDesign:
@@ -32,3 +36,25 @@ def query_design(request: Request, route_params: tuple[str, ...] = ()) -> Design
         return design_from_query(request.query_params.multi_items(), ignore=route_params)
     except DesignError as err:
         raise design_rejected(err) from None
+
+
+def body_design(body: BaseModel, shared: SharedDesign) -> Design:
+    """The design a request body names: the paper prototype, `preset` or (with `from_shared`)
+    the shared design, with the body's design fields on top.
+
+    Raises:
+        HTTPException: 422 for `preset` together with `from_shared`, or a rejected design.
+    """
+    preset, changes = patch_changes(body)
+    from_shared = bool(getattr(body, "from_shared", False))
+    if preset and from_shared:
+        raise bad_parameter("from_shared", "Give either preset or from_shared, not both.")
+    base = shared.design if from_shared else PRESETS[preset or DEFAULT_PRESET]
+    try:
+        return base.replace(**changes) if changes else base
+    except DesignError as err:
+        raise design_rejected(err) from None
+
+
+def get_sweeps(request: Request) -> SweepService:
+    return request.app.state.sweeps

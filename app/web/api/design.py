@@ -12,6 +12,7 @@ from pydantic import BaseModel
 from ...kinematics import PRESETS, DesignError
 from ...state import SharedDesign, Snapshot
 from ..errors import design_rejected
+from ..review import require_editor
 from ..schemas import ErrorBody, design_model, design_patch_model, patch_changes
 from ..share import share_path
 from .deps import get_shared
@@ -41,6 +42,7 @@ def build_router() -> APIRouter:
 
         The body holds any subset of the parameters; the others keep their current values,
         or those of `preset` when one is named. A rejected design changes nothing (422).
+        In review mode only the editor may (403 `read-only` otherwise).
         """
         preset, changes = patch_changes(patch)
         base = PRESETS[preset] if preset else shared.design
@@ -51,11 +53,13 @@ def build_router() -> APIRouter:
         return snapshot_dict(snap)
 
     router = APIRouter(tags=["designs"])
-    errors = {422: {"model": ErrorBody, "description": "Rejected design or invalid input"}}
+    errors = {422: {"model": ErrorBody, "description": "Rejected design or invalid input"},
+              403: {"model": ErrorBody, "description": "Read-only (review mode)"}}
     router.add_api_route("/design", get_design, methods=["GET"], summary="The shared design",
                          response_model=None)
     router.add_api_route("/design", put_design, methods=["PUT"], responses=errors,
-                         summary="Change the shared design")
+                         summary="Change the shared design",
+                         dependencies=[Depends(require_editor)])
     router.add_api_route("/schema/design", design_schema, methods=["GET"],
                          summary="JSON schema of a design (bounds, units, help)")
     return router

@@ -1,0 +1,69 @@
+"""Helpers for tests that serve the app for real: uvicorn in a thread, viser's wire format."""
+
+from __future__ import annotations
+
+import contextlib
+import threading
+import time
+
+import msgspec
+import uvicorn
+import viser
+import zstandard
+from viser import _messages
+
+from app.server import bind_socket
+
+SUBPROTOCOL = f"viser-v{viser.__version__}"
+DEADLINE_S = 30
+
+
+@contextlib.contextmanager
+def serving(app):
+    """`app` under uvicorn on a free loopback port, in a thread; yields host:port."""
+    sock = bind_socket("127.0.0.1", 0)
+    server = uvicorn.Server(uvicorn.Config(app, log_level="warning"))
+    thread = threading.Thread(target=server.run, kwargs={"sockets": [sock]}, daemon=True)
+    thread.start()
+    deadline = time.monotonic() + DEADLINE_S
+    while not server.started and time.monotonic() < deadline:
+        time.sleep(0.02)
+    assert server.started, "uvicorn did not start"
+    try:
+        yield f"127.0.0.1:{sock.getsockname()[1]}"
+    finally:
+        server.should_exit = True
+        thread.join(DEADLINE_S)
+        sock.close()
+
+
+def camera_message(position=(0.0, 0.0, 1.0)) -> bytes:
+    """What viser's page sends first: its camera (viser counts a client from then on)."""
+    message = _messages.ViewerCameraMessage(
+        wxyz=(1.0, 0.0, 0.0, 0.0), position=tuple(position), fov=1.0, near=0.01, far=100.0,
+        image_height=480, image_width=640, look_at=(0.0, 0.0, 0.0), up_direction=(0.0, 0.0, 1.0))
+    return msgspec.msgpack.encode(message.as_serializable_dict())
+
+
+def gui_update_message(uuid: str, **updates) -> bytes:
+    """What viser's page sends when a widget changes (encoded by viser's own class)."""
+    return msgspec.msgpack.encode(
+        _messages.GuiUpdateMessage(uuid, dict(updates)).as_serializable_dict())
+
+
+def decoded(frame: bytes) -> bytes:
+    """The msgpack payload of one viser frame (a length header, then a zstd stream)."""
+    start = frame.find(b"\x28\xb5\x2f\xfd")   # zstd magic number
+    return zstandard.ZstdDecompressor().decompressobj().decompress(frame[start:])
+
+
+def frame_messages(frame: bytes) -> list[dict]:
+    """The messages of one server -> browser frame."""
+    return msgspec.msgpack.decode(decoded(frame))["messages"]
+
+
+def wait_for(condition, timeout: float = 10.0) -> bool:
+    deadline = time.monotonic() + timeout
+    while not condition() and time.monotonic() < deadline:
+        time.sleep(0.02)
+    return condition()
