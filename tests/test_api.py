@@ -370,3 +370,13 @@ def test_export_html_embeds_a_viser_recording(client):
     assert "window.__VISER_EMBED_DATA__=" in response.text
     assert_reason(client.get("/api/export/cycle.html?seconds=60"), 422, "invalid-parameter",
                   "seconds")
+
+
+def test_landing_page_mentions_review_mode_and_the_analysis_routes(client):
+    page = client.get("/").text
+    for text in ("--review", "/api/sweep", "/api/sweeps", "/api/synthesize", "/api/jacobian",
+                 "/api/session", "Bearer"):
+        assert text in page, text
+    routes = set(client.get("/openapi.json").json()["paths"])
+    assert {"/api/sweep", "/api/sweeps", "/api/sweeps/{job_id}", "/api/synthesize",
+            "/api/jacobian", "/api/session"} <= routes
