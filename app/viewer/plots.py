@@ -19,13 +19,17 @@ BLUE, ORANGE, GREEN, PURPLE, GREY, RED = (
 
 @dataclass(frozen=True)
 class PlotSpec:
-    """One chart: title, uPlot series/axes/scales, and `data(cycle)` -> tuple of (N,) arrays."""
+    """One chart: title, uPlot series/axes/scales, and `data(cycle)` -> tuple of (N,) arrays.
+
+    `compare`: the data columns (1-based, as in `data`) drawn again for a pinned reference.
+    """
 
     title: str
     series: tuple[dict, ...]
     axes: tuple[dict, ...]
     data: Callable[[Cycle], tuple[np.ndarray, ...]]
     scales: dict | None = None
+    compare: tuple[int, ...] = (1,)
 
 
 def _line(label: str, color: str, scale: str = "y", dash: bool = False) -> dict:
@@ -91,11 +95,11 @@ PLOTS: dict[str, PlotSpec] = {
         (_x_axis("time (ms)"), _y_axis("rate (rad/s)", "rate"),
          _y_axis("accel (krad/s²)", "accel", side=1)),
         flap_rate_data,
-        scales={"rate": {"auto": True}, "accel": {"auto": True}}),
+        scales={"rate": {"auto": True}, "accel": {"auto": True}}, compare=(1, 2)),
     "slides": PlotSpec(
         "Joint slides vs the stroke limit",
         ({"label": "crank (deg)"}, _line("c1", BLUE), _line("c2", ORANGE), _line("c3", GREEN),
          _line("+½ limit", RED, dash=True), _line("−½ limit", RED, dash=True)),
         (_x_axis("crank angle (deg)"), _y_axis("slide about mid-travel (mm)")),
-        slides_data),
+        slides_data, compare=(1, 2, 3)),
 }

@@ -5,6 +5,7 @@ Scene tree (mm, z up = the crank axis):
     /mechanism/<body>/axis_<joint> joint axis lines and labels, riding on the body they move with
     /mechanism/frame/<tip>_marker  a ball at each tip (the frame carries it along the trail)
     /trails/<tip>                  tip paths over one cycle, coloured by speed
+    /trails/reference_<tip>        the pinned reference's tip paths, a faint grey ghost
 """
 
 from __future__ import annotations
@@ -26,6 +27,8 @@ AXIS_TEXT = {"crank": "crank axis (R)", "c1": "c1 (C)", "c2": "c2 (C)", "c3": "c
 TIPS = {"wing": ("wing_tip_mm", "wing_tip_velocity_m_s", 4.0, 0.8),
         "lever": ("lever_tip_mm", "lever_tip_velocity_m_s", 2.0, 0.55)}
 MARKER_COLOR = (214, 30, 40)
+GHOST_COLOR = (175, 175, 175)
+GHOST_THICKNESS = 0.6           # of the current trail's
 VIEW_DIRECTION = np.array([0.9, -1.0, 0.6])   # from the look-at point towards the camera
 VIEW_DISTANCE = 2.1   # bounding radii: fits the 3D area left between the two side panels
 
@@ -73,6 +76,12 @@ class MechanismScene:
         self.markers = {tip: scene.add_icosphere(
             f"/mechanism/frame/{tip}_marker", radius=radius, color=MARKER_COLOR)
             for tip, (_, _, _, radius) in TIPS.items()}
+        self.ghosts = {tip: scene.add_line_segments(
+            f"/trails/reference_{tip}", np.zeros((1, 2, 3)), GHOST_COLOR,
+            thickness=GHOST_THICKNESS * width, thickness_units="screen", visible=False)
+            for tip, (_, _, width, _) in TIPS.items()}
+        self.reference: Cycle | None = None
+        self._trails_shown = True
         self.cycle = cycle
         self._poses = pose_table(cycle)
         self.speed_top_m_s = 1.0
@@ -147,6 +156,24 @@ class MechanismScene:
                 label.visible = visible
 
     def show_trails(self, visible: bool) -> None:
-        with self._server.atomic():
+        with self._lock, self._server.atomic():
+            self._trails_shown = visible
             for handle in (*self.trails.values(), *self.markers.values()):
                 handle.visible = visible
+            self._show_ghosts()
+
+    def set_reference(self, cycle: Cycle | None) -> None:
+        """Show `cycle`'s tip paths as a grey ghost (None: no ghost)."""
+        with self._lock, self._server.atomic():
+            self.reference = cycle
+            if cycle is not None:
+                for tip, (points_field, _, _, _) in TIPS.items():
+                    segments = trail_segments(getattr(cycle, points_field))
+                    self.ghosts[tip].points = segments
+                    self.ghosts[tip].colors = np.broadcast_to(
+                        np.array(GHOST_COLOR, np.uint8), segments.shape)
+            self._show_ghosts()
+
+    def _show_ghosts(self) -> None:
+        for ghost in self.ghosts.values():
+            ghost.visible = self._trails_shown and self.reference is not None

@@ -109,13 +109,19 @@ def speed_note(design: Design, slowdown: float) -> str:
             f"slower: {hz / slowdown:.3g} turns/s, one beat in {slowdown / hz:.2f} s.")
 
 
+def ramp(t: np.ndarray, anchors: np.ndarray) -> np.ndarray:
+    """Colours (..., 3) uint8 of `t` (...) in 0..1 (clipped) along evenly spaced anchors
+    (K, 3) RGB 0-255."""
+    t = np.clip(np.asarray(t, dtype=float), 0.0, 1.0) * (len(anchors) - 1)
+    lo = np.minimum(t.astype(int), len(anchors) - 2)
+    frac = (t - lo)[..., None]
+    rgb = anchors[lo] * (1.0 - frac) + anchors[lo + 1] * frac
+    return np.round(rgb).astype(np.uint8)
+
+
 def speed_colors(speed: np.ndarray, top: float) -> np.ndarray:
     """Colours (..., 3) uint8 of speeds (...) on the scale 0..`top` (same units)."""
-    t = np.clip(np.asarray(speed) / max(top, 1e-12), 0.0, 1.0) * (len(SPEED_ANCHORS) - 1)
-    lo = np.minimum(t.astype(int), len(SPEED_ANCHORS) - 2)
-    frac = (t - lo)[..., None]
-    rgb = SPEED_ANCHORS[lo] * (1.0 - frac) + SPEED_ANCHORS[lo + 1] * frac
-    return np.round(rgb).astype(np.uint8)
+    return ramp(np.asarray(speed) / max(top, 1e-12), SPEED_ANCHORS)
 
 
 def legend_html(top_m_s: float) -> str:
