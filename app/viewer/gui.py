@@ -1,17 +1,20 @@
 """The GUI: every handle in one dataclass, built by `make_gui` on the shared `server.gui`.
 
-Right (main) panel: the status banner, readouts, playback, then the design: preset, reset,
-reading, and one folder of sliders per parameter group. Left panel: the trail legend and the
-four plots. Callbacks are attached by the viewer, not here.
+Right (main) panel: the review notice (hidden unless in review mode), the status banner,
+readouts, compare, playback, share and export, then the design: preset, reset, reading, and
+one folder of sliders per parameter group. Left panel, three tabs: the trail legend and the
+four plots; the sweep map; synthesis and the Jacobian. Callbacks are attached by the viewer.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Iterator
+from dataclasses import dataclass, fields, is_dataclass
 from typing import Any
 
 import numpy as np
 import viser
+from viser._messages import GuiUpdateMessage
 
 from ..kinematics import GROUPS, PRESETS, Design
 from ..kinematics.design import (
@@ -20,6 +23,17 @@ from ..kinematics.design import (
     parameter_group,
     parameter_names,
     parameter_range,
+)
+from .panels import (
+    CompareHandles,
+    MapHandles,
+    ShareHandles,
+    SynthesisHandles,
+    add_compare,
+    add_jacobian,
+    add_map,
+    add_share,
+    add_synthesis,
 )
 from .plots import PLOTS
 from .text import legend_html, lesson, speed_note
@@ -32,12 +46,14 @@ LABELS = {
 UNIT_SUFFIXES = ("_mm", "_deg", "_hz")
 SLOWDOWN = (1.0, 2000.0, 1.0)   # playback slow-motion factor: min, max, step
 PLOT_HEIGHT = 190
+LEFT_PANEL_PX = 400
 
 
 @dataclass
 class GuiHandles:
     """Every GUI element of a viewer (shared by all browsers)."""
 
+    notice: viser.GuiMarkdownHandle
     status: viser.GuiHtmlHandle
     readouts: viser.GuiMarkdownHandle
     lesson: viser.GuiMarkdownHandle
@@ -54,6 +70,11 @@ class GuiHandles:
     group_errors: dict[str, viser.GuiHtmlHandle]
     legend: viser.GuiHtmlHandle
     plots: dict[str, viser.GuiUplotHandle]
+    share: ShareHandles
+    compare: CompareHandles
+    map: MapHandles
+    synthesis: SynthesisHandles
+    jacobian: viser.GuiMarkdownHandle
 
 
 def label(name: str) -> str:
@@ -88,17 +109,43 @@ def from_gui(name: str, value: Any) -> Any:
     return next(c for c in choices if to_gui(name, c) == value)
 
 
+def input_handles(handles: Any) -> Iterator[viser.GuiInputHandle]:
+    """Every input widget (not buttons) in a handle dataclass, its nested ones and dicts."""
+    if isinstance(handles, viser.GuiInputHandle):
+        if not isinstance(handles, viser.GuiButtonHandle):
+            yield handles
+    elif isinstance(handles, dict):
+        for value in handles.values():
+            yield from input_handles(value)
+    elif is_dataclass(handles) and not hasattr(handles, "_impl"):   # ours, not a viser handle
+        for f in fields(handles):
+            yield from input_handles(getattr(handles, f.name))
+
+
+def resend_value(handle: viser.GuiInputHandle) -> None:
+    """Queue the widget's value to every browser even if unchanged (viser skips assigning an
+    unchanged value, but a browser whose change was refused shows another one)."""
+    impl = handle._impl    # viser has no public "send again"
+    impl.gui_api._websock_interface.queue_message(
+        GuiUpdateMessage(impl.uuid, {"value": impl.value}))
+
+
 def make_gui(server: viser.ViserServer, design: Design, slowdown: float,
-             preset: str = "paper-prototype") -> GuiHandles:
-    """Build the whole GUI once, showing `design`; returns its handles."""
+             preset: str = "paper-prototype", link: str = "") -> GuiHandles:
+    """Build the whole GUI once, showing `design` (share link `link`); returns its handles."""
     gui = server.gui
     gui.configure_theme(control_width="medium", show_share_button=False)
     gui.main_panel.dock_right()     # docked, so the 3D view is the free middle and frames it
+    notice = gui.add_markdown("", visible=False)
     status = gui.add_html("")
     with gui.add_folder("Readouts"):
         readouts = gui.add_markdown("")
+    with gui.add_folder("Compare"):
+        compare = add_compare(gui)
     with gui.add_folder("Playback"):
         playback = _playback(gui, design, slowdown)
+    with gui.add_folder("Share and export", expand_by_default=False):
+        share = add_share(gui, link)
     with gui.add_folder("Design"):
         preset_h = gui.add_dropdown("preset", tuple(PRESETS), initial_value=preset,
                                     hint="Load a named design (changes it for everyone).")
@@ -111,10 +158,10 @@ def make_gui(server: viser.ViserServer, design: Design, slowdown: float,
             group_errors[group] = gui.add_html("", visible=False)
             for name in _group_names(group):
                 params[name] = _param_input(gui, name, getattr(design, name))
-    legend, plots = _plots_panel(gui)
-    return GuiHandles(status=status, readouts=readouts, lesson=lesson_h, **playback,
-                      preset=preset_h, reset=reset, params=params, group_errors=group_errors,
-                      legend=legend, plots=plots)
+    left = _left_panel(gui, design)
+    return GuiHandles(notice=notice, status=status, readouts=readouts, lesson=lesson_h,
+                      **playback, preset=preset_h, reset=reset, params=params,
+                      group_errors=group_errors, share=share, compare=compare, **left)
 
 
 def _playback(gui: viser.GuiApi, design: Design, slowdown: float) -> dict[str, Any]:
@@ -149,7 +196,8 @@ def _param_input(gui: viser.GuiApi, name: str, value: Any) -> viser.GuiInputHand
                           float(value), hint=hint(name))
 
 
-def _plots_panel(gui: viser.GuiApi):
+def _left_panel(gui: viser.GuiApi, design: Design) -> dict[str, Any]:
+    """Tabs of the left panel: plots, sweep map, analysis (synthesis and Jacobian)."""
     panel = gui.add_panel()
     with panel.add_tab("Plots", viser.Icon.CHART_LINE):
         legend = gui.add_html(legend_html(1.0))
@@ -158,6 +206,13 @@ def _plots_panel(gui: viser.GuiApi):
             axes=spec.axes, scales={"x": {"time": False}, **(spec.scales or {})},
             height=PLOT_HEIGHT, legend={"show": True})
             for key, spec in PLOTS.items()}
+    with panel.add_tab("Map", viser.Icon.GRID_DOTS):
+        map_h = add_map(gui, label)
+    with panel.add_tab("Analysis", viser.Icon.MATH_FUNCTION):
+        with gui.add_folder("Synthesis: target amplitude"):
+            synthesis = add_synthesis(gui, design, label)
+        with gui.add_folder("Jacobian of the serial chain"):
+            jacobian = add_jacobian(gui)
     panel.dock_left()
-    panel.set_width(400)
-    return legend, plots
+    panel.set_width(LEFT_PANEL_PX)
+    return dict(legend=legend, plots=plots, map=map_h, synthesis=synthesis, jacobian=jacobian)

@@ -19,10 +19,15 @@ from typing import Any
 
 import viser
 
-from ..kinematics import PRESETS, Design, DesignError
+from ..kinematics import PRESETS, Cycle, Design, DesignError
 from ..kinematics.design import parameter_group, parameter_names
 from ..state import SharedDesign, Snapshot
-from .gui import GuiHandles, from_gui, make_gui, to_gui
+from ..web.exports import TurnRecorder
+from ..web.share import share_path
+from .compare import chart_data, chart_series, compare_markdown
+from .downloads import DOWNLOADS
+from .explore import JacobianPanel, MapPanel, SynthesisPanel
+from .gui import GuiHandles, from_gui, input_handles, label, make_gui, resend_value, to_gui
 from .plots import PLOTS
 from .scene import MechanismScene, camera_view
 from .text import group_note, legend_html, lesson, readouts, rejection, speed_note, status
@@ -31,6 +36,8 @@ FPS = 30.0                    # animation frames per second sent to the browsers
 DEFAULT_SLOWDOWN = 100.0      # 38 Hz shown at 0.38 turns per second
 NOTIFY_SECONDS = 8.0
 JOIN_TIMEOUT_S = 2.0
+READ_ONLY_NOTICE = ("**Review mode**: only the editor's link can change the design; every "
+                    "other browser follows it (its changes are refused).")
 
 
 class Viewer:
@@ -42,16 +49,28 @@ class Viewer:
         gui: every GUI handle (`GuiHandles`).
         scene: the 3D scene (`MechanismScene`).
         shared: the `SharedDesign` it shows and edits.
+        public_url: where browsers reach the service (share links are absolute if given).
+        reference: the pinned reference cycle, or None.
+        map_panel, synthesis, jacobian: the exploration panels (`app.viewer.explore`).
     """
 
     def __init__(self, shared: SharedDesign, server: viser.ViserServer,
-                 slowdown: float = DEFAULT_SLOWDOWN):
+                 slowdown: float = DEFAULT_SLOWDOWN, public_url: str | None = None,
+                 recorder: TurnRecorder | None = None):
         snap = shared.snapshot
         self.shared = shared
         self.server = server
         self.port = server.get_port()
+        self.public_url = public_url
+        self.reference: Cycle | None = None
+        self._recorder = recorder or TurnRecorder()    # records HTML turns off the live server
+        self._owns_recorder = recorder is None
         self.scene = MechanismScene(server, snap.cycle)
-        self.gui: GuiHandles = make_gui(server, snap.design, slowdown, _preset_of(snap.design))
+        self.gui: GuiHandles = make_gui(server, snap.design, slowdown, _preset_of(snap.design),
+                                        self.share_link(snap.design))
+        self.map_panel = MapPanel(self.gui.map, shared, label)
+        self.synthesis = SynthesisPanel(self.gui.synthesis, shared, label)
+        self.jacobian = JacobianPanel(self.gui.jacobian)
         self._phase = 0.0              # crank turns shown, 0..1
         self._applied = -1             # newest generation on screen
         self._apply_lock = threading.Lock()
@@ -71,9 +90,14 @@ class Viewer:
         return self._applied
 
     def stop(self) -> None:
-        """Stop the animation thread and the server (the listener becomes a no-op)."""
+        """Stop the animation thread, the background panels and the server (the listener
+        becomes a no-op)."""
         self._stop.set()
         self._thread.join(JOIN_TIMEOUT_S)
+        self.map_panel.stop()
+        self.jacobian.stop()
+        if self._owns_recorder:
+            self._recorder.close()
         self.server.stop()
 
     # ------------------------------------------------------------------ callbacks
@@ -90,6 +114,21 @@ class Viewer:
         g.show_axes.on_update(lambda e: self.scene.show_axes(e.target.value))
         g.show_trails.on_update(lambda e: self.scene.show_trails(e.target.value))
         g.frame_view.on_click(lambda e: self._frame_view(self.shared.design))
+        g.share.link.on_update(lambda e: self._show_link())
+        for kind, button in g.share.downloads.items():
+            button.on_click(lambda e, k=kind: self.send_download(k, e.client))
+        g.compare.pin.on_click(lambda e: self.pin_reference())
+        g.compare.clear.on_click(lambda e: self.clear_reference())
+        self._wire_explore()
+
+    def _wire_explore(self) -> None:
+        m, s = self.gui.map, self.gui.synthesis
+        for axis in (m.x, m.y):
+            axis.param.on_update(lambda e, a=axis: self.map_panel.reset_axis(a))
+        m.quantity.on_update(lambda e: self.map_panel.redraw(self.scene.cycle.design))
+        m.compute.on_click(lambda e: self.map_panel.compute())
+        s.propose.on_click(lambda e: self.synthesis.propose())
+        s.apply.on_click(lambda e: self.synthesis.apply())
 
     def propose(self, name: str, gui_value: Any, client: viser.ClientHandle | None = None
                 ) -> DesignError | None:
@@ -122,6 +161,7 @@ class Viewer:
         g.crank_angle.disabled = playing
         if not playing:
             g.crank_angle.value = float(round(self._phase * 360.0) % 360)
+            self._request_jacobian()
 
     def scrub(self, angle_deg: float) -> None:
         """Show crank angle `angle_deg` (ignored while playing)."""
@@ -129,6 +169,75 @@ class Viewer:
             return
         self._phase = (angle_deg / 360.0) % 1.0
         self.scene.show_sample(self._sample())
+        self._request_jacobian()
+
+    def crank_deg(self) -> float:
+        """The crank angle on screen (deg), at a sample of the shown cycle."""
+        return float(self.scene.cycle.crank_deg[self._sample()])
+
+    # ------------------------------------------------------------------ share, export
+
+    def share_link(self, design: Design | None = None) -> str:
+        """The link that opens `design` (default: the shared one); absolute with public_url."""
+        path = share_path(design or self.shared.design)
+        return self.public_url.rstrip("/") + path if self.public_url else path
+
+    def download(self, kind: str) -> tuple[str, bytes]:
+        """(file name, content) of download `kind` (see `DOWNLOADS`) of the design shown."""
+        spec, crank_deg = DOWNLOADS[kind], self.crank_deg()
+        return spec.name(crank_deg), spec.content(self.scene.cycle, crank_deg, self._recorder)
+
+    def send_download(self, kind: str, client: viser.ClientHandle | None) -> None:
+        """Send download `kind` to the browser that asked (nothing without one)."""
+        if client is not None:
+            client.send_file_download(*self.download(kind), save_immediately=True)
+
+    def _show_link(self) -> None:
+        """The link field shows the shown design's link (edits to it are put back)."""
+        self.gui.share.link.value = self.share_link(self.scene.cycle.design)
+
+    # ------------------------------------------------------------------ compare
+
+    def pin_reference(self) -> None:
+        """Keep the design shown now as the reference the plots, trail and readouts compare to."""
+        with self._apply_lock:
+            self._set_reference(self.scene.cycle)
+
+    def clear_reference(self) -> None:
+        with self._apply_lock:
+            self._set_reference(None)
+
+    def _set_reference(self, reference: Cycle | None) -> None:
+        g, cycle = self.gui, self.scene.cycle
+        self.reference = reference
+        with self.server.atomic():
+            for key, spec in PLOTS.items():
+                g.plots[key].series = chart_series(spec, reference is not None)
+                g.plots[key].data = chart_data(spec, cycle, reference)
+            self.scene.set_reference(reference)
+            g.compare.diffs.content = compare_markdown(cycle, reference)
+            g.compare.clear.disabled = reference is None
+        self.server.flush()
+
+    # ------------------------------------------------------------------ review mode
+
+    def resync(self) -> None:
+        """Send every control's current value (shared design, viewer state) to every browser
+        again, so a browser whose change was refused snaps back to what everyone sees."""
+        with self._apply_lock:
+            self._sync_inputs(self.scene.cycle.design)
+            with self.server.atomic():
+                for handle in input_handles(self.gui):
+                    resend_value(handle)
+        self.server.flush()
+
+    def show_read_only_notice(self, visible: bool = True, text: str = READ_ONLY_NOTICE) -> None:
+        """Show (or hide) the review-mode line at the top of the panel, for every browser."""
+        self.gui.notice.content = text
+        self.gui.notice.visible = visible
+
+    def _request_jacobian(self) -> None:
+        self.jacobian.request(self.scene.cycle.design, self.crank_deg())
 
     # ------------------------------------------------------------------ design updates
 
@@ -147,15 +256,20 @@ class Viewer:
                 self.scene.set_cycle(cycle, _geometry(cycle.design)
                                      != _geometry(self.scene.cycle.design))
                 for key, spec in PLOTS.items():
-                    g.plots[key].data = spec.data(cycle)
+                    g.plots[key].data = chart_data(spec, cycle, self.reference)
                 g.readouts.content = readouts(cycle)
+                g.compare.diffs.content = compare_markdown(cycle, self.reference)
                 g.legend.content = legend_html(self.scene.speed_top_m_s)
                 self._show_rejection(None)
                 self._show_speed_note()
                 self._sync_inputs(cycle.design)
+                self._show_link()
+                self.synthesis.on_design(cycle.design)
+                self.map_panel.redraw(cycle.design)
                 if not g.playing.value:
                     self.scene.show_sample(self._sample())
             self.server.flush()
+            self._request_jacobian()
 
     def _sync_inputs(self, design: Design) -> None:
         """Widgets follow the shared design; parameters this reading ignores are disabled."""
@@ -226,12 +340,16 @@ class Viewer:
 
 
 def start_viewer(shared: SharedDesign, host: str = "127.0.0.1", port: int = 0,
-                 slowdown: float = DEFAULT_SLOWDOWN, quiet: bool = True) -> Viewer:
+                 slowdown: float = DEFAULT_SLOWDOWN, quiet: bool = True,
+                 public_url: str | None = None, recorder: TurnRecorder | None = None
+                 ) -> Viewer:
     """Serve the viewer of `shared` on `host:port` (port 0: a free port) and return it.
 
     viser moves to the next free port if `port` is taken; `Viewer.port` is the real one.
     `quiet` hides viser's banner, whose internal URL is not the one to open when the viewer
-    sits behind the public server's proxy.
+    sits behind the public server's proxy. `public_url` (e.g. "http://127.0.0.1:8000/")
+    makes the share link absolute. `recorder` records the HTML downloads (default: the
+    viewer's own, started on first use); it never records on the live server.
     """
     if port == 0:
         port = free_port(host)
@@ -239,7 +357,7 @@ def start_viewer(shared: SharedDesign, host: str = "127.0.0.1", port: int = 0,
     with banner:
         server = viser.ViserServer(host=host, port=port, label="FlapLab", verbose=False)
     try:
-        return Viewer(shared, server, slowdown)
+        return Viewer(shared, server, slowdown, public_url, recorder)
     except BaseException:
         server.stop()
         raise

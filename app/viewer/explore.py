@@ -1,0 +1,220 @@
+"""The exploration panels' behaviour: sweep map, synthesis and Jacobian.
+
+Each panel reads the shared design when asked and writes only its own widgets. The sweep map
+and the Jacobian run in a `LatestJob` (one computation at a time, the newest request wins),
+never in a GUI callback; a synthesis is quick enough (a closed form, or a bisection of a
+few ms) to run in the callback's own pool thread.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..kinematics import Design, DesignError
+from ..kinematics.analysis import SYNTHESIS_PARAMETERS, Proposal, jacobian_at, synthesize
+from ..kinematics.design import numeric_names, parameter_range
+from ..kinematics.sweep import SweepMap, sweep
+from ..state import SharedDesign
+from .analysis import jacobian_markdown, proposal_markdown
+from .jobs import LatestJob
+from .mapview import QUANTITIES, map_html, png_uri
+from .panels import MapAxisHandles, MapHandles, SynthesisHandles
+
+PROGRESS_EVERY_S = 0.05      # progress bar updates at most this often while a map runs
+
+
+@dataclass(frozen=True)
+class MapRequest:
+    """One map to compute: the base design and the two axes' values."""
+
+    base: Design
+    x_param: str
+    x_values: np.ndarray
+    y_param: str
+    y_values: np.ndarray
+
+
+class MapPanel:
+    """The sweep-map tab: reads its widgets, computes in the background, draws the figure."""
+
+    def __init__(self, handles: MapHandles, shared: SharedDesign,
+                 label_of: Callable[[str], str]):
+        self.h, self._shared, self._label_of = handles, shared, label_of
+        self._names = {label_of(n): n for n in numeric_names()}
+        self.map: SweepMap | None = None
+        self.request: MapRequest | None = None
+        self._uri: tuple[str, str] | None = None      # (quantity, PNG data URI) of self.map
+        self._last_progress = 0.0
+        self._started = 0.0
+        self.job = LatestJob(self._compute, self._deliver, name="flaplab-sweep-map")
+
+    # widgets -> request
+    def quantity(self) -> str:
+        return next(q for q, (name, _, _) in QUANTITIES.items()
+                    if name == self.h.quantity.value)
+
+    def reset_axis(self, axis: MapAxisHandles) -> None:
+        """A newly picked parameter: its whole range, with its bounds and step."""
+        rng = parameter_range(self._names[axis.param.value])
+        for handle, value in ((axis.low, rng.min), (axis.high, rng.max)):
+            handle.min, handle.max, handle.step = rng.min, rng.max, rng.step
+            handle.value = float(value)
+
+    def compute(self) -> None:
+        """Queue a map of the widgets' grid around the shared design (replacing any older)."""
+        try:
+            request = self._request()
+        except DesignError as err:
+            self.h.status.content = f"**Cannot compute ({err.reason})**: {err.message}"
+            return
+        self._started = time.perf_counter()
+        self.h.progress.value = 0.0
+        self.h.progress.animated = True
+        self.h.status.content = (f"Computing {request.x_values.size} x "
+                                 f"{request.y_values.size} designs...")
+        self.job.submit(request)
+
+    def _request(self) -> MapRequest:
+        x, y = self.h.x, self.h.y
+        x_param, y_param = self._names[x.param.value], self._names[y.param.value]
+        if x_param == y_param:
+            raise DesignError("invalid-parameter", "Pick two different parameters.", y_param)
+        return MapRequest(self._shared.design, x_param, _values(x, x_param), y_param,
+                          _values(y, y_param))
+
+    # background
+    def _compute(self, req: MapRequest, check: Callable[[], None]) -> SweepMap:
+        def progress(done: int, total: int) -> None:
+            check()
+            self._show_progress(done, total)
+
+        return sweep(req.base, req.x_param, req.x_values, req.y_param, req.y_values,
+                     progress=progress)
+
+    def _show_progress(self, done: int, total: int) -> None:
+        now = time.perf_counter()
+        if done < total and now - self._last_progress < PROGRESS_EVERY_S:
+            return
+        self._last_progress = now
+        self.h.progress.value = 100.0 * done / total
+        self.h.status.content = f"Computing: {done} of {total} designs..."
+
+    def _deliver(self, req: MapRequest, result: SweepMap | DesignError | ValueError) -> None:
+        self.h.progress.animated = False
+        if not isinstance(result, SweepMap):
+            self.h.progress.value = 0.0
+            self.h.status.content = f"**Cannot compute**: {result}"
+            return
+        seconds = time.perf_counter() - self._started
+        self.map, self.request, self._uri = result, req, None
+        self.h.progress.value = 100.0
+        cells = result.reason.size
+        rejected = int((result.reason != "").sum())
+        self.h.status.content = (f"Done: {cells} designs in {seconds:.2f} s; "
+                                 f"{100 * rejected / cells:.0f} % rejected.")
+        self.redraw(self._shared.design)
+
+    # figure
+    def redraw(self, current: Design) -> None:
+        """Draw the map (if any) in the chosen quantity, with the ring on `current`."""
+        if self.map is None:
+            return
+        quantity = self.quantity()
+        if self._uri is None or self._uri[0] != quantity:
+            self._uri = (quantity, png_uri(self.map, quantity))
+        self.h.figure.content = map_html(self.map, quantity, current, self._label_of,
+                                         self._uri[1])
+
+    def stop(self) -> None:
+        self.job.stop()
+
+
+def _values(axis: MapAxisHandles, name: str) -> np.ndarray:
+    low, high, cells = float(axis.low.value), float(axis.high.value), int(axis.cells.value)
+    if not low < high:
+        raise DesignError("invalid-parameter", f"The range of {name} must go from a lower to "
+                          f"a higher value (from {low:g} to {high:g}).", name)
+    return np.linspace(low, high, cells)
+
+
+class SynthesisPanel:
+    """Propose the rod length or crank radius for a target amplitude; apply on request."""
+
+    def __init__(self, handles: SynthesisHandles, shared: SharedDesign,
+                 label_of: Callable[[str], str]):
+        self.h, self._shared = handles, shared
+        self._names = {label_of(n): n for n in SYNTHESIS_PARAMETERS}
+        self._words = {n: label_of(n).split(" (")[0] for n in SYNTHESIS_PARAMETERS}
+        self.base: Design | None = None          # the design the proposal was made for
+        self.proposal: Proposal | None = None
+
+    def propose(self) -> Proposal | DesignError:
+        h, base = self.h, self._shared.design
+        parameter = self._names[h.parameter.value]
+        hinge = float(h.hinge.value) if h.set_hinge.value else None
+        try:
+            result: Proposal | DesignError = synthesize(base, float(h.target.value), parameter,
+                                                        hinge)
+        except DesignError as err:
+            result = err
+        self.base, self.proposal = base, result if isinstance(result, Proposal) else None
+        h.result.content = proposal_markdown(result, float(getattr(base, parameter)),
+                                             self._words[parameter])
+        h.apply.disabled = self.proposal is None
+        return result
+
+    def apply(self) -> DesignError | None:
+        """Make the proposed design the shared one (if the design has not changed since)."""
+        if self.proposal is None:
+            return None
+        if self._shared.design != self.base:
+            self._stale()
+            return None
+        _, err = self._shared.try_propose(self.proposal.design, source="synthesis")
+        if err is not None:
+            self.h.result.content = f"**Not applied ({err.reason})**: {err.message}"
+        return err
+
+    def on_design(self, design: Design) -> None:
+        """A new shared design: a proposal made for another design can no longer apply."""
+        if self.proposal is None or design == self.base:
+            return
+        if design == self.proposal.design:
+            words = self._words[self.proposal.parameter]
+            self.h.result.content = f"Applied: **{words} = {self.proposal.value:.4f}**."
+            self.proposal = None
+            self.h.apply.disabled = True
+            return
+        self._stale()
+
+    def _stale(self) -> None:
+        self.proposal = None
+        self.h.apply.disabled = True
+        self.h.result.content = "The design changed after this proposal: **Propose** again."
+
+
+class JacobianPanel:
+    """The Jacobian at one crank angle, evaluated in the background when asked."""
+
+    def __init__(self, handle):
+        self.handle = handle
+        self.job = LatestJob(lambda req, _: jacobian_at(*req), self._deliver,
+                             name="flaplab-jacobian")
+        self._asked: tuple[Design, float] | None = None
+
+    def request(self, design: Design, crank_deg: float) -> None:
+        """Evaluate at (`design`, `crank_deg`) unless that is what is shown or queued."""
+        if self._asked == (design, crank_deg):
+            return
+        self._asked = (design, crank_deg)
+        self.job.submit(self._asked)
+
+    def _deliver(self, _, report) -> None:
+        self.handle.content = jacobian_markdown(report)
+
+    def stop(self) -> None:
+        self.job.stop()
