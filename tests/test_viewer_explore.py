@@ -317,3 +317,19 @@ def test_read_only_notice(viewer):
     assert viewer.gui.notice.visible and "Review mode" in viewer.gui.notice.content
     viewer.show_read_only_notice(False)
     assert not viewer.gui.notice.visible
+
+
+def test_gui_state_gives_every_input_its_value(viewer):
+    m = viewer.gui.map
+    assert viewer.gui_state(m.x.cells._impl.uuid) == {"value": 60}
+    radius = viewer.gui.params["crank_radius_mm"]
+    assert viewer.gui_state(radius._impl.uuid) == {"value": BASE.crank_radius_mm}
+    assert viewer.gui_state(m.compute._impl.uuid) is None          # a button
+    assert viewer.gui_state("no-such-element") is None
+
+
+def test_read_only_notice_update_targets_the_hidden_notice(viewer):
+    uuid, props = viewer.read_only_notice_update()
+    assert uuid == viewer.gui.notice._impl.uuid
+    assert props["visible"] and "Review mode" in props["content"]
+    assert not viewer.gui.notice.visible

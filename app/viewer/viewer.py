@@ -236,6 +236,18 @@ class Viewer:
         self.gui.notice.content = text
         self.gui.notice.visible = visible
 
+    def read_only_notice_update(self, text: str = READ_ONLY_NOTICE) -> tuple[str, dict]:
+        """(element uuid, properties) that show the review-mode line in one browser only:
+        a proxy that knows a browser is read-only can send it as a GUI update to that
+        browser (the shared GUI keeps the line hidden for the editor)."""
+        return self.gui.notice._impl.uuid, {"content": text, "visible": True}
+
+    def gui_state(self, uuid: str) -> dict[str, Any] | None:
+        """{"value": v} of the input widget with this element uuid (None for a button or an
+        unknown element): what a refused browser's widget must snap back to."""
+        handle = next((h for h in input_handles(self.gui) if h._impl.uuid == uuid), None)
+        return None if handle is None else {"value": handle.value}
+
     def _request_jacobian(self) -> None:
         self.jacobian.request(self.scene.cycle.design, self.crank_deg())
 

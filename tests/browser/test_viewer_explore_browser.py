@@ -1,0 +1,124 @@
+"""The design-tool panels in a real browser (Debian Chromium, software WebGL, 1100x700 pages).
+
+What a person sees: "Compute map" draws a map (progress reaches done), a download button
+delivers its file, pinning a reference adds the reference curves, and a widget the server
+re-syncs snaps back to the server's value. One page serves the whole module (opening one
+costs seconds of software rendering); each test touches different widgets.
+"""
+
+from __future__ import annotations
+
+import io
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from app.report import cycle_csv
+from app.state import SharedDesign
+from app.viewer import start_viewer
+
+pytestmark = pytest.mark.browser
+
+WAIT_S = 20.0
+
+
+def _wait_for(predicate, timeout: float = WAIT_S, what: str = "condition"):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(0.05)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+@pytest.fixture(scope="module")
+def shown(chromium):
+    """(viewer, page, console errors): one viewer and one page for this module."""
+    viewer = start_viewer(SharedDesign(), host="127.0.0.1", port=0)
+    errors: list[str] = []
+    page = chromium.new_page()
+    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    try:
+        page.goto(f"http://127.0.0.1:{viewer.port}/", wait_until="domcontentloaded")
+        radius = viewer.gui.params["crank_radius_mm"]._impl.uuid
+        page.wait_for_selector(f'[id="{radius}"]', state="attached", timeout=30_000)
+        yield viewer, page, errors
+    finally:
+        page.close()
+        viewer.stop()
+
+
+def test_compute_map_shows_progress_and_a_map(shown, dom_id):
+    viewer, page, page_errors = shown
+    page.get_by_role("tab", name="Map").click()
+    m = viewer.gui.map
+    cells = page.locator(f'[id="{dom_id(m.x.cells)}"]')
+    cells.fill("80")
+    cells.press("Enter")
+    _wait_for(lambda: m.x.cells.value == 80, what="the server to get 80 x cells")
+    page.get_by_role("button", name="Compute map").click()
+    status = page.get_by_text("Done:", exact=False)
+    status.wait_for(timeout=WAIT_S * 1000)
+    assert f"Done: {80 * 60} designs" in status.inner_text()
+    bar = page.locator('[role="progressbar"]')       # the map's, the page's only one
+    assert bar.count() == 1
+    assert float(bar.get_attribute("aria-valuenow")) == 100.0
+    image = page.locator("img.flaplab-map")
+    image.wait_for(state="visible", timeout=WAIT_S * 1000)
+    box = image.bounding_box()
+    assert box["width"] > 200 and box["height"] > 200
+    pixels = np.asarray(Image.open(io.BytesIO(image.screenshot())).convert("RGB"), float)
+    assert pixels.std() > 20.0                       # a map, not a blank rectangle
+    # The stroke-exceeded region (pink) and the yellow high end of the ramp are both drawn.
+    r, g, b = pixels[..., 0], pixels[..., 1], pixels[..., 2]
+    assert ((r > 220) & (g > 140) & (g < 190) & (b > 160) & (b < 200)).mean() > 0.05
+    assert ((r > 200) & (g > 200) & (b < 90)).sum() > 20
+    assert page.locator(".flaplab-map-marker").count() == 1
+    assert page_errors == []
+
+
+def test_download_button_delivers_the_cycle_csv(shown, tmp_path):
+    viewer, page, page_errors = shown
+    page.get_by_text("Share and export", exact=True).click()
+    button = page.get_by_role("button", name="Cycle CSV")
+    button.wait_for(state="visible", timeout=WAIT_S * 1000)
+    with page.expect_download(timeout=WAIT_S * 1000) as info:
+        button.click()
+    download = info.value
+    assert download.suggested_filename == "flaplab-cycle.csv"
+    target = tmp_path / download.suggested_filename
+    download.save_as(target)
+    assert Path(target).read_text() == cycle_csv(viewer.shared.snapshot.cycle)
+    assert page_errors == []
+
+
+def test_pin_reference_adds_reference_curves(shown):
+    viewer, page, page_errors = shown
+    page.get_by_role("tab", name="Plots").click()
+    page.get_by_role("button", name="Pin as reference").click()
+    legend = page.locator(".uplot .u-series", has_text="ref flap angle (deg)")
+    legend.first.wait_for(timeout=WAIT_S * 1000)
+    _wait_for(lambda: viewer.reference is not None, what="the reference")
+    assert page.get_by_text("Current − reference", exact=False).count() == 1
+    assert page_errors == []
+
+
+def test_resync_snaps_a_widget_back_to_the_server_value(shown, dom_id):
+    viewer, page, page_errors = shown
+    handle = viewer.gui.slowdown
+    slider = page.locator(f'[id="{dom_id(handle)}"] [role="slider"]')
+    assert float(slider.get_attribute("aria-valuenow")) == pytest.approx(100.0)
+    # The browser and the server now disagree, as after a refused change (the server keeps
+    # its value, the browser shows another): here the server side moves without telling.
+    handle._impl.value = 300.0
+    page.wait_for_timeout(200)
+    assert float(slider.get_attribute("aria-valuenow")) == pytest.approx(100.0)
+    viewer.resync()
+    _wait_for(lambda: float(slider.get_attribute("aria-valuenow")) == 300.0,
+              what="the slider to snap to the server's value")
+    assert page_errors == []
