@@ -1,7 +1,9 @@
 """Trimesh solids of every part, in the ground frame at the reference assembly (crank angle 0).
 
-Each builder is a small `design -> trimesh.Trimesh` function sized from the `Design` and placed
-on the axis lines of `reference_geometry(design)`; lengths in mm. Because every pose in
+Each builder is a small `design -> Solid` function (bare vertex and face arrays) sized from the
+`Design` and placed on the axis lines of `reference_geometry(design)`; lengths in mm.
+`part_meshes` names them; `PartMesh.mesh` is the part as a `trimesh.Trimesh`, made on first
+use (the live viewer sends the bare arrays and never needs one). Because every pose in
 `Cycle.poses[body]` is world-from-body relative to the reference (identity at sample 0), a part
 built here moves by applying its body's pose, and ground parts never move.
 
@@ -51,15 +53,28 @@ class PartMesh:
 
     Attributes:
         body: "ground", "crank", "rod" or "frame" (the key of `Cycle.poses`, or ground).
-        mesh: the solid, vertices (V, 3) in mm.
+        solid: the part's vertices (V, 3) in mm and faces (F, 3).
         color: RGB, 0-255.
         opacity: 1 for opaque parts; below 1 for the wing membrane.
     """
 
     body: str
-    mesh: trimesh.Trimesh
+    solid: Solid
     color: tuple[int, int, int]
     opacity: float = 1.0
+
+    @property
+    def vertices(self) -> np.ndarray:
+        return self.solid.vertices
+
+    @property
+    def faces(self) -> np.ndarray:
+        return self.solid.faces
+
+    @functools.cached_property
+    def mesh(self) -> trimesh.Trimesh:
+        """The part as a Trimesh (built on first use: about 40 us)."""
+        return self.solid.mesh()
 
 
 @dataclass(frozen=True)
@@ -100,7 +115,8 @@ class Solid:
     faces: np.ndarray
 
     def mesh(self) -> trimesh.Trimesh:
-        return trimesh.Trimesh(self.vertices, self.faces, process=False)
+        """A Trimesh of its own copies (faces may be shared, read-only cached arrays)."""
+        return trimesh.Trimesh(self.vertices.copy(), self.faces.copy(), process=False)
 
 
 def prism(profile: np.ndarray, start: np.ndarray, end: np.ndarray,
@@ -160,12 +176,14 @@ def sphere(radius: float, centre: np.ndarray) -> Solid:
     return Solid(vertices * radius + centre, faces)
 
 
-def join(solids: list[Solid]) -> trimesh.Trimesh:
-    """Several closed solids as one mesh (each stays closed, so the whole is a volume)."""
+def join(solids: list[Solid]) -> Solid:
+    """Several closed solids as one (each stays closed, so the whole is a volume)."""
+    if len(solids) == 1:
+        return solids[0]
     offsets = np.cumsum([0] + [len(s.vertices) for s in solids[:-1]])
     vertices = np.concatenate([s.vertices for s in solids])
     faces = np.concatenate([s.faces + o for s, o in zip(solids, offsets)])
-    return trimesh.Trimesh(vertices, faces, process=False)
+    return Solid(vertices, faces)
 
 
 @functools.cache
@@ -225,7 +243,7 @@ def layout(design: Design) -> Layout:
 # ----------------------------------------------------------------------------- parts
 
 
-def motor_mesh(design: Design) -> trimesh.Trimesh:
+def motor_solid(design: Design) -> Solid:
     """Motor can under the crank plane, and its shaft up to the crank disc (ground)."""
     top = -DISC_THICKNESS
     return join([
@@ -234,7 +252,7 @@ def motor_mesh(design: Design) -> trimesh.Trimesh:
     ])
 
 
-def base_mesh(design: Design) -> trimesh.Trimesh:
+def base_solid(design: Design) -> Solid:
     """Base plate under the motor, the posts of the c3 support and the fixed c3 shaft (ground)."""
     lay = layout(design)
     g = lay.geom
@@ -249,7 +267,7 @@ def base_mesh(design: Design) -> trimesh.Trimesh:
     return join([_plate(ends, plate_top), *posts, shaft])
 
 
-def crank_mesh(design: Design) -> trimesh.Trimesh:
+def crank_solid(design: Design) -> Solid:
     """Crank disc on the motor shaft and the boss that carries the c1 sleeve (crank)."""
     pin = layout(design).geom.pin
     radius = design.crank_radius_mm + DISC_MARGIN
@@ -257,14 +275,14 @@ def crank_mesh(design: Design) -> trimesh.Trimesh:
                  cylinder(BOSS_RADIUS, pin, pin + BOSS_HEIGHT * EZ)])
 
 
-def c1_sleeve_mesh(design: Design) -> trimesh.Trimesh:
+def c1_sleeve_solid(design: Design) -> Solid:
     """Outer sleeve of c1, tilted on the crank along the c1 axis (crank)."""
     g = layout(design).geom
     start = g.pin + BOSS_HEIGHT * g.u1
     return join([tube(SLEEVE_INNER, SLEEVE_OUTER, start, start + SLEEVE_LENGTH * g.u1)])
 
 
-def c1_rod_mesh(design: Design) -> trimesh.Trimesh:
+def c1_rod_solid(design: Design) -> Solid:
     """Inner rod of c1: along the c1 axis from the crank pin up to c2 (rod)."""
     lay = layout(design)
     g = lay.geom
@@ -274,7 +292,7 @@ def c1_rod_mesh(design: Design) -> trimesh.Trimesh:
     return join([cylinder(ROD_RADIUS, start, end)])
 
 
-def rod_link_mesh(design: Design) -> trimesh.Trimesh:
+def rod_link_solid(design: Design) -> Solid:
     """The rod's link from the c1 line to the c2 sleeve: the c1-c2 common normal (rod)."""
     lay = layout(design)
     if np.linalg.norm(lay.foot2 - lay.foot1) < SLEEVE_OUTER:
@@ -283,14 +301,14 @@ def rod_link_mesh(design: Design) -> trimesh.Trimesh:
                  cylinder(ROD_RADIUS * 1.2, lay.foot1, lay.foot2)])
 
 
-def c2_sleeve_mesh(design: Design) -> trimesh.Trimesh:
+def c2_sleeve_solid(design: Design) -> Solid:
     """Outer sleeve of c2, carried by the rod, centred on the c2 axis (rod)."""
     lay = layout(design)
     half = SLEEVE_LENGTH / 2.0 * lay.geom.u2
     return join([tube(SLEEVE_INNER, SLEEVE_OUTER, lay.foot2 - half, lay.foot2 + half)])
 
 
-def frame_mesh(design: Design) -> trimesh.Trimesh:
+def frame_solid(design: Design) -> Solid:
     """Rectangular frame: the c2 bar (inner part of c2), two arms and the side under c3."""
     lay = layout(design)
     u2, n = lay.geom.u2, lay.frame_normal
@@ -308,7 +326,7 @@ def frame_mesh(design: Design) -> trimesh.Trimesh:
     return join(parts)
 
 
-def c3_sleeve_mesh(design: Design) -> trimesh.Trimesh:
+def c3_sleeve_solid(design: Design) -> Solid:
     """Outer sleeve of c3, on the frame, turning and sliding on the fixed shaft (frame)."""
     lay = layout(design)
     half = SLEEVE_LENGTH / 2.0 * lay.geom.u3
@@ -316,7 +334,7 @@ def c3_sleeve_mesh(design: Design) -> trimesh.Trimesh:
                       lay.foot3 + half)])
 
 
-def lever_mesh(design: Design) -> trimesh.Trimesh:
+def lever_solid(design: Design) -> Solid:
     """Flapping lever: from the c3 sleeve to the lever tip along the lever direction (frame)."""
     g = layout(design).geom
     return join([bar(LEVER_WIDTH, LEVER_WIDTH, g.p3 + SLEEVE_OUTER * g.lever_dir, g.lever_tip,
@@ -324,7 +342,7 @@ def lever_mesh(design: Design) -> trimesh.Trimesh:
                  sphere(LEVER_WIDTH * 0.8, g.lever_tip)])
 
 
-def wing_mesh(design: Design) -> trimesh.Trimesh:
+def wing_solid(design: Design) -> Solid:
     """Wing membrane, span x chord: leading edge on the lever line, chord along -c3 (frame)."""
     lay = layout(design)
     g = lay.geom
@@ -337,18 +355,18 @@ def wing_mesh(design: Design) -> trimesh.Trimesh:
 
 
 #: part name -> (body, builder, colour, opacity), in drawing order.
-PARTS: dict[str, tuple[str, Callable[[Design], trimesh.Trimesh], tuple[int, int, int], float]] = {
-    "base": ("ground", base_mesh, BODY_COLORS["ground"], 1.0),
-    "motor": ("ground", motor_mesh, (72, 76, 86), 1.0),
-    "crank": ("crank", crank_mesh, BODY_COLORS["crank"], 1.0),
-    "c1_sleeve": ("crank", c1_sleeve_mesh, (250, 184, 92), 1.0),
-    "c1_rod": ("rod", c1_rod_mesh, BODY_COLORS["rod"], 1.0),
-    "rod_link": ("rod", rod_link_mesh, BODY_COLORS["rod"], 1.0),
-    "c2_sleeve": ("rod", c2_sleeve_mesh, (120, 170, 250), 1.0),
-    "frame": ("frame", frame_mesh, BODY_COLORS["frame"], 1.0),
-    "c3_sleeve": ("frame", c3_sleeve_mesh, (110, 210, 140), 1.0),
-    "lever": ("frame", lever_mesh, (22, 120, 60), 1.0),
-    "wing": ("frame", wing_mesh, (150, 196, 232), 0.6),
+PARTS: dict[str, tuple[str, Callable[[Design], Solid], tuple[int, int, int], float]] = {
+    "base": ("ground", base_solid, BODY_COLORS["ground"], 1.0),
+    "motor": ("ground", motor_solid, (72, 76, 86), 1.0),
+    "crank": ("crank", crank_solid, BODY_COLORS["crank"], 1.0),
+    "c1_sleeve": ("crank", c1_sleeve_solid, (250, 184, 92), 1.0),
+    "c1_rod": ("rod", c1_rod_solid, BODY_COLORS["rod"], 1.0),
+    "rod_link": ("rod", rod_link_solid, BODY_COLORS["rod"], 1.0),
+    "c2_sleeve": ("rod", c2_sleeve_solid, (120, 170, 250), 1.0),
+    "frame": ("frame", frame_solid, BODY_COLORS["frame"], 1.0),
+    "c3_sleeve": ("frame", c3_sleeve_solid, (110, 210, 140), 1.0),
+    "lever": ("frame", lever_solid, (22, 120, 60), 1.0),
+    "wing": ("frame", wing_solid, (150, 196, 232), 0.6),
 }
 
 

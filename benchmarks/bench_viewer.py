@@ -7,7 +7,8 @@ every byte viser sends them; no browser renders anything, so these are server-si
 Timings:
 - update, server: from assigning a slider's `.value` to the return of the call, which has
   solved the cycle, rebuilt what changed, queued everything and flushed it.
-- update, received: from the assignment until the last byte of the update reached a page.
+- update, received: from the assignment until the last byte of the update reached a page,
+  including the Jacobian panel, which is evaluated in the background after the update.
 - frame: one `show_sample` (poses of the three moving bodies, atomic, flushed).
 - sustained fps: frames produced back to back (server bound), and the highest paced rate at
   which the slowest page still got at least 95 % of the frames as separate messages.

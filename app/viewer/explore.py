@@ -200,8 +200,8 @@ class SynthesisPanel:
 class JacobianPanel:
     """The Jacobian at one crank angle, evaluated in the background when asked."""
 
-    def __init__(self, handle):
-        self.handle = handle
+    def __init__(self, handle, flush: Callable[[], None]):
+        self.handle, self._flush = handle, flush
         self.job = LatestJob(lambda req, _: jacobian_at(*req), self._deliver,
                              name="flaplab-jacobian")
         self._asked: tuple[Design, float] | None = None
@@ -215,6 +215,7 @@ class JacobianPanel:
 
     def _deliver(self, _, report) -> None:
         self.handle.content = jacobian_markdown(report)
+        self._flush()     # now, not at the end of viser's send window
 
     def stop(self) -> None:
         self.job.stop()

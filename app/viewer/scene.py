@@ -19,6 +19,7 @@ import viser.transforms as tf
 from ..kinematics import BODIES, Cycle, Design
 from ..meshes import PartMesh, axis_segments, part_meshes
 from .text import speed_colors
+from .updates import assign_array
 
 AXIS_COLORS = {"crank": (30, 30, 30), "c1": (200, 50, 150), "c2": (0, 140, 170),
                "c3": (150, 90, 20)}
@@ -35,11 +36,10 @@ VIEW_DISTANCE = 2.1   # bounding radii: fits the 3D area left between the two si
 
 def pose_table(cycle: Cycle) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """body -> (wxyz (N, 4), position (N, 3) mm) of every moving body over the cycle."""
-    out = {}
-    for body in BODIES:
-        T = cycle.poses[body]
-        out[body] = (tf.SO3.from_matrix(T[:, :3, :3]).wxyz, np.ascontiguousarray(T[:, :3, 3]))
-    return out
+    T = np.stack([cycle.poses[body] for body in BODIES])      # one conversion for all bodies
+    wxyz = tf.SO3.from_matrix(T[..., :3, :3]).wxyz
+    return {body: (wxyz[i], np.ascontiguousarray(T[i, :, :3, 3]))
+            for i, body in enumerate(BODIES)}
 
 
 def trail_segments(points: np.ndarray) -> np.ndarray:
@@ -49,8 +49,8 @@ def trail_segments(points: np.ndarray) -> np.ndarray:
 
 def camera_view(design: Design) -> tuple[np.ndarray, np.ndarray]:
     """(camera position, look-at point), mm: the whole mechanism in a 75 deg field of view."""
-    bounds = np.array([p.mesh.bounds for p in part_meshes(design).values()])
-    lo, hi = bounds[:, 0].min(axis=0), bounds[:, 1].max(axis=0)
+    vertices = np.concatenate([p.vertices for p in part_meshes(design).values()])
+    lo, hi = vertices.min(axis=0), vertices.max(axis=0)
     centre = 0.5 * (lo + hi)
     radius = 0.5 * float(np.linalg.norm(hi - lo))
     direction = VIEW_DIRECTION / np.linalg.norm(VIEW_DIRECTION)
@@ -90,7 +90,7 @@ class MechanismScene:
     def _add_mesh(self, name: str, part: PartMesh) -> viser.MeshHandle:
         opaque = part.opacity >= 1.0
         return self._server.scene.add_mesh_simple(
-            f"/mechanism/{part.body}/{name}", part.mesh.vertices, part.mesh.faces,
+            f"/mechanism/{part.body}/{name}", part.vertices, part.faces,
             color=part.color, opacity=None if opaque else part.opacity, flat_shading=True,
             side="front" if opaque else "double")
 
@@ -118,16 +118,16 @@ class MechanismScene:
     def _rebuild(self, design: Design) -> None:
         for name, part in part_meshes(design).items():
             handle = self.meshes[name]
-            if handle.faces.shape == part.mesh.faces.shape:
-                handle.vertices = part.mesh.vertices
-                handle.faces = part.mesh.faces
+            if handle.faces.shape == part.faces.shape:   # only what changed is sent
+                assign_array(handle, "vertices", part.vertices)
+                assign_array(handle, "faces", part.faces)
             else:   # another topology: a new node, never vertices and faces out of step
                 handle.remove()
                 self.meshes[name] = self._add_mesh(name, part)
         for joint, (start, end) in axis_segments(design).items():
             line, label = self.axes[joint]
-            line.points = np.array([[start, end]])
-            label.position = end
+            assign_array(line, "points", np.array([[start, end]]))
+            assign_array(label, "position", np.asarray(end, float))
 
     def _set_trails(self, cycle: Cycle) -> None:
         """Trails on one speed scale: 0 to the fastest wing-tip speed of the cycle."""
@@ -136,9 +136,10 @@ class MechanismScene:
         for tip, (points_field, velocity_field, _, _) in TIPS.items():
             points = getattr(cycle, points_field)
             speed = np.linalg.norm(getattr(cycle, velocity_field), axis=1)
-            self.trails[tip].points = trail_segments(points)
-            self.trails[tip].colors = trail_segments(speed_colors(speed, self.speed_top_m_s))
-            self.markers[tip].position = points[0]
+            assign_array(self.trails[tip], "points", trail_segments(points))
+            assign_array(self.trails[tip], "colors",
+                         trail_segments(speed_colors(speed, self.speed_top_m_s)))
+            assign_array(self.markers[tip], "position", points[0])
 
     def show_sample(self, sample: int) -> None:
         """Pose the three moving bodies at `sample` of the current cycle and send it now."""

@@ -31,6 +31,7 @@ from .gui import GuiHandles, from_gui, input_handles, label, make_gui, resend_va
 from .plots import PLOTS
 from .scene import MechanismScene, camera_view
 from .text import group_note, legend_html, lesson, readouts, rejection, speed_note, status
+from .updates import assign, assign_series
 
 FPS = 30.0                    # animation frames per second sent to the browsers
 DEFAULT_SLOWDOWN = 100.0      # 38 Hz shown at 0.38 turns per second
@@ -70,7 +71,7 @@ class Viewer:
                                         self.share_link(snap.design))
         self.map_panel = MapPanel(self.gui.map, shared, label)
         self.synthesis = SynthesisPanel(self.gui.synthesis, shared, label)
-        self.jacobian = JacobianPanel(self.gui.jacobian)
+        self.jacobian = JacobianPanel(self.gui.jacobian, server.flush)
         self._phase = 0.0              # crank turns shown, 0..1
         self._applied = -1             # newest generation on screen
         self._apply_lock = threading.Lock()
@@ -268,10 +269,10 @@ class Viewer:
                 self.scene.set_cycle(cycle, _geometry(cycle.design)
                                      != _geometry(self.scene.cycle.design))
                 for key, spec in PLOTS.items():
-                    g.plots[key].data = chart_data(spec, cycle, self.reference)
-                g.readouts.content = readouts(cycle)
-                g.compare.diffs.content = compare_markdown(cycle, self.reference)
-                g.legend.content = legend_html(self.scene.speed_top_m_s)
+                    assign_series(g.plots[key], "data", chart_data(spec, cycle, self.reference))
+                assign(g.readouts, content=readouts(cycle))
+                assign(g.compare.diffs, content=compare_markdown(cycle, self.reference))
+                assign(g.legend, content=legend_html(self.scene.speed_top_m_s))
                 self._show_rejection(None)
                 self._show_speed_note()
                 self._sync_inputs(cycle.design)
@@ -292,7 +293,7 @@ class Viewer:
                 value = to_gui(name, getattr(design, name))
                 if handle.value != value:
                     handle.value = value       # runs its callback here, which skips it
-                handle.disabled = name not in active
+                assign(handle, disabled=name not in active)
         finally:
             self._syncing.active = False
 
@@ -303,10 +304,10 @@ class Viewer:
         g, snap = self.gui, self.shared.snapshot
         shown = self.scene.cycle
         if err is None:
-            g.status.content = status(shown, self._applied)
-            g.lesson.content = lesson(shown.design)
+            assign(g.status, content=status(shown, self._applied))
+            assign(g.lesson, content=lesson(shown.design))
             for note in g.group_errors.values():
-                note.visible = False
+                assign(note, visible=False)
             return
         g.status.content = rejection(err, snap.design)
         g.lesson.content = lesson(snap.design, reading)
@@ -320,8 +321,8 @@ class Viewer:
                                     color="red", auto_close_seconds=NOTIFY_SECONDS)
 
     def _show_speed_note(self) -> None:
-        self.gui.speed_note.content = speed_note(self.scene.cycle.design,
-                                                 self.gui.slowdown.value)
+        assign(self.gui.speed_note, content=speed_note(self.scene.cycle.design,
+                                                       self.gui.slowdown.value))
 
     def _frame_view(self, design: Design) -> None:
         """Aim the start camera, and every connected camera, at the whole mechanism."""
