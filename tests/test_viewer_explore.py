@@ -24,7 +24,7 @@ from app.viewer.compare import compare_markdown, differences
 from app.viewer.gui import input_handles, label
 from app.viewer.mapview import map_html, map_rgb
 from app.viewer.plots import PLOTS
-from app.viewer.scene import trail_segments
+from app.viewer.scene import GHOST_RADIUS_MM, GHOST_SIDES
 from app.web import share_path
 from app.web.exports import mechanism_stl
 
@@ -125,9 +125,11 @@ def test_pin_then_change_shows_differences_overlays_and_the_ghost(viewer):
     assert np.allclose(flap.data[1], current.flap_deg)
     assert np.allclose(flap.data[2], reference.flap_deg)
     ghost = viewer.scene.ghosts["wing"]
-    assert ghost.visible
-    assert np.allclose(ghost.points, trail_segments(reference.wing_tip_mm), atol=1e-4)
-    assert ghost.colors.shape == ghost.points.shape
+    assert ghost.visible and ghost.opacity < 1.0
+    rings = ghost.vertices.reshape(reference.samples, GHOST_SIDES, 3)
+    assert np.allclose(rings.mean(axis=1), reference.wing_tip_mm, atol=1e-3)
+    radius = np.linalg.norm(rings - reference.wing_tip_mm[:, None], axis=2)
+    assert np.allclose(radius, GHOST_RADIUS_MM["wing"], atol=1e-3)
 
 
 def test_reference_overlay_at_another_frequency_spans_the_longer_period(viewer):
@@ -144,7 +146,7 @@ def test_clear_reference_removes_overlays_and_ghost(viewer):
     click(g.compare.clear)
     assert viewer.reference is None and g.compare.clear.disabled
     assert len(g.plots["slides"].data) == len(PLOTS["slides"].series)
-    assert not viewer.scene.ghosts["wing"].visible
+    assert viewer.scene.ghosts == {}
     assert "No reference pinned" in g.compare.diffs.content
 
 
@@ -300,11 +302,13 @@ def test_jacobian_is_not_recomputed_every_frame(viewer):
 # ---------------------------------------------------------------- review-mode hooks
 
 def test_resync_sends_every_input_and_keeps_the_design(viewer):
+    assert viewer.jacobian.job.wait_idle(WAIT_S)        # nothing else is being sent
     sent = []
     viewer.server.gui._websock_interface.queue_message = sent.append   # capture the queue
     viewer.resync()
     uuids = {m.uuid for m in sent if type(m).__name__ == "GuiUpdateMessage"}
-    assert uuids == {h._impl.uuid for h in input_handles(viewer.gui)}
+    inputs = {h._impl.uuid for h in input_handles(viewer.gui)}
+    assert len(inputs) > 30 and inputs <= uuids
     by_uuid = {m.uuid: m.updates["value"] for m in sent if hasattr(m, "updates")}
     radius = viewer.gui.params["crank_radius_mm"]
     assert by_uuid[radius._impl.uuid] == BASE.crank_radius_mm

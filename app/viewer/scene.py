@@ -5,7 +5,8 @@ Scene tree (mm, z up = the crank axis):
     /mechanism/<body>/axis_<joint> joint axis lines and labels, riding on the body they move with
     /mechanism/frame/<tip>_marker  a ball at each tip (the frame carries it along the trail)
     /trails/<tip>                  tip paths over one cycle, coloured by speed
-    /trails/reference_<tip>        the pinned reference's tip paths, a faint grey ghost
+    /trails/reference_<tip>        the pinned reference's tip paths: faint see-through grey tubes
+                                   (a mesh: translucent, so it never hides the current trail)
 """
 
 from __future__ import annotations
@@ -28,8 +29,10 @@ AXIS_TEXT = {"crank": "crank axis (R)", "c1": "c1 (C)", "c2": "c2 (C)", "c3": "c
 TIPS = {"wing": ("wing_tip_mm", "wing_tip_velocity_m_s", 4.0, 0.8),
         "lever": ("lever_tip_mm", "lever_tip_velocity_m_s", 2.0, 0.55)}
 MARKER_COLOR = (214, 30, 40)
-GHOST_COLOR = (175, 175, 175)
-GHOST_THICKNESS = 0.6           # of the current trail's
+GHOST_COLOR = (150, 150, 160)
+GHOST_OPACITY = 0.35            # see-through, so the current trail shows inside it
+GHOST_RADIUS_MM = {"wing": 0.35, "lever": 0.25}
+GHOST_SIDES = 6
 VIEW_DIRECTION = np.array([0.9, -1.0, 0.6])   # from the look-at point towards the camera
 VIEW_DISTANCE = 2.1   # bounding radii: fits the 3D area left between the two side panels
 
@@ -45,6 +48,33 @@ def pose_table(cycle: Cycle) -> dict[str, tuple[np.ndarray, np.ndarray]]:
 def trail_segments(points: np.ndarray) -> np.ndarray:
     """Closed polyline (N, 3) -> its N segments (N, 2, 3)."""
     return np.stack([points, np.roll(points, -1, axis=0)], axis=1)
+
+
+def ghost_tube(points: np.ndarray, radius: float, sides: int = GHOST_SIDES
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """A thin tube along a closed polyline (N, 3) mm: vertices (N * sides, 3), faces.
+
+    Ring k of `sides` vertices is centred on point k, across the local tangent; rings are
+    oriented from whichever of the path's two least-varying directions is more across the
+    tangent there (a tip path is a thin, near-planar loop), so they barely twist.
+    """
+    tangent = np.roll(points, -1, axis=0) - np.roll(points, 1, axis=0)
+    tangent /= np.maximum(np.linalg.norm(tangent, axis=1, keepdims=True), 1e-12)
+    axes = np.linalg.svd(points - points.mean(axis=0))[2][1:]    # the two least-varying
+    pick = np.abs(tangent @ axes.T).argmin(axis=1)               # the one across the path
+    e1 = np.cross(tangent, axes[pick])
+    e1 /= np.maximum(np.linalg.norm(e1, axis=1, keepdims=True), 1e-12)
+    e2 = np.cross(tangent, e1)
+    angle = 2.0 * np.pi * np.arange(sides) / sides
+    rings = points[:, None] + radius * (np.cos(angle)[None, :, None] * e1[:, None]
+                                        + np.sin(angle)[None, :, None] * e2[:, None])
+    n = len(points)
+    i, k = np.arange(n)[:, None], np.arange(sides)[None, :]
+    a, b = i * sides + k, i * sides + (k + 1) % sides
+    c, d = (i + 1) % n * sides + (k + 1) % sides, (i + 1) % n * sides + k
+    faces = np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3),
+                            np.stack([a, c, d], -1).reshape(-1, 3)])
+    return rings.reshape(-1, 3), faces
 
 
 def camera_view(design: Design) -> tuple[np.ndarray, np.ndarray]:
@@ -76,10 +106,7 @@ class MechanismScene:
         self.markers = {tip: scene.add_icosphere(
             f"/mechanism/frame/{tip}_marker", radius=radius, color=MARKER_COLOR)
             for tip, (_, _, _, radius) in TIPS.items()}
-        self.ghosts = {tip: scene.add_line_segments(
-            f"/trails/reference_{tip}", np.zeros((1, 2, 3)), GHOST_COLOR,
-            thickness=GHOST_THICKNESS * width, thickness_units="screen", visible=False)
-            for tip, (_, _, width, _) in TIPS.items()}
+        self.ghosts: dict[str, viser.MeshHandle] = {}
         self.reference: Cycle | None = None
         self._trails_shown = True
         self.cycle = cycle
@@ -167,13 +194,18 @@ class MechanismScene:
         """Show `cycle`'s tip paths as a grey ghost (None: no ghost)."""
         with self._lock, self._server.atomic():
             self.reference = cycle
-            if cycle is not None:
-                for tip, (points_field, _, _, _) in TIPS.items():
-                    segments = trail_segments(getattr(cycle, points_field))
-                    self.ghosts[tip].points = segments
-                    self.ghosts[tip].colors = np.broadcast_to(
-                        np.array(GHOST_COLOR, np.uint8), segments.shape)
+            for ghost in self.ghosts.values():
+                ghost.remove()
+            self.ghosts = {} if cycle is None else {
+                tip: self._add_ghost(tip, getattr(cycle, points_field))
+                for tip, (points_field, _, _, _) in TIPS.items()}
             self._show_ghosts()
+
+    def _add_ghost(self, tip: str, points: np.ndarray) -> viser.MeshHandle:
+        vertices, faces = ghost_tube(points, GHOST_RADIUS_MM[tip])
+        return self._server.scene.add_mesh_simple(
+            f"/trails/reference_{tip}", vertices, faces, color=GHOST_COLOR,
+            opacity=GHOST_OPACITY, side="double")
 
     def _show_ghosts(self) -> None:
         for ghost in self.ghosts.values():
