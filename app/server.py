@@ -17,7 +17,7 @@ import uvicorn
 
 from .kinematics import PRESETS
 from .state import SharedDesign
-from .web.review import EDITOR_QUERY, ReviewGate, gui_state_from
+from .web.review import EDITOR_QUERY, ReviewGate
 
 LOOPBACK = "127.0.0.1"
 GRACEFUL_SHUTDOWN_S = 3
@@ -42,9 +42,12 @@ def run(host: str = LOOPBACK, port: int = 8000, preset: str = "paper-prototype",
               file=sys.stderr)
         return 1
     shared = SharedDesign(PRESETS[preset])
-    viewer = start_viewer(shared, host=LOOPBACK, port=0)
+    viewer = start_viewer(shared, host=LOOPBACK, port=0,
+                          public_url=public_url(*sock.getsockname()[:2]))
     gate = ReviewGate.start() if review else ReviewGate()
-    gate.gui_state = gui_state_from(viewer.gui)   # a refused browser's widget snaps back
+    gate.gui_state = viewer.gui_state   # a refused browser's widget snaps back
+    if review:
+        viewer.show_read_only_notice()
     try:
         serve(shared, viewer.port, sock, gate)
     finally:

@@ -26,7 +26,7 @@ from websockets.sync.client import connect
 from app.kinematics import PRESETS
 from app.state import SharedDesign
 from app.web import create_app, share_query
-from app.web.review import EDITOR_COOKIE, Refusal, ReviewGate, gui_state_from
+from app.web.review import EDITOR_COOKIE, Refusal, ReviewGate
 from app.web.viser_wire import (
     READ_ONLY_ALLOWED,
     allowed_read_only,
@@ -188,14 +188,6 @@ def test_resync_frame_is_a_window_viser_can_read():
     assert parsed.uuid == "abc" and parsed.updates == {"value": 1.5}
 
 
-def test_gui_state_from_finds_inputs_in_dataclasses_and_dicts(slider_server):
-    server, slider = slider_server
-    button = server.gui.add_button("press")
-    state = gui_state_from({"params": {"s": slider}, "button": button})
-    assert state(slider._impl.uuid) == {"value": slider.value}
-    assert state(button._impl.uuid) is None and state("unknown") is None
-
-
 def test_a_failing_listener_does_not_break_the_others():
     gate, seen = ReviewGate(TOKEN), []
     gate.on_refused(lambda r: 1 / 0)
@@ -223,7 +215,7 @@ def review_proxy(slider_server):
     server, slider = slider_server
     slider.value = 1.0
     gate, refusals = ReviewGate(TOKEN), []
-    gate.gui_state = gui_state_from({"slider": slider})
+    gate.gui_state = lambda uuid: {"value": slider.value} if uuid == slider._impl.uuid else None
     gate.on_refused(refusals.append)
     with serving(create_app(SharedDesign(), server.get_port(), review=gate)) as host:
         yield host, gate, refusals

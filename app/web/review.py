@@ -14,19 +14,17 @@ value. After each refusal the proxy
   1. asks `gate.gui_state(uuid)` for the server's current properties of that GUI element
      (e.g. {"value": 1.5}) and sends them to that one browser, so its widget snaps back; and
   2. calls every `gate.on_refused(listener)` listener with a `Refusal`, in a worker thread.
-Both are optional; `app.server` sets `gui_state` from the viewer's GUI handles.
+Both are optional; `app.server` sets `gui_state` to the viewer's `Viewer.gui_state`.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 import secrets
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-import viser
 from fastapi import HTTPException, Request
 
 from .errors import error_body
@@ -129,37 +127,3 @@ def read_only() -> HTTPException:
     return HTTPException(403, detail=error_body(
         "read-only", "This FlapLab runs in review mode: only the editor may change the "
         "design. Open the editor link, or send Authorization: Bearer <token>."))
-
-
-def gui_state_from(gui: Any) -> GuiState:
-    """A `ReviewGate.gui_state` for the viser GUI handles held by `gui` (a dataclass such as
-    `Viewer.gui`, or a dict; nested dicts are searched): an input's {"value": current}, None
-    for a button or an element it does not hold. Handles are looked up on each call, so
-    elements added later are found."""
-
-    def state(uuid: str) -> dict[str, Any] | None:
-        handle = next((h for h in _handles(gui) if _uuid_of(h) == uuid), None)
-        if handle is None or isinstance(handle, viser.GuiButtonHandle):
-            return None
-        return {"value": handle.value}
-
-    return state
-
-
-def _handles(holder: Any) -> list[Any]:
-    if dataclasses.is_dataclass(holder) and not isinstance(holder, type):
-        items = [getattr(holder, f.name) for f in dataclasses.fields(holder)]
-    elif isinstance(holder, Mapping):
-        items = list(holder.values())
-    else:
-        return []
-    out = []
-    for item in items:
-        out.extend(_handles(item) if isinstance(item, Mapping) else [item])
-    return [h for h in out if hasattr(h, "value")]
-
-
-def _uuid_of(handle: Any) -> str | None:
-    """The uuid viser gives a GUI element (viser 1.1.1 has no public accessor)."""
-    impl = getattr(handle, "_impl", None)
-    return getattr(impl, "uuid", None)

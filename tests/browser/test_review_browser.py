@@ -17,7 +17,7 @@ from app.kinematics import solve
 from app.state import SharedDesign
 from app.viewer import start_viewer
 from app.web import create_app
-from app.web.review import Refusal, ReviewGate, gui_state_from
+from app.web.review import Refusal, ReviewGate
 
 pytestmark = pytest.mark.browser
 
@@ -44,7 +44,7 @@ def review_site(chromium) -> Iterator[tuple[str, SharedDesign, object, list[Refu
     shared = SharedDesign()
     viewer = start_viewer(shared, host="127.0.0.1", port=0)
     gate, refusals = ReviewGate(TOKEN), []
-    gate.gui_state = gui_state_from(viewer.gui)
+    gate.gui_state = viewer.gui_state
     gate.on_refused(refusals.append)
     try:
         with serving(create_app(shared, viewer.port, review=gate)) as host:
