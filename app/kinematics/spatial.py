@@ -12,6 +12,8 @@ Vectorised over M designs x N crank angles: geometry fields are (M, 3), results 
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from . import se3
@@ -42,25 +44,27 @@ def check_spatial(batch: Batch, codes: Codes) -> None:
     codes.add((beta_lo < lo + SINGULAR_MARGIN) | (beta_hi > hi - SINGULAR_MARGIN), "dead-point")
 
 
-def flap_angle(geom: ReferenceGeometry, theta: np.ndarray) -> np.ndarray:
+def flap_angle(sph: Spherical, theta: np.ndarray) -> np.ndarray:
     """Flapping angle psi (M, K) rad at crank angles theta (M, K) rad; psi(0) = 0."""
-    return _psi(geom, se3.turn(EZ, np.cos(theta), np.sin(theta), geom.u1[:, None]))
+    return sph.psi(se3.turn(EZ, np.cos(theta), np.sin(theta), sph.u1))
 
 
 def solve_spatial(geom: ReferenceGeometry, omega: np.ndarray, theta: np.ndarray,
-                  accelerations: bool = True, poses: bool = True) -> LoopState:
+                  accelerations: bool = True, poses: bool = True,
+                  sph: Spherical | None = None) -> LoopState:
     """Solve the loop of M designs at crank angles theta (N,) rad (checks passed).
 
     Args:
         geom: batch geometry, fields (M, 3).
         omega: (M,) crank speed, rad/s.
         accelerations, poses: skip what a sweep does not need.
+        sph: `Spherical.of(geom)`, when the caller has it already.
     """
     g = _Fixed(geom)
     cos_t, sin_t = np.cos(theta), np.sin(theta)
     u1 = se3.turn(EZ, cos_t, sin_t, g.u1)
     pin = se3.turn(EZ, cos_t, sin_t, g.pin)
-    psi = _psi(geom, u1)
+    psi = (sph or Spherical.of(geom)).psi(u1)
     cos_p, sin_p = np.cos(psi), np.sin(psi)
     v = se3.turn(g.u3, cos_p, sin_p, g.u2)
     # Rod: the orthonormal frame of (c1, c2) now, against the same frame at the reference.
@@ -131,27 +135,47 @@ def _angle_between(a: np.ndarray, b: np.ndarray, axis: np.ndarray) -> np.ndarray
     return np.arctan2(dot(axis, cross(a, b)), dot(a, b))
 
 
-def _psi(geom: ReferenceGeometry, u1: np.ndarray) -> np.ndarray:
-    """Root (M, N) of P cos psi + Q sin psi = R on the branch through psi = 0 at u1 = u1_0."""
-    u2, u3 = geom.u2[:, None], geom.u3[:, None]
-    along = dot(u2, u3)[..., None] * u3
-    perp = u2 - along
-    perp_x = cross(u3, perp)
-    c12 = np.asarray(geom.cos_twist_12)[:, None]
+@dataclass(frozen=True)
+class Spherical:
+    """The spherical four-bar of M designs, ready to give psi for any c1 direction.
 
-    def roots(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        p, q = dot(u, perp), dot(u, perp_x)
-        r = c12 - dot(u, along)
+    The frame's c2 direction v(psi) = along + cos(psi) perp + sin(psi) perp_x must keep the
+    rod's angle to c1: v . u1 = c12. `sign` picks the root through psi = 0 at the reference
+    (the assembly mode); `zero` is that root's offset. Arrays are (M, 1, 3) or (M, 1).
+    """
+
+    u1: np.ndarray
+    along: np.ndarray
+    perp: np.ndarray
+    perp_x: np.ndarray
+    c12: np.ndarray
+    sign: np.ndarray
+    zero: np.ndarray
+
+    @classmethod
+    def of(cls, geom: ReferenceGeometry) -> Spherical:
+        u2, u3 = geom.u2[:, None], geom.u3[:, None]
+        along = dot(u2, u3)[..., None] * u3
+        perp = u2 - along
+        c12 = np.asarray(geom.cos_twist_12)[:, None]
+        half = cls(geom.u1[:, None], along, perp, cross(u3, perp), c12, c12 * 0, c12 * 0)
+        mid0, half0 = half.roots(geom.u1[:, None])
+        plus = np.abs(_wrap(mid0 + half0)) <= np.abs(_wrap(mid0 - half0))
+        sign = np.where(plus, 1.0, -1.0)
+        return cls(half.u1, along, perp, half.perp_x, c12, sign, mid0 + sign * half0)
+
+    def roots(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Middle and half-width of the two roots of P cos psi + Q sin psi = R."""
+        p, q = dot(u, self.perp), dot(u, self.perp_x)
+        r = self.c12 - dot(u, self.along)
         rho = np.hypot(p, q)
         half = np.arccos(np.clip(r / np.maximum(rho, 1e-300), -1.0, 1.0))
         return np.arctan2(q, p), half
 
-    mid0, half0 = roots(geom.u1[:, None])
-    plus = np.abs(_wrap(mid0 + half0)) <= np.abs(_wrap(mid0 - half0))
-    sign = np.where(plus, 1.0, -1.0)
-    zero = mid0 + sign * half0
-    mid, half = roots(u1)
-    return _wrap(mid + sign * half - zero)
+    def psi(self, u1: np.ndarray) -> np.ndarray:
+        """psi (M, N) for c1 directions u1 (M, N, 3), on the reference's branch."""
+        mid, half = self.roots(u1)
+        return _wrap(mid + self.sign * half - self.zero)
 
 
 def _wrap(a):
