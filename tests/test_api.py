@@ -8,35 +8,14 @@ import math
 
 import pytest
 import trimesh
-from fastapi.testclient import TestClient
+from web_helpers import assert_reason
 
 from app.kinematics import PRESETS, parameter_names, parameter_range, solve
 from app.meshes import mechanism_scene, part_meshes
 from app.report import cycle_csv
-from app.state import SharedDesign
-from app.web import create_app, share_query
+from app.web import share_query
 
 PROTOTYPE = PRESETS["paper-prototype"]
-
-
-@pytest.fixture
-def shared() -> SharedDesign:
-    return SharedDesign(PROTOTYPE)
-
-
-@pytest.fixture
-def client(shared):
-    with TestClient(create_app(shared, viewer_port=1)) as c:
-        yield c
-
-
-def assert_reason(response, status: int, reason: str, parameter: str | None = None) -> dict:
-    assert response.status_code == status, response.text
-    body = response.json()
-    assert body["reason"] == reason and body["message"], body
-    if parameter is not None:
-        assert body["parameter"] == parameter
-    return body
 
 
 # ---------------------------------------------------------------- service and presets

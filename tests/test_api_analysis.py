@@ -8,38 +8,16 @@ import time
 
 import numpy as np
 import pytest
-from fastapi.testclient import TestClient
+from web_helpers import assert_reason
 
 from app.kinematics import PRESETS, solve
 from app.kinematics.analysis import jacobian_at, synthesize
 from app.kinematics.sweep import sweep
-from app.state import SharedDesign
-from app.web import create_app
 from app.web.api import sweep as sweep_api
 from app.web.jobs import MAX_ACTIVE, MAX_JOBS, BusyError, SweepService
 
 PROTOTYPE = PRESETS["paper-prototype"]
 XY = {"x_param": "crank_radius_mm", "y_param": "rod_length_mm"}
-
-
-@pytest.fixture
-def shared() -> SharedDesign:
-    return SharedDesign(PROTOTYPE)
-
-
-@pytest.fixture
-def client(shared):
-    with TestClient(create_app(shared, viewer_port=1)) as c:
-        yield c
-
-
-def assert_reason(response, status: int, reason: str, parameter: str | None = None) -> dict:
-    assert response.status_code == status, response.text
-    body = response.json()
-    assert body["reason"] == reason and body["message"], body
-    if parameter is not None:
-        assert body["parameter"] == parameter, body
-    return body
 
 
 def nulls_as_nan(rows) -> np.ndarray:

@@ -62,8 +62,24 @@ def frame_messages(frame: bytes) -> list[dict]:
     return msgspec.msgpack.decode(decoded(frame))["messages"]
 
 
-def wait_for(condition, timeout: float = 10.0) -> bool:
+def wait_for(condition, what: str | None = None, timeout: float = 20.0):
+    """Poll `condition` until it is truthy or `timeout` s pass; returns its last value.
+    With `what`, a timeout fails the test naming what it waited for."""
     deadline = time.monotonic() + timeout
-    while not condition() and time.monotonic() < deadline:
+    value = condition()
+    while not value and time.monotonic() < deadline:
         time.sleep(0.02)
-    return condition()
+        value = condition()
+    if not value and what is not None:
+        raise AssertionError(f"timed out waiting for {what}")
+    return value
+
+
+def assert_reason(response, status: int, reason: str, parameter: str | None = None) -> dict:
+    """The response has this status and an error body with this reason (and parameter)."""
+    assert response.status_code == status, response.text
+    body = response.json()
+    assert body["reason"] == reason and body["message"], body
+    if parameter is not None:
+        assert body["parameter"] == parameter, body
+    return body

@@ -7,11 +7,10 @@ page (opened through the editor link) moves it: the change reaches the viewer pa
 
 from __future__ import annotations
 
-import time
 from collections.abc import Iterator
 
 import pytest
-from web_helpers import serving
+from web_helpers import serving, wait_for
 
 from app.kinematics import solve
 from app.state import SharedDesign
@@ -24,16 +23,6 @@ pytestmark = pytest.mark.browser
 TOKEN = "browser-test-editor-token-0123456789"
 WAIT_S = 20.0
 KEY_GAP_MS = 120      # > 50 ms: viser's page sends at most one GUI update per 50 ms
-
-
-def wait_for(predicate, what: str, timeout: float = WAIT_S):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(0.05)
-    raise AssertionError(f"timed out waiting for {what}")
 
 
 @pytest.fixture

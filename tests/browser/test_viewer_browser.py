@@ -8,27 +8,17 @@ looking at the same design sees the change.
 from __future__ import annotations
 
 import io
-import time
 
 import numpy as np
 import pytest
 from PIL import Image
+from web_helpers import wait_for
 
 from app.kinematics import solve
 
 pytestmark = pytest.mark.browser
 
 WAIT_S = 20.0
-
-
-def _wait_for(predicate, timeout: float = WAIT_S, what: str = "condition"):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(0.05)
-    raise AssertionError(f"timed out waiting for {what}")
 
 
 def _canvas_png(page) -> np.ndarray:
@@ -44,7 +34,7 @@ def _legend_value(page, plot_title: str, series: int) -> str:
     box = over.bounding_box()
     page.mouse.move(box["x"] + box["width"] * 0.25, box["y"] + box["height"] / 2)
     value = chart.locator(".u-series").nth(series).locator(".u-value")
-    _wait_for(lambda: value.inner_text().strip() not in ("", "--"), what="uPlot legend value")
+    wait_for(lambda: value.inner_text().strip() not in ("", "--"), what="uPlot legend value")
     return value.inner_text().strip()
 
 
@@ -76,19 +66,19 @@ def test_slider_in_the_page_updates_readouts_plots_and_a_second_page(viewer, ope
     for _ in range(4):               # 4 steps of 0.05 mm; >50 ms apart (browser throttle)
         first.keyboard.press("ArrowRight")
         first.wait_for_timeout(120)
-    shown = float(_wait_for(lambda: slider.get_attribute("aria-valuenow"), what="slider"))
+    shown = float(wait_for(lambda: slider.get_attribute("aria-valuenow"), what="slider"))
     assert shown == pytest.approx(1.7)
-    _wait_for(lambda: abs(viewer.shared.design.crank_radius_mm - 1.7) < 1e-9,
+    wait_for(lambda: abs(viewer.shared.design.crank_radius_mm - 1.7) < 1e-9,
               what="the server to receive 1.7 mm")
     expected = solve(viewer.shared.design, viewer.shared.samples).summary
     text = f"{expected.flap_pp_deg:.2f}°"
     for page in (first, second):
-        _wait_for(lambda p=page: p.get_by_text(text, exact=False).count() > 0,
+        wait_for(lambda p=page: p.get_by_text(text, exact=False).count() > 0,
                   what=f"readout {text}")
     flap_after = _legend_value(first, title, 1)
     assert flap_after != flap_before
     assert abs(float(flap_after)) > abs(float(flap_before))   # a larger swing at 1.7 mm
     other = second.locator(f'[id="{dom_id(handle)}"] [role="slider"]')
-    _wait_for(lambda: other.get_attribute("aria-valuenow") == slider.get_attribute(
+    wait_for(lambda: other.get_attribute("aria-valuenow") == slider.get_attribute(
         "aria-valuenow"), what="the second page's slider")
     assert page_errors == []

@@ -9,12 +9,12 @@ costs seconds of software rendering); each test touches different widgets.
 from __future__ import annotations
 
 import io
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 from PIL import Image
+from web_helpers import wait_for
 
 from app.report import cycle_csv
 from app.state import SharedDesign
@@ -23,16 +23,6 @@ from app.viewer import start_viewer
 pytestmark = pytest.mark.browser
 
 WAIT_S = 20.0
-
-
-def _wait_for(predicate, timeout: float = WAIT_S, what: str = "condition"):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(0.05)
-    raise AssertionError(f"timed out waiting for {what}")
 
 
 @pytest.fixture(scope="module")
@@ -60,7 +50,7 @@ def test_compute_map_shows_progress_and_a_map(shown, dom_id):
     cells = page.locator(f'[id="{dom_id(m.x.cells)}"]')
     cells.fill("80")
     cells.press("Enter")
-    _wait_for(lambda: m.x.cells.value == 80, what="the server to get 80 x cells")
+    wait_for(lambda: m.x.cells.value == 80, what="the server to get 80 x cells")
     page.get_by_role("button", name="Compute map").click()
     status = page.get_by_text("Done:", exact=False)
     status.wait_for(timeout=WAIT_S * 1000)
@@ -103,7 +93,7 @@ def test_pin_reference_adds_reference_curves(shown):
     page.get_by_role("button", name="Pin as reference").click()
     legend = page.locator(".uplot .u-series", has_text="ref flap angle (deg)")
     legend.first.wait_for(timeout=WAIT_S * 1000)
-    _wait_for(lambda: viewer.reference is not None, what="the reference")
+    wait_for(lambda: viewer.reference is not None, what="the reference")
     assert page.get_by_text("Current − reference", exact=False).count() == 1
     assert page_errors == []
 
@@ -119,6 +109,6 @@ def test_resync_snaps_a_widget_back_to_the_server_value(shown, dom_id):
     page.wait_for_timeout(200)
     assert float(slider.get_attribute("aria-valuenow")) == pytest.approx(100.0)
     viewer.resync()
-    _wait_for(lambda: float(slider.get_attribute("aria-valuenow")) == 300.0,
+    wait_for(lambda: float(slider.get_attribute("aria-valuenow")) == 300.0,
               what="the slider to snap to the server's value")
     assert page_errors == []
