@@ -17,6 +17,7 @@ import uvicorn
 
 from .kinematics import PRESETS
 from .state import SharedDesign
+from .web.exports import TurnRecorder
 from .web.review import EDITOR_QUERY, ReviewGate
 
 LOOPBACK = "127.0.0.1"
@@ -42,16 +43,18 @@ def run(host: str = LOOPBACK, port: int = 8000, preset: str = "paper-prototype",
               file=sys.stderr)
         return 1
     shared = SharedDesign(PRESETS[preset])
-    viewer = start_viewer(shared, host=LOOPBACK, port=0,
+    recorder = TurnRecorder()   # one private recorder for the viewer's and the API's HTML
+    viewer = start_viewer(shared, host=LOOPBACK, port=0, recorder=recorder,
                           public_url=public_url(*sock.getsockname()[:2]))
     gate = ReviewGate.start() if review else ReviewGate()
     gate.gui_state = viewer.gui_state   # a refused browser's widget snaps back
     if review:
         viewer.show_read_only_notice()
     try:
-        serve(shared, viewer.port, sock, gate)
+        serve(shared, viewer.port, sock, gate, recorder)
     finally:
         viewer.stop()
+        recorder.close()
         sock.close()
     return 0
 
@@ -89,7 +92,7 @@ def review_links(url: str, gate: ReviewGate) -> tuple[str, str]:
 
 
 def serve(shared: SharedDesign, viewer_port: int, sock: socket.socket,
-          review: ReviewGate | None = None) -> None:
+          review: ReviewGate | None = None, recorder: TurnRecorder | None = None) -> None:
     """Run uvicorn on `sock` until SIGINT / SIGTERM, then shut down gracefully."""
     from .web import create_app
 
@@ -103,7 +106,8 @@ def serve(shared: SharedDesign, viewer_port: int, sock: socket.socket,
         print(f"  editor link (keep it to yourself): {editor}")
         print(f"  viewer link (share this):          {viewer}")
     print("Press Ctrl-C to stop.", flush=True)
-    config = uvicorn.Config(create_app(shared, viewer_port, review=review), log_level="warning",
+    app = create_app(shared, viewer_port, review=review, recorder=recorder)
+    config = uvicorn.Config(app, log_level="warning",
                             timeout_graceful_shutdown=GRACEFUL_SHUTDOWN_S,
                             ws_max_size=16 * 1024 * 1024)
     server = uvicorn.Server(config)

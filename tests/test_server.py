@@ -54,22 +54,25 @@ def test_proxy_echoes_the_viser_subprotocol_and_relays_the_scene(proxied):
         assert isinstance(receive_some(ws)[0], bytes)
 
 
-def test_proxy_relays_browser_messages_to_viser(proxied, bare_viser):
+@contextlib.contextmanager
+def camera_sent(proxied, bare_viser):
+    """A browser-like socket through the proxy that has sent one camera message."""
     with connect(f"ws://{proxied}/viewer", subprotocols=[SUBPROTOCOL],
                  open_timeout=10) as ws:
         receive_some(ws)
         ws.send(camera_message())
         assert wait_for(lambda: len(bare_viser.get_clients()) == 1)
+        yield ws
+
+
+def test_proxy_relays_browser_messages_to_viser(proxied, bare_viser):
+    with camera_sent(proxied, bare_viser):
         camera = next(iter(bare_viser.get_clients().values())).camera
         assert tuple(camera.position) == pytest.approx((0.0, 0.0, 1.0))
 
 
 def test_proxy_relays_later_scene_updates_to_the_browser(proxied, bare_viser):
-    with connect(f"ws://{proxied}/viewer", subprotocols=[SUBPROTOCOL],
-                 open_timeout=10) as ws:
-        receive_some(ws)
-        ws.send(camera_message())
-        assert wait_for(lambda: len(bare_viser.get_clients()) == 1)
+    with camera_sent(proxied, bare_viser) as ws:
         bare_viser.scene.add_label("/proxy-marker", text="proxied-marker-7341")
         deadline = time.monotonic() + 10
         seen = b""

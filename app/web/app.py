@@ -31,8 +31,8 @@ In review mode (`python -m app --review`) the routes that change the shared desi
 
 
 def create_app(shared: SharedDesign, viewer_port: int, static_dir: Path = STATIC_DIR,
-               max_body_bytes: int = MAX_BODY_BYTES, review: ReviewGate | None = None
-               ) -> FastAPI:
+               max_body_bytes: int = MAX_BODY_BYTES, review: ReviewGate | None = None,
+               recorder: TurnRecorder | None = None) -> FastAPI:
     """The service: landing page, viewer proxy, /api routes and /docs.
 
     Args:
@@ -41,20 +41,23 @@ def create_app(shared: SharedDesign, viewer_port: int, static_dir: Path = STATIC
         static_dir: landing page directory (only files inside it are ever served).
         max_body_bytes: larger request bodies are refused with 413 before parsing.
         review: who may change the design (default: everyone, no review mode).
+        recorder: records HTML exports (default: one of its own, closed at shutdown; a given
+            one, e.g. shared with the viewer, is left to its owner).
     """
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         yield
         app.state.sweeps.close()
-        app.state.recorder.close()
+        if recorder is None:
+            app.state.recorder.close()
 
     app = FastAPI(title="FlapLab", version="0.1.0", description=DESCRIPTION,
                   lifespan=lifespan, docs_url=None, redoc_url=None)
     app.state.shared = shared
     app.state.viewer_port = viewer_port
     app.state.static_dir = Path(static_dir)
-    app.state.recorder = TurnRecorder()
+    app.state.recorder = recorder or TurnRecorder()
     app.state.review = review or ReviewGate()
     app.state.sweeps = SweepService()
     install_error_handlers(app)

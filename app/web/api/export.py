@@ -60,21 +60,23 @@ def export_json(design: Annotated[Design, Depends(_design(("samples",)))],
 def export_stl(design: Annotated[Design, Depends(_design(("crank_deg",)))],
                crank_deg: CrankDeg = 0.0) -> Response:
     """ASCII STL in mm, one named `solid` per part, posed at `crank_deg`."""
-    try:
-        data = mechanism_stl(design, crank_deg)
-    except DesignError as err:
-        raise design_rejected(err) from None
-    return _attachment(data, "model/stl", f"flaplab-{crank_deg:05.1f}deg.stl")
+    return _mechanism(mechanism_stl, design, crank_deg, "model/stl", "stl")
 
 
 def export_glb(design: Annotated[Design, Depends(_design(("crank_deg",)))],
                crank_deg: CrankDeg = 0.0) -> Response:
     """Binary glTF in metres, one named node per part, posed at `crank_deg`."""
+    return _mechanism(mechanism_glb, design, crank_deg, "model/gltf-binary", "glb")
+
+
+def _mechanism(build, design: Design, crank_deg: float, media_type: str, ext: str
+               ) -> Response:
+    """The mechanism file from `build(design, crank_deg)`, or 422 if the design is rejected."""
     try:
-        data = mechanism_glb(design, crank_deg)
+        data = build(design, crank_deg)
     except DesignError as err:
         raise design_rejected(err) from None
-    return _attachment(data, "model/gltf-binary", f"flaplab-{crank_deg:05.1f}deg.glb")
+    return _attachment(data, media_type, f"flaplab-{crank_deg:05.1f}deg.{ext}")
 
 
 def export_html(design: Annotated[Design, Depends(_design(("seconds",)))],
