@@ -6,9 +6,9 @@ import argparse
 import sys
 from collections.abc import Sequence
 
+from .export.report import format_summary, write_csv, write_json
 from .kinematics import DESCRIPTIONS, METHODS, PRESETS, Design, DesignError, solve
 from .kinematics.design import parameter_choices, parameter_names, parameter_range
-from .report import format_summary, write_csv, write_json
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -15,9 +15,9 @@ import sys
 
 import uvicorn
 
+from .export.files import TurnRecorder
 from .kinematics import PRESETS
 from .state import SharedDesign
-from .web.exports import TurnRecorder
 from .web.review import EDITOR_QUERY, ReviewGate
 
 LOOPBACK = "127.0.0.1"

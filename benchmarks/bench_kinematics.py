@@ -37,7 +37,7 @@ def main() -> None:
     args = parser.parse_args()
     design = PRESETS["paper-prototype"]
     reps = 50 if args.quick else 500
-    print(f"design: paper-prototype; closed form = solve(design, N), numeric = Newton continuation")
+    print("design: paper-prototype; closed form = solve(design, N), numeric = Newton continuation")
     closed = {}
     for n in (360, 3600, 36000):
         closed[n] = _row(f"closed form, N = {n}", _times(lambda n=n: solve(design, n),

@@ -8,6 +8,7 @@ Same process, same designs, same samples per design (the sweep's default).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import statistics
 import time
 
@@ -40,10 +41,8 @@ def main() -> None:
     picks = rng.integers(0, 200, size=(300 if args.quick else 1000, 2))
     t0 = time.perf_counter()
     for i, j in picks:
-        try:
+        with contextlib.suppress(DesignError):
             solve(base.replace(**{x: float(xs[j]), y: float(ys[i])}), SWEEP_SAMPLES)
-        except DesignError:
-            pass
     per_design = (time.perf_counter() - t0) / len(picks)
     print(f"baseline: one solve() per design, {len(picks)} random cells of the same map: "
           f"{1 / per_design:,.0f} designs/s")

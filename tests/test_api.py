@@ -10,9 +10,9 @@ import pytest
 import trimesh
 from web_helpers import assert_reason
 
+from app.export.report import cycle_csv
 from app.kinematics import PRESETS, parameter_names, parameter_range, solve
 from app.meshes import mechanism_scene, part_meshes
-from app.report import cycle_csv
 from app.web import share_query
 
 PROTOTYPE = PRESETS["paper-prototype"]
@@ -116,7 +116,7 @@ def test_solve_gives_the_paper_prototype_cycle(client):
 
 
 def test_solve_is_app_report_cycle_to_dict(client):
-    from app.report import cycle_to_dict
+    from app.export.report import cycle_to_dict
 
     body = client.post("/api/solve", json={"preset": "quick-return", "samples": 16}).json()
     assert body == json.loads(json.dumps(cycle_to_dict(solve(PRESETS["quick-return"], 16))))

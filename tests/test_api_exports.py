@@ -9,8 +9,7 @@ import threading
 import pytest
 import trimesh
 
-from app.kinematics import PRESETS, DesignError
-from app.web.exports import (
+from app.export.files import (
     EXPORT_SAMPLES,
     HTML_MAX_FRAMES,
     TurnRecorder,
@@ -19,6 +18,7 @@ from app.web.exports import (
     sample_at,
     scene_stl,
 )
+from app.kinematics import PRESETS, DesignError
 
 PROTOTYPE = PRESETS["paper-prototype"]
 

@@ -13,10 +13,11 @@ import pytest
 import trimesh
 import viser
 
+from app.export.files import mechanism_stl
+from app.export.report import cycle_csv
 from app.kinematics import PRESETS, DesignError, solve
 from app.kinematics.analysis import jacobian_at, synthesize
 from app.kinematics.sweep import sweep
-from app.report import cycle_csv
 from app.state import SharedDesign
 from app.viewer import start_viewer
 from app.viewer.analysis import jacobian_markdown, proposal_markdown
@@ -26,7 +27,6 @@ from app.viewer.mapview import map_html, map_rgb
 from app.viewer.plots import PLOTS
 from app.viewer.scene import GHOST_RADIUS_MM, GHOST_SIDES
 from app.web import share_path
-from app.web.exports import mechanism_stl
 
 WAIT_S = 10.0
 BASE = PRESETS["paper-prototype"]

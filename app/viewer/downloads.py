@@ -1,7 +1,7 @@
 """The viewer's download buttons: one entry per file, made by the same functions as the API's.
 
-The cycle documents come from `app.report`, the mechanism files and the HTML turn from
-`app.web.exports`; this table only names them and says what each button sends.
+The cycle documents come from `app.export.report`, the mechanism files and the HTML turn from
+`app.export.files`; this table only names them and says what each button sends.
 """
 
 from __future__ import annotations
@@ -9,9 +9,9 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from ..export.files import TurnRecorder, cycle_html, mechanism_glb, mechanism_stl
+from ..export.report import cycle_csv, cycle_json
 from ..kinematics import Cycle
-from ..report import cycle_csv, cycle_json
-from ..web.exports import TurnRecorder, cycle_html, mechanism_glb, mechanism_stl
 
 
 @dataclass(frozen=True)

@@ -19,11 +19,11 @@ from typing import Any
 
 import viser
 
+from ..export.files import TurnRecorder
+from ..export.share import share_path
 from ..kinematics import PRESETS, Cycle, Design, DesignError
 from ..kinematics.design import parameter_group, parameter_names
 from ..state import SharedDesign, Snapshot
-from ..web.exports import TurnRecorder
-from ..web.share import share_path
 from .compare import chart_data, chart_series, compare_markdown
 from .downloads import DOWNLOADS
 from .explore import JacobianPanel, MapPanel, SynthesisPanel

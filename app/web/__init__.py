@@ -3,7 +3,7 @@
     app = create_app(shared, viewer.port)     # app.server.run does this and serves it
 
 Public helpers: `share_query(design)` / `share_path(design)` give a design's link,
-`design_from_query(params)` reads one back; `app.web.exports` makes the STL / GLB / HTML files.
+`design_from_query(params)` reads one back; `app.export.files` makes the STL / GLB / HTML files.
 """
 
 from .app import create_app

@@ -9,11 +9,11 @@ from pathlib import Path
 from fastapi import FastAPI
 from fastapi.staticfiles import StaticFiles
 
+from ..export.files import TurnRecorder
 from ..state import SharedDesign
 from . import pages, proxy
 from .api import analysis, design, export, health, presets, session, share, solve, sweep
 from .errors import install_error_handlers
-from .exports import TurnRecorder
 from .jobs import SweepService
 from .limits import MAX_BODY_BYTES, BodyLimit
 from .review import ReviewGate

@@ -1,56 +1,27 @@
-"""Shareable design links: a preset name plus only the parameters that differ from it.
+"""Reading a share link back: the design a link's query names, validated by the API schema.
 
-    >>> from app.kinematics import PRESETS
-    >>> share_query(PRESETS["paper-prototype"].replace(crank_radius_mm=2.0))
-    'preset=paper-prototype&crank_radius_mm=2.0'
     >>> design_from_query({"preset": "paper-prototype", "crank_radius_mm": "2"}).crank_radius_mm
     2.0
 
-Floats are written with `repr` (the shortest text that reads back to the same number), so a
-link reproduces its design exactly. The link is opened through `/share?...`, which makes that
-design the shared one and redirects to the viewer (see `app.web.pages`).
+Links are written by `app.export.share`. A link is opened through `/share?...` (see
+`app.web.pages`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 from typing import Any
-from urllib.parse import urlencode
 
 from pydantic import ValidationError
 
+from ..export.share import DEFAULT_PRESET, SHARE_PATH, share_path, share_query
 from ..kinematics import PRESETS, Design, DesignError, parameter_choices
 from ..kinematics.design import parameter_names
 from .errors import validation_sentence
 from .schemas import design_patch_model
 
-DEFAULT_PRESET = "paper-prototype"
-SHARE_PATH = "/share"
-
-
-def differences(design: Design, base: Design) -> dict[str, Any]:
-    """The fields of `design` that differ from `base`, in field order."""
-    return {n: getattr(design, n) for n in parameter_names()
-            if getattr(design, n) != getattr(base, n)}
-
-
-def nearest_preset(design: Design) -> str:
-    """The preset that needs the fewest changes to become `design` (catalogue order breaks
-    ties, so the paper prototype wins when it is as close as any)."""
-    return min(PRESETS, key=lambda name: len(differences(design, PRESETS[name])))
-
-
-def share_query(design: Design) -> str:
-    """The query string of a link to `design`: its nearest preset plus what differs."""
-    preset = nearest_preset(design)
-    items = [("preset", preset)]
-    items += [(n, _text(v)) for n, v in differences(design, PRESETS[preset]).items()]
-    return urlencode(items)
-
-
-def share_path(design: Design) -> str:
-    """Path and query of the link that opens `design` in the viewer (prefix the public URL)."""
-    return f"{SHARE_PATH}?{share_query(design)}"
+__all__ = ["DEFAULT_PRESET", "SHARE_PATH", "design_from_query", "has_design_parameters",
+           "share_path", "share_query"]
 
 
 def design_from_query(pairs: Mapping[str, str] | Iterable[tuple[str, str]],
@@ -109,7 +80,3 @@ def _typed(values: dict[str, str]) -> dict[str, Any]:
         except ValueError:
             out[name] = text
     return out
-
-
-def _text(value: Any) -> str:
-    return repr(value) if isinstance(value, float) else str(value)

@@ -16,7 +16,7 @@ import pytest
 from PIL import Image
 from web_helpers import wait_for
 
-from app.report import cycle_csv
+from app.export.report import cycle_csv
 from app.state import SharedDesign
 from app.viewer import start_viewer
 

@@ -6,10 +6,10 @@ from __future__ import annotations
 from fastapi import Request
 from pydantic import BaseModel
 
+from ...export.files import TurnRecorder
 from ...kinematics import PRESETS, Design, DesignError
 from ...state import SharedDesign
 from ..errors import bad_parameter, design_rejected
-from ..exports import TurnRecorder
 from ..jobs import SweepService
 from ..schemas import patch_changes
 from ..share import DEFAULT_PRESET, design_from_query

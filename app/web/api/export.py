@@ -11,10 +11,10 @@ from typing import Annotated
 
 from fastapi import APIRouter, Depends, Query, Request, Response
 
+from ...export.files import TurnRecorder, mechanism_glb, mechanism_stl
+from ...export.report import cycle_csv, cycle_json
 from ...kinematics import Design, DesignError, solve
-from ...report import cycle_csv, cycle_json
 from ..errors import design_rejected
-from ..exports import TurnRecorder, mechanism_glb, mechanism_stl
 from ..schemas import API_MAX_SAMPLES, API_MIN_SAMPLES, DEFAULT_SAMPLES
 from .deps import get_recorder, query_design
 
@@ -46,13 +46,13 @@ def _cycle(design: Design, samples: int):
 
 def export_csv(design: Annotated[Design, Depends(_design(("samples",)))],
                samples: Samples = DEFAULT_SAMPLES) -> Response:
-    """The cycle's arrays, one row per sample (`app.report.cycle_csv`)."""
+    """The cycle's arrays, one row per sample (`app.export.report.cycle_csv`)."""
     return _attachment(cycle_csv(_cycle(design, samples)), "text/csv", "flaplab-cycle.csv")
 
 
 def export_json(design: Annotated[Design, Depends(_design(("samples",)))],
                 samples: Samples = DEFAULT_SAMPLES) -> Response:
-    """The whole cycle as JSON (`app.report.cycle_json`, as POST /api/solve returns it)."""
+    """The whole cycle as JSON (`app.export.report.cycle_json`, as POST /api/solve returns it)."""
     return _attachment(cycle_json(_cycle(design, samples)), "application/json",
                        "flaplab-cycle.json")
 

@@ -5,8 +5,8 @@ from typing import Annotated
 
 from fastapi import APIRouter, Body, Response
 
+from ...export.report import cycle_to_dict
 from ...kinematics import PRESETS, DesignError, solve
-from ...report import cycle_to_dict
 from ..errors import design_rejected
 from ..schemas import ErrorBody, patch_changes, solve_request_model
 from ..share import DEFAULT_PRESET
@@ -19,7 +19,7 @@ def build_router() -> APIRouter:
         """Solve the paper prototype (or `preset`) with the given changes.
 
         Returns the summary, warnings, joint axes and (unless `arrays` is false) the per-sample
-        arrays and body poses of the `Cycle` (`app.report.cycle_to_dict`). A rejected design
+        arrays and body poses of the `Cycle` (`app.export.report.cycle_to_dict`). A rejected design
         is 422 with its reason.
         """
         preset, changes = patch_changes(request)
@@ -34,6 +34,6 @@ def build_router() -> APIRouter:
     router = APIRouter(tags=["designs"])
     router.add_api_route(
         "/solve", solve_design, methods=["POST"], summary="Solve one crank turn",
-        responses={200: {"description": "The cycle (app.report.cycle_to_dict)"},
+        responses={200: {"description": "The cycle (app.export.report.cycle_to_dict)"},
                    422: {"model": ErrorBody, "description": "Rejected design or invalid input"}})
     return router

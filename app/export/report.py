@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .kinematics import Cycle
+from ..kinematics import Cycle
 
 _AXES = ("x", "y", "z")
 _COLUMN_NAMES = {

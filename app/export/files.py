@@ -1,6 +1,6 @@
 """Files a reviewer can open elsewhere: the mechanism as STL / GLB, one cycle as HTML.
 
-The cycle as CSV and JSON comes from `app.report` (the one place that turns a cycle into a
+The cycle as CSV and JSON comes from `app.export.report` (the one place that turns a cycle into a
 document). These functions are plain `design -> bytes | str`, for the API and for the viewer's
 download buttons alike (`client.send_file_download(name, data)`).
 
