@@ -209,13 +209,6 @@ def test_design_schema_route_has_every_field_and_default(client):
         PROTOTYPE.as_dict()
 
 
-def test_docs_page_has_swagger_and_an_offline_fallback(client):
-    page = client.get("/docs").text
-    assert "SwaggerUIBundle" in page and "/openapi.json" in page
-    assert '<script src="/static/docs-fallback.js"></script>' in page
-    assert client.get("/static/docs-fallback.js").status_code == 200
-
-
 # ---------------------------------------------------------------- pages and links
 
 

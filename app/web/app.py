@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.resources
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from pathlib import Path
@@ -13,13 +14,15 @@ from ..export.files import TurnRecorder
 from ..state import SharedDesign
 from . import pages, proxy
 from .api import analysis, design, export, health, presets, session, share, solve, sweep
+from .docs import install_docs
 from .errors import install_error_handlers
 from .jobs import SweepService
 from .limits import MAX_BODY_BYTES, BodyLimit
 from .review import ReviewGate
 
-#: The landing page and its assets (the repository's static/ directory).
-STATIC_DIR = Path(__file__).resolve().parents[2] / "static"
+#: The landing page and its assets: package data of `app` (the repository's static/ folder,
+#: linked into the package as app/static), so a wheel serves the same files as a checkout.
+STATIC_DIR = Path(str(importlib.resources.files("app").joinpath("static")))
 
 DESCRIPTION = """\
 FlapLab's REST API: the crank-driven triple-cylindrical-joint (R-C-C-C) flapping mechanism.
@@ -33,7 +36,7 @@ In review mode (`python -m app --review`) the routes that change the shared desi
 def create_app(shared: SharedDesign, viewer_port: int, static_dir: Path = STATIC_DIR,
                max_body_bytes: int = MAX_BODY_BYTES, review: ReviewGate | None = None,
                recorder: TurnRecorder | None = None) -> FastAPI:
-    """The service: landing page, viewer proxy, /api routes and /docs.
+    """The service: landing page, viewer proxy, /api routes, /docs and /redoc.
 
     Args:
         shared: the one design every browser and the API see.
@@ -64,6 +67,7 @@ def create_app(shared: SharedDesign, viewer_port: int, static_dir: Path = STATIC
     for module in (health, session, presets, design, solve, share, export, sweep, analysis):
         app.include_router(module.build_router(), prefix="/api")
     app.include_router(pages.build_router())
+    install_docs(app)
     app.include_router(proxy.build_router())
     app.mount("/static", StaticFiles(directory=static_dir), name="static")
     app.add_middleware(BodyLimit, limit=max_body_bytes)

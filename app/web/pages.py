@@ -20,7 +20,6 @@ from typing import Annotated
 
 import viser
 from fastapi import APIRouter, Depends, HTTPException, Request
-from fastapi.openapi.docs import get_swagger_ui_html
 from fastapi.responses import FileResponse, HTMLResponse, RedirectResponse, Response
 
 from ..kinematics import DesignError
@@ -80,19 +79,9 @@ def share(request: Request, shared: Annotated[SharedDesign, Depends(get_shared)]
     return RedirectResponse(VIEWER_PATH, status_code=303)
 
 
-def docs(request: Request) -> HTMLResponse:
-    """Swagger UI for the OpenAPI schema; offline, a plain list of the routes instead."""
-    page = get_swagger_ui_html(openapi_url=request.app.openapi_url,
-                               title=f"{request.app.title} API")
-    html = page.body.decode().replace(
-        "</body>", '<script src="/static/docs-fallback.js"></script>\n</body>')
-    return HTMLResponse(html)
-
-
 def build_router() -> APIRouter:
     router = APIRouter(tags=["pages"], include_in_schema=False)
     router.add_api_route("/", landing, methods=["GET"])
-    router.add_api_route("/docs", docs, methods=["GET"])
     router.add_api_route(VIEWER_PATH, viewer, methods=["GET"])
     router.add_api_route(SHARE_PATH, share, methods=["GET"],
                          dependencies=[Depends(require_editor)])
