@@ -1,11 +1,13 @@
-"""Command line: `python -m app [serve|solve|presets]` (serve is the default)."""
+"""Command line: `python -m app [serve|solve|meshes|presets]` (serve is the default)."""
 
 from __future__ import annotations
 
 import argparse
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
+from .export.files import mesh_files
 from .export.report import format_summary, write_csv, write_json
 from .kinematics import DESCRIPTIONS, METHODS, PRESETS, Design, DesignError, solve
 from .kinematics.design import parameter_choices, parameter_names, parameter_range
@@ -27,18 +29,29 @@ def _parser() -> argparse.ArgumentParser:
     serve.set_defaults(run=_serve)
 
     s = sub.add_parser("solve", help="solve one crank turn and print its summary")
-    s.add_argument("--preset", default="paper-prototype", choices=sorted(PRESETS))
-    s.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
-                   help="change one parameter, e.g. crank_radius_mm=2.0 (repeatable)")
+    _design_options(s)
     s.add_argument("--samples", type=int, default=360)
     s.add_argument("--method", choices=METHODS, default="closed-form")
     s.add_argument("--csv", metavar="FILE", help="write the cycle's arrays as CSV")
     s.add_argument("--json", metavar="FILE", help="write the whole cycle as JSON")
     s.set_defaults(run=_solve)
 
+    m = sub.add_parser("meshes", help="write every part and the whole mechanism as STL (mm) "
+                       "and GLB (m) files")
+    _design_options(m)
+    m.add_argument("--out", default="meshes", metavar="DIR",
+                   help="folder to write to (default: meshes, created if missing)")
+    m.set_defaults(run=_meshes)
+
     ls = sub.add_parser("presets", help="list the named designs")
     ls.set_defaults(run=_presets)
     return p
+
+
+def _design_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--preset", default="paper-prototype", choices=sorted(PRESETS))
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="change one parameter, e.g. crank_radius_mm=2.0 (repeatable)")
 
 
 def _serve_options(p: argparse.ArgumentParser) -> None:
@@ -72,6 +85,23 @@ def _solve(args: argparse.Namespace) -> int:
     if args.json:
         write_json(cycle, args.json)
         print(f"wrote {args.json}")
+    return 0
+
+
+def _meshes(args: argparse.Namespace) -> int:
+    try:
+        files = mesh_files(PRESETS[args.preset].replace(**_parse_sets(args.set)))
+    except DesignError as err:
+        print(f"rejected ({err.reason}): {err.message}", file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    for name, data in files.items():
+        (out / name).write_bytes(data)
+    size = sum(map(len, files.values()))
+    print(f"wrote {len(files)} files ({size / 1e3:.0f} kB) to {out}/: every part of "
+          f"{args.preset} as <part>.stl and <part>.glb, the whole as mechanism.stl and "
+          "mechanism.glb")
     return 0
 
 

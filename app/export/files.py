@@ -1,5 +1,8 @@
 """Files a reviewer can open elsewhere: the mechanism as STL / GLB, one cycle as HTML.
 
+`mesh_files` is the set of part files committed in the repository's meshes/ folder (and
+written by `python -m app meshes`): every part alone and the whole, at the reference assembly.
+
 The cycle as CSV and JSON comes from `app.export.report` (the one place that turns a cycle into a
 document). These functions are plain `design -> bytes | str`, for the API and for the viewer's
 download buttons alike (`client.send_file_download(name, data)`).
@@ -26,6 +29,8 @@ from ..meshes import mechanism_scene, part_meshes
 #: Resolution of the crank angle of a posed export (deg): the turn is solved at 0.1 deg.
 EXPORT_SAMPLES = 3600
 MM_TO_M = 1e-3
+#: Decimals of a mm the vertices of the mesh files are rounded to (1 nm).
+MESH_FILE_DECIMALS = 6
 HTML_MAX_FRAMES = 240
 
 
@@ -65,7 +70,40 @@ def scene_stl(scene: trimesh.Scene) -> bytes:
 def mechanism_glb(design: Design, crank_deg: float = 0.0) -> bytes:
     """Binary glTF of the posed mechanism, one named node and mesh per part, in metres."""
     scene, _ = posed_scene(design, crank_deg)
+    return scene_glb(scene)
+
+
+def scene_glb(scene: trimesh.Scene) -> bytes:
+    """Binary glTF of a scene in mm, written in metres (glTF's unit)."""
     return scene.scaled(MM_TO_M).export(file_type="glb")
+
+
+def mesh_files(design: Design) -> dict[str, bytes]:
+    """Every part of `design` and the whole mechanism as files, by file name.
+
+    `<part>.stl` (binary STL, mm; the file name names the part) and `<part>.glb` (m, coloured)
+    for each part of `app.meshes.PARTS`; `mechanism.stl` (ASCII STL, one named solid per part,
+    mm) and `mechanism.glb` (m, one named node per part) for the whole. All at the reference
+    assembly (crank angle 0), in the ground frame, so the parts import in place. Vertices are
+    rounded to `MESH_FILE_DECIMALS` decimals of a mm, so the bytes are the same on every machine
+    even where the last bits of the trigonometry differ.
+
+    Raises:
+        DesignError: the design is rejected.
+    """
+    solve(design)   # a rejected design has no parts to print
+    scene = mechanism_scene(design)
+    for mesh in scene.geometry.values():
+        mesh.vertices = np.round(mesh.vertices, MESH_FILE_DECIMALS)
+    files = {}
+    for name, mesh in scene.geometry.items():
+        alone = trimesh.Scene()
+        alone.add_geometry(mesh, node_name=name, geom_name=name)
+        files[f"{name}.stl"] = mesh.export(file_type="stl")
+        files[f"{name}.glb"] = scene_glb(alone)
+    files["mechanism.stl"] = scene_stl(scene)
+    files["mechanism.glb"] = scene_glb(scene)
+    return files
 
 
 class TurnRecorder:
