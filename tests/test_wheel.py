@@ -146,5 +146,6 @@ def test_installed_flaplab_runs_its_other_commands(wheel_env, tmp_path):
     assert "peak-to-peak 17.945 deg" in run([flaplab, "solve"], cwd=tmp_path)
     run([flaplab, "meshes", "--out", "parts"], cwd=tmp_path)
     written = {p.name: p.read_bytes() for p in (tmp_path / "parts").iterdir()}
-    shipped = {p.name: p.read_bytes() for p in (ROOT / "meshes").glob("*.[sg][tl][lb]")}
+    shipped = {p.name: p.read_bytes() for p in (ROOT / "meshes").iterdir()
+               if p.suffix in (".stl", ".glb")}
     assert len(written) == 24 and written == shipped
