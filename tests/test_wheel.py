@@ -4,8 +4,9 @@ The wheel is built from a copy of the checkout (`pip wheel --no-deps`, so no sta
 folder of the checkout can leak into it), installed into a new venv in a temporary folder
 (no system site-packages; pip fetches the dependencies, from its cache when it has them), and
 `flaplab --port P` is started there, away from the checkout and without PYTHONPATH. It must
-serve what an editable install serves. This takes about a minute with a warm pip cache (the
-dependencies are mostly unpacked, not downloaded: CI's own install fills the cache first).
+serve what an editable install serves. Measured here: about 30 s of CPU, 30 s of wall time
+on a quiet machine and up to 2.5 min on a loaded one (installing numpy, scipy, viser and the
+rest into the new venv is most of it).
 """
 
 from __future__ import annotations
