@@ -88,9 +88,9 @@ def evaluate(batch: Batch, theta: np.ndarray, method: str = "closed-form",
             flap = partial(planar.flap_angle, geom, planar.slot_offset(batch), batch.branch)
             closed_form = partial(planar.solve_planar, geom, batch)
         else:
-            sph = spatial.Spherical.of(geom)
-            flap = partial(spatial.flap_angle, sph)
-            closed_form = partial(spatial.solve_spatial, geom, batch.crank_rad_s, sph=sph)
+            loop = spatial.SphericalLoop.of(geom)
+            flap = partial(spatial.flap_angle, loop)
+            closed_form = partial(spatial.solve_spatial, geom, batch.crank_rad_s, loop=loop)
         if method == "numeric":
             state = solve_numeric(geom.at(0), float(batch.crank_rad_s[0]), theta)
         else:

@@ -1,11 +1,17 @@
 """Closed-form solution of the R-C-C-C loop when its rotations form a spherical four-bar.
 
-Used for the spatial and table-1 readings (KINEMATICS.md section 2):
+Used for the spatial and table-1 readings (KINEMATICS.md section 2). Every quantity is a ratio
+of bilinear forms a^T K b in a = (1, cos theta, sin theta) (vectors the crank carries) and
+b = (1, cos psi, sin psi) (vectors the frame carries), see `forms`:
 1. rotations: the frame's c2 direction v = Rot(u3, psi) u2_0 must keep the rod's angle to c1,
-   v . u1(theta) = cos(twist_12): `P cos psi + Q sin psi = R`, solved in closed form;
-2. slides: the translational closure is linear, [u1, -v, -u3] [s1, s2, s3] = b;
-3. rates: the differentiated loop equations (screw closure) share that same matrix, at the
-   velocity and at the acceleration level (Lie brackets give the acceleration bias).
+   v . u1(theta) = cos(twist_12): `p cos psi + q sin psi = r` with p, q, r linear in a, solved
+   for (cos psi, sin psi) by one square root;
+2. slides: the translational closure [u1, -v, -u3] [s1, s2, s3] = b is linear; by Cramer's
+   rule s_k = N_k / D, N_k and D bilinear (the rod's offset q2 - pin is carried as
+   alpha u1 + beta v + gamma u1 x v, which keeps the numerators bilinear);
+3. rates: d psi / d theta = TURN / D (the differentiated rotation equation), and every
+   derivative of a bilinear form along the cycle is again made of bilinear forms, so rates and
+   accelerations follow exactly by the quotient rule.
 
 Vectorised over M designs x N crank angles: geometry fields are (M, 3), results (M, N, ...).
 """
@@ -16,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import se3
+from . import forms, se3
 from .design import Batch
 from .geometry import EZ, ReferenceGeometry
 from .loop import LoopState
@@ -44,89 +50,181 @@ def check_spatial(batch: Batch, codes: Codes) -> None:
     codes.add((beta_lo < lo + SINGULAR_MARGIN) | (beta_hi > hi - SINGULAR_MARGIN), "dead-point")
 
 
-def flap_angle(sph: Spherical, theta: np.ndarray) -> np.ndarray:
+def flap_angle(loop: SphericalLoop, theta: np.ndarray) -> np.ndarray:
     """Flapping angle psi (M, K) rad at crank angles theta (M, K) rad; psi(0) = 0."""
-    return sph.psi(se3.turn(EZ, np.cos(theta), np.sin(theta), sph.u1))
+    cos_t, sin_t = np.cos(theta), np.sin(theta)
+    x = forms.linear(*loop.coef[:, :3], cos_t, sin_t)
+    cos_p, sin_p = forms.flap_cos_sin(x[1], x[2], -x[0], loop.sign)
+    return np.arctan2(sin_p, cos_p)
 
 
 def solve_spatial(geom: ReferenceGeometry, omega: np.ndarray, theta: np.ndarray,
                   accelerations: bool = True, poses: bool = True,
-                  sph: Spherical | None = None) -> LoopState:
+                  loop: SphericalLoop | None = None) -> LoopState:
     """Solve the loop of M designs at crank angles theta (N,) rad (checks passed).
 
     Args:
         geom: batch geometry, fields (M, 3).
         omega: (M,) crank speed, rad/s.
         accelerations, poses: skip what a sweep does not need.
-        sph: `Spherical.of(geom)`, when the caller has it already.
+        loop: `SphericalLoop.of(geom)`, when the caller has it already.
     """
-    g = _Fixed(geom)
+    loop = loop or SphericalLoop.of(geom)
     cos_t, sin_t = np.cos(theta), np.sin(theta)
-    u1 = se3.turn(EZ, cos_t, sin_t, g.u1)
-    pin = se3.turn(EZ, cos_t, sin_t, g.pin)
-    psi = (sph or Spherical.of(geom)).psi(u1)
-    cos_p, sin_p = np.cos(psi), np.sin(psi)
-    v = se3.turn(g.u3, cos_p, sin_p, g.u2)
-    # Rod: the orthonormal frame of (c1, c2) now, against the same frame at the reference.
-    e0 = _frame_of(g.u1, g.u2)
-    e2 = se3.unit(v - dot(v, u1)[..., None] * u1)
-    e3 = cross(u1, e2)
-
-    def rod(vec):    # the rod's rotation applied to fixed vectors (M, 1, 3)
-        k = [dot(e, vec)[..., None] for e in e0]
-        return u1 * k[0] + e2 * k[1] + e3 * k[2]
-
-    def frame(vec):  # the frame's rotation applied to fixed vectors (M, 1, 3)
-        return se3.turn(g.u3, cos_p, sin_p, vec)
-
-    mat = se3.ColumnSolver(u1, -v, -np.broadcast_to(g.u3, u1.shape))
-    c2_arm = frame(g.q2 - g.p3)
-    slides = mat.solve(g.p3 + c2_arm - rod(g.q2 - g.pin) - pin)
-    q2 = c2_arm + g.p3 + slides[..., 2:3] * g.u3
-    moments = (cross(pin, u1), cross(q2, v), cross(g.p3, g.u3))
-    # Velocity closure: the turns balance the crank's turn -Omega e_z (no moment: the crank
-    # axis passes through the origin), so M^-1 applied to it is just -Omega times z-components.
-    omega_ = omega[:, None, None]
-    turn = -omega_ * np.stack([r[..., 2] for r in mat.rows], axis=-1) / mat.det[..., None]
-    slide = _slides(mat, np.zeros_like(u1), turn, moments, full=accelerations or poses)
+    x, xt = loop.columns(cos_t, sin_t)
+    cos_p, sin_p, det, d_psi, s1, s2, s3, d_s3 = forms.first_order(x, xt, loop.sign)
+    psi = np.arctan2(sin_p, cos_p)
+    om = omega[:, None]
     if accelerations:
-        bias_w, bias_v = _acceleration_bias(omega_ * EZ, turn, slide, moments, u1, v, g.u3)
-        turn2 = mat.solve(bias_w)
-        slide2 = _slides(mat, bias_v, turn2, moments)
+        dd_psi, dd_s3 = forms.second_order(x, xt, loop.coef[0], cos_p, sin_p, det, d_psi,
+                                           s3, d_s3)
     else:
-        turn2 = slide2 = np.full_like(turn, np.nan)
-    angles = _joint_angles(theta, cos_t, sin_t, u1, v, e0, e2, frame, g, psi) if poses else None
-    rot = trans = None
+        dd_psi = dd_s3 = np.full_like(psi, np.nan)
+    slides = np.stack([s1, s2, s3], axis=-1)
+    rot = trans = angles = None
     if poses:
-        rot = {"crank": np.broadcast_to(se3.rot_z(theta), psi.shape + (3, 3)),
-               "rod": np.stack([u1, e2, e3], axis=-1) @ np.swapaxes(np.stack(e0, -1), -1, -2),
-               "frame": se3.rot_axis(g.u3, psi)}
-        trans = {"crank": np.zeros_like(u1), "rod": pin - rod(g.pin) + slides[..., :1] * u1,
-                 "frame": g.p3 - frame(g.p3) + slides[..., 2:3] * g.u3}
+        rot, trans, angles = _poses(geom, loop, theta, (cos_t, sin_t), (cos_p, sin_p), psi,
+                                    slides)
     return LoopState(
         theta=theta, rot=rot, trans=trans, joint_angles=angles, psi=psi, slides=slides,
-        psi_rate=turn[..., 2], psi_accel=turn2[..., 2],
-        slide3_rate=slide[..., 2], slide3_accel=slide2[..., 2], slide_det=mat.det)
+        psi_rate=om * d_psi, psi_accel=om * om * dd_psi, slide3_rate=om * d_s3,
+        slide3_accel=om * om * dd_s3, slide_det=det)
+
+
+@dataclass(frozen=True)
+class SphericalLoop:
+    """The loop of M designs as bilinear forms a^T K b (module docstring), ready to evaluate.
+
+    Attributes:
+        coef: (3, 18, M, 1) the forms' matrices packed by columns: coef[i, 3 f + j] = K_f[i, j]
+            for the forms f of `forms` (ROTATION, DET, TURN, SLIDE1..3), i over
+            (1, cos theta, sin theta), j over (1, cos psi, sin psi).
+        sign: (M, 1) the root of the rotation equation through psi = 0 at the reference.
+        u1, u2, pin: (M, 3, 3) c1 and the crank pin as crank forms, c2 as a frame form.
+        cos_twist: (M, 1, 1) cosine of the c1-c2 angle.
+    """
+
+    coef: np.ndarray
+    sign: np.ndarray
+    u1: np.ndarray
+    u2: np.ndarray
+    pin: np.ndarray
+    cos_twist: np.ndarray
+
+    @classmethod
+    def of(cls, geom: ReferenceGeometry) -> SphericalLoop:
+        u1, u2, u3, p0, p3 = geom.u1, geom.u2, geom.u3, geom.pin, geom.p3
+        arm = geom.q2 - p3
+        c12 = np.asarray(geom.cos_twist_12, dtype=float)
+        c23, s12sq = dot(u2, u3), 1.0 - c12 * c12
+        x_u1, y_u2 = _crank_form(u1), _frame_form(u2, u3)
+        # The rod carries q2 - pin as alpha u1 + beta v + gamma (u1 x v).
+        w = geom.q2 - p0
+        w1, w2 = dot(w, u1), dot(w, u2)
+        alpha, beta = (w1 - c12 * w2) / s12sq, (w2 - c12 * w1) / s12sq
+        gamma = dot(w, cross(u1, u2)) / s12sq
+        k_rot = _pair(x_u1, y_u2)
+        k_rot[:, 0, 0] -= c12
+        k_det = _pair(x_u1, _frame_form(cross(u2, u3), u3))
+        k_turn = _pair(_crank_form(cross(EZ, u1)), y_u2)
+        k_u13 = _pair(x_u1, _fixed(u3))   # u1 . u3
+        fixed_p3 = _fixed(cross(u3, p3))
+        # Slides by Cramer's rule on [u1, -v, -u3] s = p3 + R_f arm - pin - R_rod (q2 - pin).
+        k1 = (_pair(fixed_p3, y_u2) - _pair(_crank_form(p0), _frame_form(cross(u2, u3), u3))
+              - alpha[:, None, None] * k_det + gamma[:, None, None] * k_u13)
+        k1[:, 0, 0] += dot(arm, cross(u2, u3)) - gamma * c12 * c23
+        k2 = (_pair(x_u1, fixed_p3 + _frame_form(cross(u3, arm), u3))
+              - _pair(_crank_form(cross(p0, u1)), _fixed(u3))
+              + beta[:, None, None] * k_det + (gamma * c12)[:, None, None] * k_u13)
+        k2[:, 0, 0] -= gamma * c23
+        k3 = (_pair(x_u1, cross(p3[:, None], y_u2) + _frame_form(cross(arm, u2), u3))
+              - _pair(_crank_form(cross(u1, p0)), y_u2))
+        k3[:, 0, 0] += gamma * s12sq
+        ks = np.stack([k_rot, k_det, k_turn, k1, k2, k3], axis=1)     # (M, 6, 3, 3)
+        coef = np.ascontiguousarray(np.transpose(ks, (2, 1, 3, 0))).reshape(
+            3, forms.FORM_ROWS, -1)[..., None]
+        x0 = coef[0, :3] + coef[1, :3]   # the rotation equation at theta = 0
+        plus = forms.flap_cos_sin(x0[1], x0[2], -x0[0], 1.0)[0]
+        minus = forms.flap_cos_sin(x0[1], x0[2], -x0[0], -1.0)[0]
+        sign = np.where(plus >= minus, 1.0, -1.0)
+        return cls(coef, sign, x_u1, y_u2, _crank_form(p0), c12[:, None, None])
+
+    def columns(self, cos_t: np.ndarray, sin_t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The form columns and their theta-derivatives at crank angles (N,): (18, M, N) each."""
+        c = self.coef
+        return (forms.linear(c[0], c[1], c[2], cos_t, sin_t),
+                forms.linear_rate(c[1], c[2], cos_t, sin_t))
+
+
+def _crank_form(x: np.ndarray) -> np.ndarray:
+    """Rz(theta) x = x_par + cos theta x_perp + sin theta (e_z x x): rows (M, 3, 3)."""
+    par = x * EZ
+    return np.stack([par, x - par, cross(EZ, x)], axis=-2)
+
+
+def _frame_form(y: np.ndarray, u3: np.ndarray) -> np.ndarray:
+    """Rot(u3, psi) y as rows (const, cos psi, sin psi), (M, 3, 3)."""
+    par = dot(y, u3)[..., None] * u3
+    return np.stack([par, y - par, cross(u3, y)], axis=-2)
+
+
+def _fixed(x: np.ndarray) -> np.ndarray:
+    """A vector neither body turns, as a form (M, 3, 3)."""
+    zero = np.zeros_like(x)
+    return np.stack([x, zero, zero], axis=-2)
+
+
+def _pair(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """K[i, j] = a_i . b_j: the bilinear form of the dot product of two forms (M, 3, 3)."""
+    return np.einsum("...ik,...jk->...ij", a, b)
+
+
+def _evaluate(form: np.ndarray, cos: np.ndarray, sin: np.ndarray) -> np.ndarray:
+    """A form (M, 3, 3) at turns (M, N) or (N,): vectors (M, N, 3)."""
+    return (form[:, None, 0] + form[:, None, 1] * cos[..., None]
+            + form[:, None, 2] * sin[..., None])
+
+
+def _poses(geom, loop, theta, crank, frame, psi, slides):
+    """Rotations, translations and joint angles (M, N, ...) of the bodies."""
+    cos_t, sin_t = (np.broadcast_to(a, psi.shape) for a in crank)
+    u1, pin = _evaluate(loop.u1, cos_t, sin_t), _evaluate(loop.pin, cos_t, sin_t)
+    v = _evaluate(loop.u2, *frame)
+    g = _Fixed(geom)
+    c12 = loop.cos_twist
+    s12 = np.sqrt(1.0 - c12 * c12)
+    # Rod: its frame (c1, c2 normal to c1, c1 x c2) now against the same frame at the reference.
+    e0 = (g.u1, (g.u2 - c12 * g.u1) / s12, cross(g.u1, g.u2) / s12)
+    e2, e3 = (v - c12 * u1) / s12, cross(u1, v) / s12
+    rod = np.stack([u1, e2, e3], axis=-1) @ np.swapaxes(np.stack(e0, -1), -1, -2)
+    frame_rot = se3.rot_axis(g.u3, psi)
+    rot = {"crank": np.broadcast_to(se3.rot_z(theta), psi.shape + (3, 3)), "rod": rod,
+           "frame": frame_rot}
+    trans = {"crank": np.zeros_like(u1),
+             "rod": pin - (rod @ g.pin[..., None])[..., 0] + slides[..., :1] * u1,
+             "frame": g.p3 - (frame_rot @ g.p3[..., None])[..., 0] + slides[..., 2:3] * g.u3}
+    angles = _joint_angles(theta, cos_t, sin_t, u1, v, e0, e2, frame, g, psi, c12, s12)
+    return rot, trans, angles
 
 
 class _Fixed:
     """Reference vectors (M, 3) as (M, 1, 3), to broadcast against (M, N, 3)."""
 
     def __init__(self, geom: ReferenceGeometry):
-        for name in ("pin", "u1", "q2", "u2", "p3", "u3"):
+        for name in ("pin", "u1", "u2", "p3", "u3"):
             setattr(self, name, getattr(geom, name)[:, None, :])
 
 
-def _joint_angles(theta, cos_t, sin_t, u1, v, e0, e2, frame, g, psi) -> np.ndarray:
+def _joint_angles(theta, cos_t, sin_t, u1, v, e0, e2, frame, g, psi, c12, s12) -> np.ndarray:
     """(M, N, 4): crank, c1 (rod on crank), c2 (rod in frame), c3 (= psi), rad.
 
     The rod only rocks, so its turn on the crank is -theta plus a wobble under half a turn,
     and its turn in the frame stays under half a turn: both continuous without unwrapping.
     """
-    f0 = se3.unit(g.u1 - dot(g.u1, g.u2)[..., None] * g.u2)
-    f_rod = se3.unit(u1 - dot(u1, v)[..., None] * v)
+    f0 = (g.u1 - c12 * g.u2) / s12
+    f_rod = (u1 - c12 * v) / s12
     c1 = _wrap(_angle_between(se3.turn(EZ, cos_t, sin_t, e0[1]), e2, u1) + theta) - theta
-    c2 = _angle_between(frame(f0), f_rod, v)
+    c2 = _angle_between(se3.turn(g.u3, *frame, f0), f_rod, v)
     return np.stack([np.broadcast_to(theta, psi.shape), c1, c2, psi], axis=-1)
 
 
@@ -135,85 +233,5 @@ def _angle_between(a: np.ndarray, b: np.ndarray, axis: np.ndarray) -> np.ndarray
     return np.arctan2(dot(axis, cross(a, b)), dot(a, b))
 
 
-@dataclass(frozen=True)
-class Spherical:
-    """The spherical four-bar of M designs, ready to give psi for any c1 direction.
-
-    The frame's c2 direction v(psi) = along + cos(psi) perp + sin(psi) perp_x must keep the
-    rod's angle to c1: v . u1 = c12. `sign` picks the root through psi = 0 at the reference
-    (the assembly mode); `zero` is that root's offset. Arrays are (M, 1, 3) or (M, 1).
-    """
-
-    u1: np.ndarray
-    along: np.ndarray
-    perp: np.ndarray
-    perp_x: np.ndarray
-    c12: np.ndarray
-    sign: np.ndarray
-    zero: np.ndarray
-
-    @classmethod
-    def of(cls, geom: ReferenceGeometry) -> Spherical:
-        u2, u3 = geom.u2[:, None], geom.u3[:, None]
-        along = dot(u2, u3)[..., None] * u3
-        perp = u2 - along
-        c12 = np.asarray(geom.cos_twist_12)[:, None]
-        half = cls(geom.u1[:, None], along, perp, cross(u3, perp), c12, c12 * 0, c12 * 0)
-        mid0, half0 = half.roots(geom.u1[:, None])
-        plus = np.abs(_wrap(mid0 + half0)) <= np.abs(_wrap(mid0 - half0))
-        sign = np.where(plus, 1.0, -1.0)
-        return cls(half.u1, along, perp, half.perp_x, c12, sign, mid0 + sign * half0)
-
-    def roots(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Middle and half-width of the two roots of P cos psi + Q sin psi = R."""
-        p, q = dot(u, self.perp), dot(u, self.perp_x)
-        r = self.c12 - dot(u, self.along)
-        rho = np.hypot(p, q)
-        half = np.arccos(np.clip(r / np.maximum(rho, 1e-300), -1.0, 1.0))
-        return np.arctan2(q, p), half
-
-    def psi(self, u1: np.ndarray) -> np.ndarray:
-        """psi (M, N) for c1 directions u1 (M, N, 3), on the reference's branch."""
-        mid, half = self.roots(u1)
-        return _wrap(mid + self.sign * half - self.zero)
-
-
 def _wrap(a):
     return (a + np.pi) % (2.0 * np.pi) - np.pi
-
-
-def _frame_of(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Orthonormal frame (a, b made normal to a, a x b) of vectors (..., 3)."""
-    e2 = se3.unit(b - dot(b, a)[..., None] * a)
-    return a, e2, cross(a, e2)
-
-
-def _slides(mat: se3.ColumnSolver, rhs_v, turn, moments, full: bool = True) -> np.ndarray:
-    """Slide rates (M, N, 3) of c1, c2, c3 that, with the turn rates (M, N, 3), make the
-    translational part of sum_j x_j S_j equal rhs_v: the same matrix M = [u1, -v, -u3] once
-    the turns' moments are moved to the right. `full=False` gives only c3's (others NaN)."""
-    m1, m2, m3 = moments
-    rhs = rhs_v - (m1 * turn[..., :1] - m2 * turn[..., 1:2] - m3 * turn[..., 2:3])
-    if full:
-        return mat.solve(rhs)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        c3 = dot(mat.rows[2], rhs) / mat.det
-    nan = np.full_like(c3, np.nan)
-    return np.stack([nan, nan, c3], axis=-1)
-
-
-def _acceleration_bias(w_crank, turn, slide, moments, u1, v, u3):
-    """Minus the velocity-product part of the acceleration closure, as (w, v) parts.
-
-    Differentiating sum_j qdot_j S_j = 0 gives sum_j qddot_j S_j + sum_(i<j) [T_i, T_j] = 0
-    with T_j = qdot_j S_j in loop order. Grouping the terms per joint (A crank, B c1, C c2,
-    D c3; brackets inside a cylindrical joint vanish) and using A + B + C + D = 0 leaves
-    [A, B] + [C, D]; A has no moment (the crank axis passes through the origin).
-    """
-    m1, m2, m3 = moments
-    b_w, b_v = turn[..., :1] * u1, turn[..., :1] * m1 + slide[..., :1] * u1
-    c_w, c_v = -turn[..., 1:2] * v, -(turn[..., 1:2] * m2 + slide[..., 1:2] * v)
-    d_w, d_v = -turn[..., 2:3] * u3, -(turn[..., 2:3] * m3 + slide[..., 2:3] * u3)
-    bw = cross(w_crank, b_w) + cross(c_w, d_w)
-    bv = cross(w_crank, b_v) + cross(c_w, d_v) - cross(d_w, c_v)
-    return -bw, -bv
