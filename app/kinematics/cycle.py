@@ -12,7 +12,15 @@ from . import se3
 from .design import Design
 from .errors import Warning
 from .loop import LoopState
-from .summary import Summary, flap_extremes, periodic_peak, trail_shape, upstroke_fraction
+from .forms import speed_squared
+from .summary import (
+    Summary,
+    flap_extremes,
+    peak_triples,
+    trail_shape,
+    triple_peak,
+    upstroke_fraction,
+)
 
 BODIES = ("crank", "rod", "frame")
 
@@ -88,26 +96,34 @@ class Figures:
 
 
 def cycle_figures(state: LoopState, lever_mm: np.ndarray, span_mm: np.ndarray,
-                  flap: Callable[[np.ndarray], np.ndarray] | None) -> Figures:
+                  refine: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]] | None
+                  ) -> Figures:
     """Figures of a batched state (M designs); lever and span (M,) in mm.
 
     A point of the frame at distance R from c3 moves at speed sqrt((R psi_rate)^2 + (c3 slide
     rate)^2): the frame only turns about c3 and slides along it. Maxima and strokes are refined
     between samples by parabolas, so a coarse sweep and a fine solve report the same figures.
     """
-    theta_ext, psi_ext = flap_extremes(state.theta, state.psi, flap)
+    theta_ext, psi_ext = flap_extremes(state.theta, state.psi, refine)
     m, n = state.psi.shape
-    rate2, slide2 = state.psi_rate**2, state.slide3_rate**2
     slides = np.moveaxis(state.slides, -1, 0)  # (3, M, N)
+    rate, slide = state.psi_rate, state.slide3_rate
     # One refinement call for all eight maxima: +-slides, lever and wing speed squared.
-    peaks = periodic_peak(np.concatenate([
-        slides, -slides, (lever_mm[:, None] ** 2 * rate2 + slide2)[None],
-        (span_mm[:, None] ** 2 * rate2 + slide2)[None]]).reshape(-1, n)).reshape(8, m)
+    triples = peak_triples(np.concatenate([
+        slides, -slides, speed_squared(lever_mm[:, None], rate, slide)[None],
+        speed_squared(span_mm[:, None], rate, slide)[None]]).reshape(-1, n)).reshape(8, m, 3)
+    return figures_of(theta_ext, psi_ext, np.moveaxis(triples, 0, 1))
+
+
+def figures_of(theta_ext: np.ndarray, psi_ext: np.ndarray, triples: np.ndarray) -> Figures:
+    """Figures from the flapping extremes (M, 2) and the largest samples (M, 8, 3) (between
+    their neighbours) of slides c1..c3, minus slides c1..c3, lever and wing speed squared."""
+    peaks = triple_peak(triples)
     return Figures(
         theta_min=theta_ext[:, 0], theta_max=theta_ext[:, 1],
         psi_min=psi_ext[:, 0], psi_max=psi_ext[:, 1],
-        lever_speed_max=np.sqrt(peaks[6]), wing_speed_max=np.sqrt(peaks[7]),
-        slide_strokes=(peaks[0:3] + peaks[3:6]).T)
+        lever_speed_max=np.sqrt(peaks[:, 6]), wing_speed_max=np.sqrt(peaks[:, 7]),
+        slide_strokes=peaks[:, 0:3] + peaks[:, 3:6])
 
 
 def build_cycle(design: Design, state: LoopState, tips: tuple[np.ndarray, ...],

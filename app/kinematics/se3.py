@@ -89,7 +89,7 @@ def solve_rows(r0: np.ndarray, r1: np.ndarray, r2: np.ndarray, rhs: np.ndarray):
     det = dot(r0, cross(r1, r2))
     num = (rhs[..., :1] * cross(r1, r2) + rhs[..., 1:2] * cross(r2, r0)
            + rhs[..., 2:3] * cross(r0, r1))
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         return num / det[..., None], det
 
 

@@ -21,6 +21,7 @@ from .geometry import ReferenceGeometry, build_geometry
 from .loop import LoopState, frame_point_motion
 from .numeric import solve_numeric
 from .reasons import Codes, reject
+from .summary import parabolic_extremes
 
 MIN_SAMPLES, MAX_SAMPLES = 8, 100_000
 METHODS = ("closed-form", "numeric")
@@ -89,15 +90,17 @@ def evaluate(batch: Batch, theta: np.ndarray, method: str = "closed-form",
             closed_form = partial(planar.solve_planar, geom, batch)
         else:
             loop = spatial.SphericalLoop.of(geom)
-            flap = partial(spatial.flap_angle, loop)
             closed_form = partial(spatial.solve_spatial, geom, batch.crank_rad_s, loop=loop)
         if method == "numeric":
             state = solve_numeric(geom.at(0), float(batch.crank_rad_s[0]), theta)
+            refine = None
         else:
             state = closed_form(theta, accelerations, poses)
+            refine = (partial(parabolic_extremes, theta, state.psi, flap=flap)
+                      if batch.reading == "planar" else partial(loop.extremes, theta))
         tips = (frame_point_motion(state, np.stack([geom.lever_tip, geom.wing_tip], axis=1),
                                    geom.p3, geom.u3) if poses else None)
-        figures = cycle_figures(state, batch.lever_length_mm, batch.wing_span_mm, flap)
+        figures = cycle_figures(state, batch.lever_length_mm, batch.wing_span_mm, refine)
     _check_cycle(batch, state, figures, codes)
     return Evaluation(geom, state, tips, figures, codes.codes)
 

@@ -113,41 +113,21 @@ class SphericalLoop:
 
     @classmethod
     def of(cls, geom: ReferenceGeometry) -> SphericalLoop:
-        u1, u2, u3, p0, p3 = geom.u1, geom.u2, geom.u3, geom.pin, geom.p3
-        arm = geom.q2 - p3
         c12 = np.asarray(geom.cos_twist_12, dtype=float)
-        c23, s12sq = dot(u2, u3), 1.0 - c12 * c12
-        x_u1, y_u2 = _crank_form(u1), _frame_form(u2, u3)
-        # The rod carries q2 - pin as alpha u1 + beta v + gamma (u1 x v).
-        w = geom.q2 - p0
-        w1, w2 = dot(w, u1), dot(w, u2)
-        alpha, beta = (w1 - c12 * w2) / s12sq, (w2 - c12 * w1) / s12sq
-        gamma = dot(w, cross(u1, u2)) / s12sq
-        k_rot = _pair(x_u1, y_u2)
-        k_rot[:, 0, 0] -= c12
-        k_det = _pair(x_u1, _frame_form(cross(u2, u3), u3))
-        k_turn = _pair(_crank_form(cross(EZ, u1)), y_u2)
-        k_u13 = _pair(x_u1, _fixed(u3))   # u1 . u3
-        fixed_p3 = _fixed(cross(u3, p3))
-        # Slides by Cramer's rule on [u1, -v, -u3] s = p3 + R_f arm - pin - R_rod (q2 - pin).
-        k1 = (_pair(fixed_p3, y_u2) - _pair(_crank_form(p0), _frame_form(cross(u2, u3), u3))
-              - alpha[:, None, None] * k_det + gamma[:, None, None] * k_u13)
-        k1[:, 0, 0] += dot(arm, cross(u2, u3)) - gamma * c12 * c23
-        k2 = (_pair(x_u1, fixed_p3 + _frame_form(cross(u3, arm), u3))
-              - _pair(_crank_form(cross(p0, u1)), _fixed(u3))
-              + beta[:, None, None] * k_det + (gamma * c12)[:, None, None] * k_u13)
-        k2[:, 0, 0] -= gamma * c23
-        k3 = (_pair(x_u1, cross(p3[:, None], y_u2) + _frame_form(cross(arm, u2), u3))
-              - _pair(_crank_form(cross(u1, p0)), y_u2))
-        k3[:, 0, 0] += gamma * s12sq
-        ks = np.stack([k_rot, k_det, k_turn, k1, k2, k3], axis=1)     # (M, 6, 3, 3)
-        coef = np.ascontiguousarray(np.transpose(ks, (2, 1, 3, 0))).reshape(
-            3, forms.FORM_ROWS, -1)[..., None]
-        x0 = coef[0, :3] + coef[1, :3]   # the rotation equation at theta = 0
-        plus = forms.flap_cos_sin(x0[1], x0[2], -x0[0], 1.0)[0]
-        minus = forms.flap_cos_sin(x0[1], x0[2], -x0[0], -1.0)[0]
-        sign = np.where(plus >= minus, 1.0, -1.0)
-        return cls(coef, sign, x_u1, y_u2, _crank_form(p0), c12[:, None, None])
+        vectors = [tuple(getattr(geom, name).T) for name in ("pin", "u1", "q2", "u2", "p3", "u3")]
+        rows = forms.coefficients(*vectors, c12)
+        coef = np.array(rows)[..., None]      # (3, 18, M, 1)
+        sign = forms.branch_sign(coef[0], coef[1])
+        return cls(coef, sign, _crank_form(geom.u1), _frame_form(geom.u2, geom.u3),
+                   _crank_form(geom.pin), c12[:, None, None])
+
+    def extremes(self, theta: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Crank angles and values (rad) of the flapping extremes (M, 2) next to the samples
+        theta[idx] (idx (M, 2)), by `forms.flap_newton`: exact to rounding."""
+        k = self.coef[:, :9]
+        centre, cos_p, sin_p = forms.flap_newton(k[0], k[1], k[2], self.sign, theta[idx],
+                                                 np.cos(theta)[idx], np.sin(theta)[idx])
+        return centre, np.arctan2(sin_p, cos_p)
 
     def columns(self, cos_t: np.ndarray, sin_t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The form columns and their theta-derivatives at crank angles (N,): (18, M, N) each."""

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
+from functools import partial
 
 import numpy as np
 
@@ -36,22 +37,45 @@ class Summary:
 
 
 def flap_extremes(theta: np.ndarray, psi: np.ndarray,
-                  flap: Callable[[np.ndarray], np.ndarray] | None
+                  refine: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]] | None = None
                   ) -> tuple[np.ndarray, np.ndarray]:
-    """Crank angles and values (rad) of the flapping minimum and maximum, each (M, 2) for
-    psi (M, N) sampled at theta (N,), refined between samples by parabolic steps on the
-    closed-form `flap` (psi (M, K) of theta (M, K)); by the samples alone if `flap` is None."""
+    """Crank angles and values (rad) of the flapping minimum and maximum, each (M, 2), of psi
+    (M, N) sampled at theta (N,).
+
+    `refine(idx)` takes the extreme samples (M, 2) and returns the refined crank angles and
+    values (M, 2) (the spatial reading: Newton on the closed form, exact to rounding; the planar
+    one: `parabolic_extremes` on its law); without it, parabolas through the samples alone.
+    """
+    idx = extreme_samples(psi)
+    centre, peak = (refine or partial(parabolic_extremes, theta, psi, flap=None))(idx)
+    return np.mod(centre, 2.0 * math.pi), settle_extremes(peak, np.take_along_axis(psi, idx, 1))
+
+
+def extreme_samples(psi: np.ndarray) -> np.ndarray:
+    """Indices (M, 2) of the smallest and the largest sample of each row of psi (M, N)."""
+    return np.stack([np.argmin(psi, axis=1), np.argmax(psi, axis=1)], axis=1)
+
+
+def settle_extremes(peak: np.ndarray, sampled: np.ndarray) -> np.ndarray:
+    """Refined (min, max) (M, 2), never less extreme than the samples (M, 2) they came from."""
+    return np.stack([np.minimum(peak[:, 0], sampled[:, 0]),
+                     np.maximum(peak[:, 1], sampled[:, 1])], axis=1)
+
+
+def parabolic_extremes(theta: np.ndarray, psi: np.ndarray, idx: np.ndarray,
+                       flap: Callable[[np.ndarray], np.ndarray] | None
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """Extremes (crank angles, values (M, 2)) by a parabola through the extreme sample idx
+    (M, 2) of psi (M, N) and its neighbours, then (with the closed-form `flap`, psi (M, K) of
+    theta (M, K)) two parabolas through closed-form points ever closer: the vertex is then
+    within ~1e-9 rad and the value exact to rounding, however coarse the sampling."""
     m, n = psi.shape
     rows = np.arange(m)[:, None]
-    idx = np.stack([np.argmin(psi, axis=1), np.argmax(psi, axis=1)], axis=1)
     h = 2.0 * math.pi / n
     values = psi[rows[..., None], (idx[..., None] + np.array([-1, 0, 1])) % n]
     h0 = h
     step = _vertex(values, h, h0)
     centre = theta[idx] + step
-    # One parabola through the samples, then two through closed-form points ever closer:
-    # the vertex is then within ~1e-9 rad and the extreme value exact to rounding, however
-    # coarse the sampling (a sweep uses few samples).
     for shrink in ((1e-2, 1e-2) if flap is not None else ()):
         h = h * shrink
         grid = (centre[..., None] + h * np.array([-1.0, 0.0, 1.0])).reshape(m, 6)
@@ -59,21 +83,28 @@ def flap_extremes(theta: np.ndarray, psi: np.ndarray,
         step = _vertex(values, h, h0)
         centre = centre + step
     lo, mid, hi = values[..., 0], values[..., 1], values[..., 2]
-    peak = mid + 0.25 * (hi - lo) * step / h
-    # Never report an extreme less extreme than a sample.
-    sampled = psi[rows, idx]
-    best = np.stack([np.minimum(peak[:, 0], sampled[:, 0]),
-                     np.maximum(peak[:, 1], sampled[:, 1])], axis=1)
-    return np.mod(centre, 2.0 * math.pi), best
+    return centre, mid + 0.25 * (hi - lo) * step / h
 
 
 def periodic_peak(values: np.ndarray) -> np.ndarray:
     """Maximum (M,) of periodic samples (M, N), refined by the parabola through the largest
     sample and its neighbours (never below the largest sample)."""
-    m, n = values.shape
-    rows = np.arange(m)
-    i = np.argmax(values, axis=1)
-    lo, mid, hi = values[rows, (i - 1) % n], values[rows, i], values[rows, (i + 1) % n]
+    return triple_peak(peak_triples(values))
+
+
+def peak_triples(values: np.ndarray) -> np.ndarray:
+    """The largest sample of each row of periodic samples (M, N) between its neighbours: (M, 3).
+
+    The first largest sample counts (NaN counts as largest, as in `np.argmax`)."""
+    n = values.shape[1]
+    i = np.argmax(values, axis=1)[:, None]
+    return np.take_along_axis(values, (i + np.array([-1, 0, 1])) % n, axis=1)
+
+
+def triple_peak(triples: np.ndarray) -> np.ndarray:
+    """Vertex (...) of the parabola through (lo, mid, hi) (..., 3) around the largest sample
+    mid, never below it."""
+    lo, mid, hi = triples[..., 0], triples[..., 1], triples[..., 2]
     curv = lo - 2.0 * mid + hi
     with np.errstate(divide="ignore", invalid="ignore"):
         lift = np.where(curv < 0.0, -0.125 * (hi - lo) ** 2 / curv, 0.0)
