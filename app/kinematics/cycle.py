@@ -11,8 +11,8 @@ import numpy as np
 from . import se3
 from .design import Design
 from .errors import Warning
-from .loop import LoopState
 from .forms import speed_squared
+from .loop import LoopState
 from .summary import (
     Summary,
     flap_extremes,
