@@ -241,7 +241,7 @@ def _psi_accel(x, xt, cos_p, sin_p, inv, psi_rate):
 
 #: Newton steps on d psi/d theta = 0 from the extreme sample, and the largest step (rad): the
 #: series in `turn_by` is exact to 3e-17 up to it, and the samples are at most 45 deg apart.
-NEWTON_STEPS = 5
+NEWTON_STEPS = 4
 MAX_STEP = 0.4
 
 
@@ -266,16 +266,23 @@ def flap_newton(k0, k1, k2, sign, theta, cos_t, sin_t):
 def turn_by(cos_t, sin_t, d):
     """(cos, sin) of theta + d from those of theta, |d| <= MAX_STEP, by the Taylor series."""
     d2 = d * d
-    cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0 * (
-        1.0 - d2 / 90.0 * (1.0 - d2 / 132.0)))))
-    sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0 * (
-        1.0 - d2 / 110.0 * (1.0 - d2 / 156.0))))))
+    cd, sd = 1.0, 1.0
+    for k in range(6):      # Horner, from the d^12 and d^13 terms down
+        cd = 1.0 - d2 * _COS_SERIES[k] * cd
+        sd = 1.0 - d2 * _SIN_SERIES[k] * sd
+    sd = d * sd
     return cos_t * cd - sin_t * sd, sin_t * cd + cos_t * sd
+
+
+#: 1 / ((2k + 1)(2k + 2)) and 1 / ((2k + 2)(2k + 3)) for k = 5..0: the ratios of successive
+#: terms of the cosine and sine series.
+_COS_SERIES = (1 / 132, 1 / 90, 1 / 56, 1 / 30, 1 / 12, 1 / 2)
+_SIN_SERIES = (1 / 156, 1 / 110, 1 / 72, 1 / 42, 1 / 20, 1 / 6)
 
 
 def pseudo_angle(cos_p, sin_p):
     """A number that grows with psi over (-pi, pi] (for finding the extreme samples)."""
-    return np.where(cos_p >= 0.0, sin_p, np.copysign(2.0, sin_p) - sin_p)
+    return sin_p + (cos_p < 0.0) * (np.copysign(2.0, sin_p) - 2.0 * sin_p)
 
 
 def rotation_columns(k0, k1, k2, c, s):

@@ -101,7 +101,8 @@ def evaluate(batch: Batch, theta: np.ndarray, method: str = "closed-form",
         tips = (frame_point_motion(state, np.stack([geom.lever_tip, geom.wing_tip], axis=1),
                                    geom.p3, geom.u3) if poses else None)
         figures = cycle_figures(state, batch.lever_length_mm, batch.wing_span_mm, refine)
-    _check_cycle(batch, state, figures, codes)
+    finite = np.isfinite(state.slides).all(axis=(-1, -2)) & np.isfinite(state.psi_rate).all(-1)
+    check_cycle(batch, finite, figures, codes)
     return Evaluation(geom, state, tips, figures, codes.codes)
 
 
@@ -131,8 +132,8 @@ def _check_request(samples: int, method: str) -> None:
                           f"not {method!r}.", "method")
 
 
-def _check_cycle(batch: Batch, state: LoopState, figures: Figures, codes: Codes) -> None:
-    finite = np.isfinite(state.slides).all(axis=(-1, -2)) & np.isfinite(state.psi_rate).all(-1)
+def check_cycle(batch: Batch, finite: np.ndarray, figures: Figures, codes: Codes) -> None:
+    """Mark the rejections found over the cycle; finite (M,): every slide and rate finite."""
     codes.add(~finite, "slides-infinite")
     codes.add(figures.psi_max - figures.psi_min < NO_FLAP_RAD, "no-flapping")
     over = figures.slide_strokes > batch.stroke_limit_mm[:, None] * (1.0 + 1e-9)

@@ -12,15 +12,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .design import Design, batch_of, numeric_names, parameter_range
+from .cycle import Figures
+from .design import Batch, Design, batch_of, numeric_names, parameter_range
 from .errors import DesignError
 from .reasons import reason_of
-from .solver import crank_angles, evaluate
+from .solver import check_cycle, crank_angles, evaluate, prepare
 
 MAX_CELLS = 250_000         # 500 x 500
 MAX_AXIS = 1_000
 SWEEP_SAMPLES = 36          # crank angles per design in a map (solve with the same samples)
-CHUNK = 512                 # designs per vectorised block (bounds memory, paces progress)
+CHUNK = 4096                # most designs per block (bounds memory, paces progress)
+MIN_CHUNK = 256             # fewest designs per block (a block costs ~0.1 ms besides them)
+PROGRESS_STEPS = 8          # blocks a map is cut into at least, where it has enough cells
 
 
 @dataclass(frozen=True)
@@ -84,19 +87,55 @@ def sweep(design: Design, x_param: str, x_values, y_param: str, y_values,
     pp, speed = np.full(total, np.nan), np.full(total, np.nan)
     codes = np.zeros(total, dtype=np.int16)
     theta = crank_angles(samples)
-    for start in range(0, total, CHUNK):
-        part = slice(start, min(start + CHUNK, total))
+    figures = _figures_function(design.reading)
+    chunk = min(CHUNK, max(MIN_CHUNK, total // PROGRESS_STEPS))
+    for start in range(0, total, chunk):
+        part = slice(start, min(start + chunk, total))
         batch = batch_of(design, **{x_param: flat_x[part], y_param: flat_y[part]})
-        ev = evaluate(batch, theta, accelerations=False, poses=False)
-        ok = ev.codes == 0
-        codes[part] = ev.codes
-        pp[part] = np.where(ok, np.degrees(ev.figures.psi_max - ev.figures.psi_min), np.nan)
-        speed[part] = np.where(ok, ev.figures.wing_speed_max / 1e3, np.nan)
+        codes[part], fig = figures(batch, theta)
+        ok = codes[part] == 0
+        pp[part] = np.where(ok, np.degrees(fig.psi_max - fig.psi_min), np.nan)
+        speed[part] = np.where(ok, fig.wing_speed_max / 1e3, np.nan)
         if progress is not None:
             progress(part.stop, total)
     shape = gy.shape
     return SweepMap(design, x_param, xs, y_param, ys, samples, pp.reshape(shape),
                     speed.reshape(shape), reason_of(codes).reshape(shape))
+
+
+def _figures_function(reading: str) -> Callable[[Batch, np.ndarray], tuple[np.ndarray, Figures]]:
+    """How a block of designs becomes (codes, figures): the compiled loop for the spherical
+    readings when numba is there, else (and for the planar reading) `evaluate`."""
+    if reading != "planar" and compiled_available():
+        return compiled_figures
+    return _evaluated
+
+
+def _evaluated(batch: Batch, theta: np.ndarray) -> tuple[np.ndarray, Figures]:
+    ev = evaluate(batch, theta, accelerations=False, poses=False)
+    return ev.codes, ev.figures
+
+
+def compiled_available() -> bool:
+    """Whether the compiled sweep loop can be used (numba imports)."""
+    try:
+        from . import sweep_kernel  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def compiled_figures(batch: Batch, theta: np.ndarray) -> tuple[np.ndarray, Figures]:
+    """(codes, figures) of a block of spatial or table-1 designs by the compiled loop: the same
+    checks and figures as `evaluate`, to the last bit."""
+    from . import sweep_kernel
+
+    geom, codes = prepare(batch)
+    with np.errstate(all="ignore"):
+        figures, finite = sweep_kernel.figures(geom, batch.lever_length_mm, batch.wing_span_mm,
+                                               batch.crank_rad_s, theta)
+    check_cycle(batch, finite, figures, codes)
+    return codes.codes, figures
 
 
 def _axis(name: str, values) -> np.ndarray:
