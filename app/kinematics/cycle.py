@@ -10,7 +10,7 @@ import numpy as np
 
 from . import se3
 from .design import Design
-from .errors import Warning
+from .errors import DesignError, Warning
 from .forms import speed_squared
 from .loop import LoopState
 from .summary import (
@@ -49,6 +49,8 @@ class Cycle:
         poses: "crank", "rod", "frame" -> (N, 4, 4) world-from-body transforms relative to the
             reference assembly (identity at sample 0), translations in mm.
         summary: per-cycle figures; warnings: what the user should know.
+        failures: the requirements the design fails, for a cycle solved with
+            `solve(..., require=False)` (empty for an accepted design).
     """
 
     design: Design
@@ -69,6 +71,7 @@ class Cycle:
     poses: dict[str, np.ndarray]
     summary: Summary
     warnings: tuple[Warning, ...] = field(default=())
+    failures: tuple[DesignError, ...] = field(default=())
 
     @property
     def samples(self) -> int:
@@ -127,37 +130,46 @@ def figures_of(theta_ext: np.ndarray, psi_ext: np.ndarray, triples: np.ndarray) 
 
 
 def build_cycle(design: Design, state: LoopState, tips: tuple[np.ndarray, ...],
-                figures: Figures, method: str, warnings: tuple[Warning, ...] = ()) -> Cycle:
+                figures: Figures, method: str, warnings: tuple[Warning, ...] = (),
+                spinning: bool = False, failures: tuple[DesignError, ...] = ()) -> Cycle:
     """Assemble the `Cycle` of one design from batch-of-one results.
 
     Args:
         tips: position, velocity, acceleration of (lever tip, wing tip), each (1, N, 2, 3).
+        spinning: the output turns fully (a failing design solved anyway): the flapping and
+            joint angles are unwrapped into a continuous turn and the summary says so.
     """
     state = state.at(0)
     pos, vel, acc = (t[0] for t in tips)
-    up = float(upstroke_fraction(figures.theta_min[0], figures.theta_max[0]))
+    psi, joint_angles = state.psi, state.joint_angles
+    if spinning:
+        psi, joint_angles = np.unwrap(psi), np.unwrap(joint_angles, axis=0)
+        sense = 1.0 if psi[-1] > psi[0] else -1.0
+        flap = (min(0.0, 360.0 * sense), max(0.0, 360.0 * sense))
+        up, shape = (1.0 if sense > 0 else 0.0), "arc"
+    else:
+        flap = (math.degrees(figures.psi_min[0]), math.degrees(figures.psi_max[0]))
+        up = float(upstroke_fraction(figures.theta_min[0], figures.theta_max[0]))
+        shape = trail_shape(state.psi, state.slides[:, 2])
     summary = Summary(
-        flap_min_deg=math.degrees(figures.psi_min[0]),
-        flap_max_deg=math.degrees(figures.psi_max[0]),
-        flap_pp_deg=math.degrees(figures.psi_max[0] - figures.psi_min[0]),
+        flap_min_deg=flap[0], flap_max_deg=flap[1], flap_pp_deg=flap[1] - flap[0],
         upstroke_fraction=up, downstroke_fraction=1.0 - up,
         lever_tip_speed_max_m_s=float(figures.lever_speed_max[0]) / 1e3,
         wing_tip_speed_max_m_s=float(figures.wing_speed_max[0]) / 1e3,
         slide_stroke_mm=tuple(float(s) for s in figures.slide_strokes[0]),
-        stroke_limit_mm=design.stroke_limit_mm,
-        trail_shape=trail_shape(state.psi, state.slides[:, 2]))
+        stroke_limit_mm=design.stroke_limit_mm, trail_shape=shape)
     poses = {b: se3.transforms(state.rot[b], state.trans[b]) for b in BODIES}
     arrays = dict(
         crank_deg=np.degrees(state.theta), time_s=state.theta / design.crank_rad_s,
-        flap_deg=np.degrees(state.psi), flap_rate_rad_s=state.psi_rate,
+        flap_deg=np.degrees(psi), flap_rate_rad_s=state.psi_rate,
         flap_accel_rad_s2=state.psi_accel,
         lever_tip_mm=pos[:, 0], wing_tip_mm=pos[:, 1],
         lever_tip_velocity_m_s=vel[:, 0] / 1e3, wing_tip_velocity_m_s=vel[:, 1] / 1e3,
         lever_tip_accel_m_s2=acc[:, 0] / 1e3, wing_tip_accel_m_s2=acc[:, 1] / 1e3,
-        joint_angles_deg=np.degrees(state.joint_angles), slides_mm=state.slides)
+        joint_angles_deg=np.degrees(joint_angles), slides_mm=state.slides)
     for name, value in list(arrays.items()):
         arrays[name] = np.ascontiguousarray(value)
     for value in list(arrays.values()) + list(poses.values()):
         value.setflags(write=False)
     return Cycle(design=design, method=method, poses=poses, summary=summary,
-                 warnings=warnings, **arrays)
+                 warnings=warnings, failures=failures, **arrays)

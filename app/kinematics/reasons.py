@@ -88,13 +88,19 @@ class Codes:
         self.codes = np.where(self.codes == 0, other, self.codes).astype(np.int16)
 
 
-def reject(code: int, design: Design, **numbers) -> DesignError:
-    """The `DesignError` of one design for a cause code, with that design's numbers."""
+def reject(code: int, design: Design, crank_deg: float | None = None, **numbers) -> DesignError:
+    """The `DesignError` of one design for a cause code, with that design's numbers.
+
+    `crank_deg`: where the turn fails (designs that cannot turn); a `joint` among the numbers
+    is named on the error of a stroke-exceeded cause.
+    """
     reason, parameter, template = CAUSES[CAUSE_NAMES[code - 1]]
     numbers.setdefault("tilt", design.tilt_deg)
     numbers.setdefault("lesson", "")
     numbers.update(_geometry_numbers(design))
-    return DesignError(reason, template.format(d=design, **numbers), parameter)
+    return DesignError(reason, template.format(d=design, **numbers), parameter,
+                       crank_deg=crank_deg,
+                       joint=numbers.get("joint") if reason == "stroke-exceeded" else None)
 
 
 def _geometry_numbers(d: Design) -> dict[str, float]:

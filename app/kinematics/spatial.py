@@ -18,6 +18,7 @@ Vectorised over M designs x N crank angles: geometry fields are (M, 3), results 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,20 +35,57 @@ SINGULAR_MARGIN = 1e-6
 
 
 def check_spatial(batch: Batch, codes: Codes) -> None:
-    """Mark designs whose spherical part spins, locks at a dead point or cannot assemble.
+    """Mark designs whose spherical part spins, locks at a dead point or cannot assemble."""
+    for cause, mask in spatial_causes(batch):
+        codes.add(mask, cause)
+
+
+def spatial_causes(batch: Batch) -> list[tuple[str, np.ndarray]]:
+    """The spherical part's rejections, in the order they are reported: (cause, mask (M,)).
 
     Exact over the whole cycle: c1 sweeps a cone of half-angle delta about the crank axis,
-    so the c1-c3 angle ranges over [|gamma - delta|, gamma + delta].
+    so the c1-c3 angle ranges over [|gamma - delta|, gamma + delta], and c2 can bridge it
+    only within [lo, hi] (`c2_bounds`).
     """
     delta, gamma = batch.tilt_rad, np.radians(batch.hinge_angle_deg)
-    codes.add((delta > 0) & (np.abs(np.sin(delta) - np.sin(gamma)) < SINGULAR_MARGIN),
-              "change-point")
-    codes.add(np.sin(delta) > np.sin(gamma), "output-rotates")
-    a12, a23 = np.radians(batch.twist_c1_c2_deg), np.radians(batch.twist_c2_c3_deg)
-    lo, hi = np.abs(a12 - a23), np.minimum(a12 + a23, 2 * np.pi - a12 - a23)
+    lo, hi = c2_bounds(batch.twist_c1_c2_deg, batch.twist_c2_c3_deg)
     beta_lo, beta_hi = np.abs(gamma - delta), gamma + delta
-    codes.add((beta_lo < lo - SINGULAR_MARGIN) | (beta_hi > hi + SINGULAR_MARGIN), "c2-range")
-    codes.add((beta_lo < lo + SINGULAR_MARGIN) | (beta_hi > hi - SINGULAR_MARGIN), "dead-point")
+    return [
+        ("change-point", (delta > 0) & (np.abs(np.sin(delta) - np.sin(gamma)) < SINGULAR_MARGIN)),
+        ("output-rotates", np.sin(delta) > np.sin(gamma)),
+        ("c2-range", (beta_lo < lo - SINGULAR_MARGIN) | (beta_hi > hi + SINGULAR_MARGIN)),
+        ("dead-point", (beta_lo < lo + SINGULAR_MARGIN) | (beta_hi > hi - SINGULAR_MARGIN)),
+    ]
+
+
+def c2_bounds(twist_12_deg, twist_23_deg):
+    """The c1-c3 angles (rad) c2 can bridge at the given twists: (lo, hi)."""
+    a12, a23 = np.radians(twist_12_deg), np.radians(twist_23_deg)
+    return np.abs(a12 - a23), np.minimum(a12 + a23, 2 * np.pi - a12 - a23)
+
+
+def failure_crank_deg(geom: ReferenceGeometry, cause: str, twists: tuple[float, float]
+                      ) -> float | None:
+    """Where (crank angle, deg) one design's turn fails for a spherical cause, else None.
+
+    geom: one design (fields (3,)); twists: its c1-c2 and c2-c3 angles (deg). With
+    cos(c1, c3) = g0 + g1 cos theta + g2 sin theta, c1 comes closest to c3 at theta = phi.
+    """
+    g0, g1, g2 = forms._crank_dot(tuple(geom.u1), tuple(geom.u3))
+    phi, r = math.atan2(g2, g1), math.hypot(g1, g2)
+    if cause == "change-point":
+        return math.degrees(phi) % 360.0
+    lo, hi = (float(b) for b in c2_bounds(*twists))
+    if cause == "dead-point":
+        near_lo = math.acos(min(1.0, g0 + r)) < lo + SINGULAR_MARGIN
+        return math.degrees(phi if near_lo else phi + math.pi) % 360.0
+    if cause == "c2-range":
+        crossings = [phi + side * math.acos(v) for bound in (lo, hi)
+                     if r > 0 and abs(v := (math.cos(bound) - g0) / r) <= 1.0
+                     for side in (-1.0, 1.0)]
+        ahead = [c % (2 * math.pi) for c in crossings if c % (2 * math.pi) > 0.0]
+        return math.degrees(min(ahead)) if ahead else None
+    return None
 
 
 def flap_angle(loop: SphericalLoop, theta: np.ndarray) -> np.ndarray:
