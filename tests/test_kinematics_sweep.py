@@ -9,8 +9,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from app.kinematics import PRESETS, DesignError, solve
-from app.kinematics.design import numeric_names, parameter_range
+from app.kinematics import PRESETS, REASONS, DesignError, solve
+from app.kinematics import sweep as sweep_module
+from app.kinematics.design import batch_of, numeric_names, parameter_range
+from app.kinematics.reasons import reason_of
+from app.kinematics.solver import crank_angles, evaluate
 from app.kinematics.sweep import MAX_CELLS, axis_values, sweep
 
 PROTOTYPE = PRESETS["paper-prototype"]
@@ -110,3 +113,69 @@ def test_axis_values_cover_the_range():
     rng = parameter_range("hinge_angle_deg")
     values = axis_values("hinge_angle_deg", 5)
     assert values[0] == rng.min and values[-1] == rng.max and len(values) == 5
+
+
+def test_spatial_maps_take_the_compiled_loop():
+    assert sweep_module.compiled_available()
+    assert sweep_module._figures_function("spatial") is sweep_module.compiled_figures
+    assert sweep_module._figures_function("table-1") is sweep_module.compiled_figures
+
+
+EDGE_MAPS = [
+    # Around the change point hinge angle = tilt = 30 deg (L1 = 3, r = 6), both sides.
+    (PROTOTYPE.replace(rod_length_mm=6.0, stroke_limit_mm=10.0, c2_offset_mm=0.0,
+                       frame_width_mm=0.0), "crank_radius_mm", [2.999, 3.0 - 1e-9, 3.0, 3.001],
+     "hinge_angle_deg", [29.5, 30.0 - 1e-7, 30.0, 30.0 + 1e-7, 30.0 + 1e-4, 30.5, 31.0]),
+    # Across the stroke limit (c2 strokes 1.2477 mm in the prototype) and the dead point.
+    (PROTOTYPE, "stroke_limit_mm", [1.2, 1.2477, 1.2478, 1.3],
+     "twist_c2_c3_deg", [45.0, 80.0, 90.0, 100.0, 135.0]),
+    # Table 1 (no flapping), assembly limits of the twists and invalid rods.
+    (PRESETS["table-1-literal"], "rod_length_mm", [1.0, 5.0, 9.6, 20.0],
+     "stroke_limit_mm", [0.5, 3.0, 10.0]),
+    (PROTOTYPE, "twist_c1_c2_deg", [45.0, 60.0, 80.0, 90.0, 120.0, 135.0],
+     "hinge_angle_deg", [0.0, 8.9, 9.0, 20.0, 45.0, 90.0]),
+]
+
+
+@pytest.mark.parametrize("args", EDGE_MAPS)
+def test_the_compiled_loop_matches_solve_at_change_points_and_every_reason(args):
+    m = sweep(*args)
+    _assert_cells_match_solve(m, np.ndindex(m.reason.shape))
+
+
+def test_the_edge_maps_show_every_rejection_reason():
+    seen = set().union(*(set(sweep(*args).reason.ravel()) for args in EDGE_MAPS))
+    assert seen == set(REASONS) | {""}
+
+
+def test_compiled_loop_is_evaluate_to_the_last_bit():
+    rng = np.random.default_rng(7)
+    n = 3000
+    overrides = {name: rng.uniform(parameter_range(name).min, parameter_range(name).max, n)
+                 for name in ("crank_radius_mm", "rod_length_mm", "hinge_angle_deg",
+                              "twist_c1_c2_deg", "twist_c2_c3_deg", "c2_offset_mm",
+                              "hinge_offset_mm", "rod_offset_mm", "c1_skew_deg",
+                              "stroke_limit_mm")}
+    batch = batch_of(PROTOTYPE, **overrides)
+    theta = crank_angles(36)
+    codes, fast = sweep_module.compiled_figures(batch, theta)
+    ev = evaluate(batch, theta, accelerations=False, poses=False)
+    assert np.array_equal(codes, ev.codes)
+    assert len(set(reason_of(codes))) >= 5
+    ok = codes == 0
+    assert ok.sum() > 100
+    for name in ("psi_min", "psi_max", "theta_min", "theta_max", "lever_speed_max",
+                 "wing_speed_max", "slide_strokes"):
+        assert np.array_equal(getattr(fast, name)[ok], getattr(ev.figures, name)[ok]), name
+
+
+def test_without_numba_a_map_is_the_same(monkeypatch):
+    args = (PROTOTYPE, "crank_radius_mm", np.linspace(0.5, 5.0, 9),
+            "hinge_angle_deg", np.linspace(0.0, 90.0, 7))
+    fast = sweep(*args)
+    monkeypatch.setattr(sweep_module, "compiled_available", lambda: False)
+    slow = sweep(*args)
+    assert np.array_equal(fast.reason, slow.reason)
+    assert np.allclose(fast.flap_pp_deg, slow.flap_pp_deg, atol=1e-12, equal_nan=True)
+    assert np.allclose(fast.wing_tip_speed_max_m_s, slow.wing_tip_speed_max_m_s, rtol=1e-13,
+                       equal_nan=True)

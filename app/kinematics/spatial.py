@@ -152,9 +152,9 @@ class SphericalLoop:
     @classmethod
     def of(cls, geom: ReferenceGeometry) -> SphericalLoop:
         c12 = np.asarray(geom.cos_twist_12, dtype=float)
-        vectors = [tuple(getattr(geom, name).T) for name in ("pin", "u1", "q2", "u2", "p3", "u3")]
-        rows = forms.coefficients(*vectors, c12)
-        coef = np.array(rows)[..., None]      # (3, 18, M, 1)
+        one = c12.size == 1
+        rows = forms.coefficients(*_axes(geom, one), float(c12[0]) if one else c12)
+        coef = np.array(rows).reshape(3, forms.FORM_ROWS, -1)[..., None]
         sign = forms.branch_sign(coef[0], coef[1])
         return cls(coef, sign, _crank_form(geom.u1), _frame_form(geom.u2, geom.u3),
                    _crank_form(geom.pin), c12[:, None, None])
@@ -163,8 +163,14 @@ class SphericalLoop:
         """Crank angles and values (rad) of the flapping extremes (M, 2) next to the samples
         theta[idx] (idx (M, 2)), by `forms.flap_newton`: exact to rounding."""
         k = self.coef[:, :9]
-        centre, cos_p, sin_p = forms.flap_newton(k[0], k[1], k[2], self.sign, theta[idx],
-                                                 np.cos(theta)[idx], np.sin(theta)[idx])
+        seeds = (theta[idx], np.cos(theta)[idx], np.sin(theta)[idx])
+        if len(idx) == 1:      # one design: plain numbers, one extreme after the other
+            rows, sign = [tuple(k[i, :, 0, 0].tolist()) for i in range(3)], float(self.sign[0, 0])
+            found = [forms.flap_newton(*rows, sign, *(float(a[0, e]) for a in seeds))
+                     for e in range(idx.shape[1])]
+            centre, cos_p, sin_p = np.array(found, dtype=float).T[:, None, :]
+        else:
+            centre, cos_p, sin_p = forms.flap_newton(k[0], k[1], k[2], self.sign, *seeds)
         return centre, np.arctan2(sin_p, cos_p)
 
     def columns(self, cos_t: np.ndarray, sin_t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -172,6 +178,15 @@ class SphericalLoop:
         c = self.coef
         return (forms.linear(c[0], c[1], c[2], cos_t, sin_t),
                 forms.linear_rate(c[1], c[2], cos_t, sin_t))
+
+
+def _axes(geom: ReferenceGeometry, one: bool) -> list[tuple]:
+    """The reference axes as 3-tuples of (M,) components for `forms.coefficients`, or of
+    plain numbers for one design (`one`: the same arithmetic without numpy's cost per call)."""
+    names = ("pin", "u1", "q2", "u2", "p3", "u3")
+    if one:
+        return [tuple(getattr(geom, name)[0].tolist()) for name in names]
+    return [tuple(getattr(geom, name).T) for name in names]
 
 
 def _crank_form(x: np.ndarray) -> np.ndarray:
