@@ -201,17 +201,6 @@ def _frame_form(y: np.ndarray, u3: np.ndarray) -> np.ndarray:
     return np.stack([par, y - par, cross(u3, y)], axis=-2)
 
 
-def _fixed(x: np.ndarray) -> np.ndarray:
-    """A vector neither body turns, as a form (M, 3, 3)."""
-    zero = np.zeros_like(x)
-    return np.stack([x, zero, zero], axis=-2)
-
-
-def _pair(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """K[i, j] = a_i . b_j: the bilinear form of the dot product of two forms (M, 3, 3)."""
-    return np.einsum("...ik,...jk->...ij", a, b)
-
-
 def _evaluate(form: np.ndarray, cos: np.ndarray, sin: np.ndarray) -> np.ndarray:
     """A form (M, 3, 3) at turns (M, N) or (N,): vectors (M, N, 3)."""
     return (form[:, None, 0] + form[:, None, 1] * cos[..., None]
@@ -221,8 +210,9 @@ def _evaluate(form: np.ndarray, cos: np.ndarray, sin: np.ndarray) -> np.ndarray:
 def _poses(geom, loop, theta, crank, frame, psi, slides):
     """Rotations, translations and joint angles (M, N, ...) of the bodies."""
     cos_t, sin_t = (np.broadcast_to(a, psi.shape) for a in crank)
+    cos_p, sin_p = frame
     u1, pin = _evaluate(loop.u1, cos_t, sin_t), _evaluate(loop.pin, cos_t, sin_t)
-    v = _evaluate(loop.u2, *frame)
+    v = _evaluate(loop.u2, cos_p, sin_p)
     g = _Fixed(geom)
     c12 = loop.cos_twist
     s12 = np.sqrt(1.0 - c12 * c12)
@@ -230,14 +220,19 @@ def _poses(geom, loop, theta, crank, frame, psi, slides):
     e0 = (g.u1, (g.u2 - c12 * g.u1) / s12, cross(g.u1, g.u2) / s12)
     e2, e3 = (v - c12 * u1) / s12, cross(u1, v) / s12
     rod = np.stack([u1, e2, e3], axis=-1) @ np.swapaxes(np.stack(e0, -1), -1, -2)
-    frame_rot = se3.rot_axis(g.u3, psi)
+    # Frame: Rodrigues about the fixed c3, R = I + sin psi K + (1 - cos psi) K^2.
+    k = se3.hat(geom.u3)[:, None]
+    k2 = k @ k
+    sin4, vers4 = sin_p[..., None, None], (1.0 - cos_p)[..., None, None]
+    frame_rot = np.eye(3) + sin4 * k + vers4 * k2
+    p3_moved = sin_p[..., None] * cross(g.u3, g.p3) + (1.0 - cos_p)[..., None] * (
+        (k2[:, 0] @ geom.p3[:, :, None])[:, None, :, 0])
     rot = {"crank": np.broadcast_to(se3.rot_z(theta), psi.shape + (3, 3)), "rod": rod,
            "frame": frame_rot}
     trans = {"crank": np.zeros_like(u1),
              "rod": pin - (rod @ g.pin[..., None])[..., 0] + slides[..., :1] * u1,
-             "frame": g.p3 - (frame_rot @ g.p3[..., None])[..., 0] + slides[..., 2:3] * g.u3}
-    angles = _joint_angles(theta, cos_t, sin_t, u1, v, e0, e2, frame, g, psi, c12, s12)
-    return rot, trans, angles
+             "frame": slides[..., 2:3] * g.u3 - p3_moved}
+    return rot, trans, _joint_angles(theta, crank, frame, u1, v, e0, psi, geom, c12, s12)
 
 
 class _Fixed:
@@ -248,22 +243,23 @@ class _Fixed:
             setattr(self, name, getattr(geom, name)[:, None, :])
 
 
-def _joint_angles(theta, cos_t, sin_t, u1, v, e0, e2, frame, g, psi, c12, s12) -> np.ndarray:
+def _joint_angles(theta, crank, frame, u1, v, e0, psi, geom, c12, s12) -> np.ndarray:
     """(M, N, 4): crank, c1 (rod on crank), c2 (rod in frame), c3 (= psi), rad.
 
-    The rod only rocks, so its turn on the crank is -theta plus a wobble under half a turn,
-    and its turn in the frame stays under half a turn: both continuous without unwrapping.
+    c1 turns the rod's reference frame e0 (carried by the crank) into its frame now about
+    u1: atan2(v . Rz e0_2, v . Rz e0_1); c2 turns f0 = (u1_0 - c12 u2_0) / s12 (carried by the
+    frame) into (u1 - c12 v) / s12 about v: atan2(-u1 . Rf e0_2, u1 . Rf f0) (each the
+    dot products with what is normal to the axis dropped). The rod only rocks, so its turn on
+    the crank is -theta plus a wobble under half a turn, and its turn in the frame stays under
+    half a turn: both continuous without unwrapping.
     """
-    f0 = (g.u1 - c12 * g.u2) / s12
-    f_rod = (u1 - c12 * v) / s12
-    c1 = _wrap(_angle_between(se3.turn(EZ, cos_t, sin_t, e0[1]), e2, u1) + theta) - theta
-    c2 = _angle_between(se3.turn(g.u3, *frame, f0), f_rod, v)
+    e1, e2 = e0[1][:, 0], e0[2][:, 0]
+    f0 = (geom.u1 - c12[:, 0] * geom.u2) / s12[:, 0]
+    c1 = _wrap(np.arctan2(dot(v, _evaluate(_crank_form(e2), *crank)),
+                          dot(v, _evaluate(_crank_form(e1), *crank))) + theta) - theta
+    c2 = np.arctan2(-dot(u1, _evaluate(_frame_form(e2, geom.u3), *frame)),
+                    dot(u1, _evaluate(_frame_form(f0, geom.u3), *frame)))
     return np.stack([np.broadcast_to(theta, psi.shape), c1, c2, psi], axis=-1)
-
-
-def _angle_between(a: np.ndarray, b: np.ndarray, axis: np.ndarray) -> np.ndarray:
-    """Signed angle from a to b, both (..., 3) normal to the axis (..., 3)."""
-    return np.arctan2(dot(axis, cross(a, b)), dot(a, b))
 
 
 def _wrap(a):
