@@ -179,3 +179,7 @@ def test_without_numba_a_map_is_the_same(monkeypatch):
     assert np.allclose(fast.flap_pp_deg, slow.flap_pp_deg, atol=1e-12, equal_nan=True)
     assert np.allclose(fast.wing_tip_speed_max_m_s, slow.wing_tip_speed_max_m_s, rtol=1e-13,
                        equal_nan=True)
+
+
+def test_warm_up_makes_the_compiled_loop_ready():
+    assert sweep_module.warm_up() is True

@@ -116,6 +116,17 @@ def _evaluated(batch: Batch, theta: np.ndarray) -> tuple[np.ndarray, Figures]:
     return ev.codes, ev.figures
 
 
+def warm_up() -> bool:
+    """Import, compile (or load from the disk cache) the compiled loop by solving a 2 x 2 map:
+    call it in a background thread at start so that the first real map is fast. Returns
+    whether the compiled loop is there."""
+    if not compiled_available():
+        return False
+    base = Design()
+    sweep(base, "crank_radius_mm", [1.0, 1.5], "rod_length_mm", [8.0, 9.6])
+    return True
+
+
 def compiled_available() -> bool:
     """Whether the compiled sweep loop can be used (numba imports)."""
     try:
