@@ -239,9 +239,11 @@ def _psi_accel(x, xt, cos_p, sin_p, inv, psi_rate):
             - psi_rate * along(x, xt, DET, cos_p, sin_p, psi_rate)) * inv
 
 
-#: Newton steps on d psi/d theta = 0 from the extreme sample, and the largest step (rad): the
-#: series in `turn_by` is exact to 3e-17 up to it, and the samples are at most 45 deg apart.
-NEWTON_STEPS = 4
+#: Newton steps on d psi/d theta = 0 from the extreme sample (from half a sample spacing away
+#: the extreme value is then exact to rounding for 36 samples or more and within 1e-12 deg for
+#: 8; its crank angle within 1e-7 rad), and the largest step (rad): the series in `turn_by` is
+#: exact to 3e-17 up to it, and the samples are at most 45 deg apart.
+NEWTON_STEPS = 3
 MAX_STEP = 0.4
 
 
