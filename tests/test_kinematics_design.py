@@ -24,6 +24,9 @@ CONTRACT = {  # KINEMATICS.md section 4: name -> paper prototype value
     "hinge_offset_mm": 0.0, "hinge_angle_deg": 90.0, "twist_c1_c2_deg": 90.0,
     "twist_c2_c3_deg": 90.0, "branch": 1, "lever_length_mm": 22.0, "wing_span_mm": 36.0,
     "wing_chord_mm": 20.0, "stroke_limit_mm": 2.0, "crank_hz": 38.0,
+    # FORCES.md sections 1 and 2: mass and aerodynamics.
+    "part_density_g_cm3": 1.24, "wing_areal_density_g_m2": 30.0, "vehicle_mass_g": 1.6,
+    "wing_pitch_deg": 45.0,
 }
 
 

@@ -26,7 +26,7 @@ if TYPE_CHECKING:
 READINGS = ("spatial", "planar", "table-1")
 
 #: Slider groups, in display order.
-GROUPS = ("crank", "rod and frame", "hinge", "wing", "drive")
+GROUPS = ("crank", "rod and frame", "hinge", "wing", "drive", "mass", "aero")
 
 
 @dataclass(frozen=True)
@@ -104,7 +104,8 @@ class Design:
     """Wing span: the wing tip is this far from the c3 hinge (paper Table 2: 36 mm)."""
 
     wing_chord_mm: float = _num(20.0, 2.0, 60.0, 1.0, "mm", "wing")
-    """Wing chord, across the span (paper Table 2: 20 mm); drawn only, no effect on motion."""
+    """Wing chord, across the span (paper Table 2: 20 mm); no effect on the motion, but it
+    sets the wing's area, its mass and its lift."""
 
     stroke_limit_mm: float = _num(2.0, 0.1, 10.0, 0.1, "mm", "rod and frame")
     """Slide available in each cylindrical joint; a design whose joints slide further is
@@ -112,6 +113,23 @@ class Design:
 
     crank_hz: float = _num(38.0, 0.1, 100.0, 0.1, "Hz", "drive")
     """Crank speed in turns per second, which is the wing-beat frequency (paper: 38 Hz)."""
+
+    part_density_g_cm3: float = _num(1.24, 0.1, 20.0, 0.01, "g/cm³", "mass")
+    """Density of the solid parts (crank, rod, frame, lever; 1.24: printed PLA): sets their
+    mass and inertia, not the motion."""
+
+    wing_areal_density_g_m2: float = _num(30.0, 1.0, 500.0, 1.0, "g/m²", "mass")
+    """Mass per area of the wing membrane with its spar (30: about 22 mg for a 36 x 20 mm
+    wing): the wing's mass and inertia."""
+
+    vehicle_mass_g: float = _num(1.6, 0.05, 500.0, 0.01, "g", "mass")
+    """All-up mass of the vehicle that the lift of its two wings must carry (paper Table 2:
+    1.6 g)."""
+
+    wing_pitch_deg: float = _num(45.0, 0.0, 90.0, 1.0, "deg", "aero")
+    """Pitch of the wing about its leading edge at mid-stroke, flipped at each stroke reversal
+    (the passive pitch of a membrane wing, idealised); 0 moves the flat wing broadside, with
+    almost no lift. The angle of attack is 90 deg minus this."""
 
     def __post_init__(self) -> None:
         _validate(self)

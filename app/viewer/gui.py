@@ -43,7 +43,7 @@ LABELS = {
     "crank_hz": "crank frequency", "c1_skew_deg": "c1 tilt azimuth",
     "twist_c1_c2_deg": "c1-c2 angle", "twist_c2_c3_deg": "c2-c3 angle",
 }
-UNIT_SUFFIXES = ("_mm", "_deg", "_hz")
+UNIT_SUFFIXES = ("_mm", "_deg", "_hz", "_g_cm3", "_g_m2", "_g")
 SLOWDOWN = (1.0, 2000.0, 1.0)   # playback slow-motion factor: min, max, step
 PLOT_HEIGHT = 190
 LEFT_PANEL_PX = 400
