@@ -1,7 +1,9 @@
 """Trimesh solids of every part, in the ground frame at the reference assembly (crank angle 0).
 
 Each builder is a small `design -> Solid` function (bare vertex and face arrays) sized from the
-`Design` and placed on the axis lines of `reference_geometry(design)`; lengths in mm.
+`Design` and placed on the axis lines of `reference_geometry(design)`; lengths in mm. The
+moving parts are built from the primitives `app.parts` places (the same plan gives their mass
+properties); the ground parts are drawn here alone.
 `part_meshes` names them; `PartMesh.mesh` is the part as a `trimesh.Trimesh`, made on first
 use (the live viewer sends the bare arrays and never needs one). Because every pose in
 `Cycle.poses[body]` is world-from-body relative to the reference (identity at sample 0), a part
@@ -23,27 +25,34 @@ import numpy as np
 import trimesh
 
 from .kinematics import Cycle, Design
-from .kinematics.geometry import ReferenceGeometry, reference_geometry
+from .parts import (
+    DISC_THICKNESS,
+    MOTOR_GAP,
+    MOTOR_LENGTH,
+    MOTOR_RADIUS,
+    MOVING_PARTS,
+    PLATE_THICKNESS,
+    POST_WIDTH,
+    SECTIONS,
+    SHAFT_RADIUS,
+    Layout,
+    Shape,
+    design_layout,
+)
 
 EZ = np.array([0.0, 0.0, 1.0])
-SECTIONS = 32  # facets around a round part
-
-# Part sizes, mm: a millimetre-scale prototype (the paper's crank radius is 1.5 mm).
-ROD_RADIUS = 0.3            # c1 inner rod and the c2 bar of the frame
-SLEEVE_INNER, SLEEVE_OUTER, SLEEVE_LENGTH = 0.36, 0.62, 2.4
-SHAFT_RADIUS = 0.34         # fixed c3 shaft on the ground support
-DISC_THICKNESS, DISC_MARGIN = 0.6, 1.0
-BOSS_RADIUS, BOSS_HEIGHT = 0.75, 0.35
-MOTOR_RADIUS, MOTOR_LENGTH, MOTOR_GAP = 3.5, 8.5, 1.0
-PLATE_THICKNESS, POST_WIDTH = 1.0, 1.0
-LEVER_WIDTH = 0.6
-WING_THICKNESS = 0.12
 
 BODY_COLORS = {
     "ground": (118, 124, 134),
     "crank": (236, 138, 36),
     "rod": (46, 112, 222),
     "frame": (34, 160, 84),
+}
+#: Colour of each moving part: its body's, lighter for sleeves, darker for the lever.
+PART_COLORS = {
+    "crank": BODY_COLORS["crank"], "c1_sleeve": (250, 184, 92), "c1_rod": BODY_COLORS["rod"],
+    "rod_link": BODY_COLORS["rod"], "c2_sleeve": (120, 170, 250), "frame": BODY_COLORS["frame"],
+    "c3_sleeve": (110, 210, 140), "lever": (22, 120, 60), "wing": (150, 196, 232),
 }
 
 
@@ -75,28 +84,6 @@ class PartMesh:
     def mesh(self) -> trimesh.Trimesh:
         """The part as a Trimesh (built on first use: about 40 us)."""
         return self.solid.mesh()
-
-
-@dataclass(frozen=True)
-class Layout:
-    """Where the parts go: the reference geometry plus the feet of the common normals (mm).
-
-    Attributes:
-        geom: the reference axes and tip points.
-        foot1, foot2: closest points of c1 and of c2 to each other (3,).
-        foot3: the point of c3 where the frame is mounted (= geom.p3).
-        frame_normal: unit vector from the c2 line to the c3 line (3,).
-        bar_half: half-length of the frame's c2 bar: sleeve plus the stroke limit.
-        shaft_half: half-length of the fixed c3 shaft.
-    """
-
-    geom: ReferenceGeometry
-    foot1: np.ndarray
-    foot2: np.ndarray
-    foot3: np.ndarray
-    frame_normal: np.ndarray
-    bar_half: float
-    shaft_half: float
 
 
 # ----------------------------------------------------------------------------- primitives
@@ -219,25 +206,41 @@ def _tube_faces(k: int) -> np.ndarray:
 # ----------------------------------------------------------------------------- layout
 
 
-@functools.lru_cache(maxsize=16)
 def layout(design: Design) -> Layout:
     """Place the parts of `design` (cached: the builders below share one layout).
 
     Raises:
         DesignError: the reference assembly does not exist (see `reference_geometry`).
     """
-    geom = reference_geometry(design)
-    foot1, foot2 = _closest_points(geom.pin, geom.u1, geom.q2, geom.u2)
-    foot3 = geom.p3
-    to_c3 = foot3 - foot2 - geom.u2 * (geom.u2 @ (foot3 - foot2))
-    normal = to_c3 if to_c3 @ to_c3 > 1e-12 else _cross(geom.u2, geom.u3)
-    half = SLEEVE_LENGTH / 2.0
-    return Layout(
-        geom=geom, foot1=foot1, foot2=foot2, foot3=foot3,
-        frame_normal=normal / np.linalg.norm(normal),
-        bar_half=half + design.stroke_limit_mm,
-        shaft_half=max(half + design.stroke_limit_mm + 0.6,
-                       design.crank_radius_mm + DISC_MARGIN + POST_WIDTH))
+    return _layouts(design)[0]
+
+
+@functools.lru_cache(maxsize=16)
+def moving_shapes(design: Design) -> dict[str, list[Shape]]:
+    """The primitives of every moving part of `design` (`app.parts.MOVING_PARTS`)."""
+    lay = _layouts(design)[1]
+    return {name: [one for shape in shapes(lay) if (one := shape.at(0)) is not None]
+            for name, (_, shapes) in MOVING_PARTS.items()}
+
+
+@functools.lru_cache(maxsize=16)
+def _layouts(design: Design) -> tuple[Layout, Layout]:
+    """The layout of `design` alone and as a batch of one."""
+    batched = design_layout(design)
+    return batched.at(0), batched
+
+
+def solid_of(shape: Shape) -> Solid:
+    """The solid of one design's primitive (`Shape.at(i)`)."""
+    if shape.kind == "round":
+        return cylinder(float(shape.size[0]), shape.start, shape.end, shape.sections)
+    if shape.kind == "tube":
+        return tube(float(shape.size[0]), float(shape.size[1]), shape.start, shape.end,
+                    shape.sections)
+    if shape.kind == "box":
+        return bar(float(shape.size[0]), float(shape.size[1]), shape.start, shape.end,
+                   shape.across)
+    return sphere(float(shape.size[0]), shape.start)
 
 
 # ----------------------------------------------------------------------------- parts
@@ -267,106 +270,22 @@ def base_solid(design: Design) -> Solid:
     return join([_plate(ends, plate_top), *posts, shaft])
 
 
-def crank_solid(design: Design) -> Solid:
-    """Crank disc on the motor shaft and the boss that carries the c1 sleeve (crank)."""
-    pin = layout(design).geom.pin
-    radius = design.crank_radius_mm + DISC_MARGIN
-    return join([cylinder(radius, -DISC_THICKNESS * EZ, np.zeros(3), 48),
-                 cylinder(BOSS_RADIUS, pin, pin + BOSS_HEIGHT * EZ)])
+def moving_solid(name: str) -> Callable[[Design], Solid]:
+    """The builder of moving part `name`: its primitives of `app.parts` as one solid."""
+    def build(design: Design) -> Solid:
+        return join([solid_of(shape) for shape in moving_shapes(design)[name]])
 
-
-def c1_sleeve_solid(design: Design) -> Solid:
-    """Outer sleeve of c1, tilted on the crank along the c1 axis (crank)."""
-    g = layout(design).geom
-    start = g.pin + BOSS_HEIGHT * g.u1
-    return join([tube(SLEEVE_INNER, SLEEVE_OUTER, start, start + SLEEVE_LENGTH * g.u1)])
-
-
-def c1_rod_solid(design: Design) -> Solid:
-    """Inner rod of c1: along the c1 axis from the crank pin up to c2 (rod)."""
-    lay = layout(design)
-    g = lay.geom
-    start = g.pin + 0.2 * g.u1
-    end = lay.foot1 if (lay.foot1 - start) @ g.u1 > SLEEVE_LENGTH else \
-        start + (SLEEVE_LENGTH + 1.0) * g.u1
-    return join([cylinder(ROD_RADIUS, start, end)])
-
-
-def rod_link_solid(design: Design) -> Solid:
-    """The rod's link from the c1 line to the c2 sleeve: the c1-c2 common normal (rod)."""
-    lay = layout(design)
-    if np.linalg.norm(lay.foot2 - lay.foot1) < SLEEVE_OUTER:
-        return join([sphere(SLEEVE_OUTER * 1.05, lay.foot1)])
-    return join([sphere(ROD_RADIUS * 1.4, lay.foot1),
-                 cylinder(ROD_RADIUS * 1.2, lay.foot1, lay.foot2)])
-
-
-def c2_sleeve_solid(design: Design) -> Solid:
-    """Outer sleeve of c2, carried by the rod, centred on the c2 axis (rod)."""
-    lay = layout(design)
-    half = SLEEVE_LENGTH / 2.0 * lay.geom.u2
-    return join([tube(SLEEVE_INNER, SLEEVE_OUTER, lay.foot2 - half, lay.foot2 + half)])
-
-
-def frame_solid(design: Design) -> Solid:
-    """Rectangular frame: the c2 bar (inner part of c2), two arms and the side under c3."""
-    lay = layout(design)
-    u2, n = lay.geom.u2, lay.frame_normal
-    parts = [cylinder(ROD_RADIUS, lay.foot2 - lay.bar_half * u2, lay.foot2 + lay.bar_half * u2)]
-    reach = design.frame_width_mm - SLEEVE_OUTER - LEVER_WIDTH / 2.0
-    if reach > 0.05:
-        top = lay.foot2 + reach * n
-        parts.append(bar(LEVER_WIDTH, LEVER_WIDTH, top - lay.bar_half * u2,
-                         top + lay.bar_half * u2, n))
-        for side in (-1.0, 1.0):
-            corner = lay.foot2 + side * lay.bar_half * u2
-            parts.append(bar(LEVER_WIDTH, LEVER_WIDTH, corner,
-                             corner + (reach + LEVER_WIDTH / 2.0) * n, u2))
-        parts.append(bar(LEVER_WIDTH, LEVER_WIDTH, top, lay.foot3 - SLEEVE_INNER * n, u2))
-    return join(parts)
-
-
-def c3_sleeve_solid(design: Design) -> Solid:
-    """Outer sleeve of c3, on the frame, turning and sliding on the fixed shaft (frame)."""
-    lay = layout(design)
-    half = SLEEVE_LENGTH / 2.0 * lay.geom.u3
-    return join([tube(SLEEVE_INNER + 0.04, SLEEVE_OUTER + 0.08, lay.foot3 - half,
-                      lay.foot3 + half)])
-
-
-def lever_solid(design: Design) -> Solid:
-    """Flapping lever: from the c3 sleeve to the lever tip along the lever direction (frame)."""
-    g = layout(design).geom
-    return join([bar(LEVER_WIDTH, LEVER_WIDTH, g.p3 + SLEEVE_OUTER * g.lever_dir, g.lever_tip,
-                     g.u3),
-                 sphere(LEVER_WIDTH * 0.8, g.lever_tip)])
-
-
-def wing_solid(design: Design) -> Solid:
-    """Wing membrane, span x chord: leading edge on the lever line, chord along -c3 (frame)."""
-    lay = layout(design)
-    g = lay.geom
-    root = g.p3 + (lay.bar_half + 1.0) * g.lever_dir
-    if (g.wing_tip - root) @ g.lever_dir < 1.0:
-        root = g.wing_tip - 1.0 * g.lever_dir
-    chord = design.wing_chord_mm
-    offset = -0.5 * chord * g.u3
-    return join([bar(chord, WING_THICKNESS, root + offset, g.wing_tip + offset, g.u3)])
+    build.__name__ = f"{name}_solid"
+    build.__doc__ = MOVING_PARTS[name][1].__doc__
+    return build
 
 
 #: part name -> (body, builder, colour, opacity), in drawing order.
 PARTS: dict[str, tuple[str, Callable[[Design], Solid], tuple[int, int, int], float]] = {
     "base": ("ground", base_solid, BODY_COLORS["ground"], 1.0),
     "motor": ("ground", motor_solid, (72, 76, 86), 1.0),
-    "crank": ("crank", crank_solid, BODY_COLORS["crank"], 1.0),
-    "c1_sleeve": ("crank", c1_sleeve_solid, (250, 184, 92), 1.0),
-    "c1_rod": ("rod", c1_rod_solid, BODY_COLORS["rod"], 1.0),
-    "rod_link": ("rod", rod_link_solid, BODY_COLORS["rod"], 1.0),
-    "c2_sleeve": ("rod", c2_sleeve_solid, (120, 170, 250), 1.0),
-    "frame": ("frame", frame_solid, BODY_COLORS["frame"], 1.0),
-    "c3_sleeve": ("frame", c3_sleeve_solid, (110, 210, 140), 1.0),
-    "lever": ("frame", lever_solid, (22, 120, 60), 1.0),
-    "wing": ("frame", wing_solid, (150, 196, 232), 0.6),
+    **{name: (body, moving_solid(name), PART_COLORS[name], 0.6 if name == "wing" else 1.0)
+       for name, (body, _) in MOVING_PARTS.items()},
 }
 
 
@@ -427,20 +346,6 @@ def _plate(ends: list[np.ndarray], top: float) -> Solid:
     centre = np.array([(x0 + x1) / 2.0, (y0 + y1) / 2.0, 0.0])
     return bar(x1 - x0, y1 - y0, centre + (top - PLATE_THICKNESS) * EZ, centre + top * EZ,
                np.array([1.0, 0.0, 0.0]))
-
-
-def _closest_points(p: np.ndarray, u: np.ndarray, q: np.ndarray,
-                    v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Closest points of the lines p + s u and q + t v (unit u, v); p and q if parallel."""
-    w = p - q
-    b = float(u @ v)
-    denom = 1.0 - b * b
-    if denom < 1e-12:
-        return p.copy(), q + v * float(v @ w)
-    d, e = float(u @ w), float(v @ w)
-    s = (b * e - d) / denom
-    t = (e - b * d) / denom
-    return p + s * u, q + t * v
 
 
 def _basis(axis_vec: np.ndarray, across: np.ndarray | None = None):

@@ -9,6 +9,7 @@ import pytest
 import trimesh
 
 from app import meshes
+from app import parts as sizes
 from app.kinematics import PRESETS, Design, solve
 from app.kinematics.geometry import reference_geometry
 from app.meshes import PARTS, PartMesh, mechanism_scene, part_meshes
@@ -56,21 +57,21 @@ def test_wing_is_span_by_chord_on_the_hinge():
     along_span = wing @ g.lever_dir
     assert along_span.max() == pytest.approx(50.0)
     assert np.ptp(wing @ g.u3) == pytest.approx(12.0)
-    assert np.ptp(wing @ np.cross(g.u3, g.lever_dir)) == pytest.approx(meshes.WING_THICKNESS)
+    assert np.ptp(wing @ np.cross(g.u3, g.lever_dir)) == pytest.approx(sizes.WING_THICKNESS)
 
 
 def test_crank_disc_follows_the_crank_radius():
     small = part_meshes(PROTOTYPE)["crank"].mesh
     big = part_meshes(PROTOTYPE.replace(crank_radius_mm=2.5))["crank"].mesh
-    assert small.extents[0] == pytest.approx(2 * (1.5 + meshes.DISC_MARGIN), rel=1e-3)
-    assert big.extents[0] == pytest.approx(2 * (2.5 + meshes.DISC_MARGIN), rel=1e-3)
+    assert small.extents[0] == pytest.approx(2 * (1.5 + sizes.DISC_MARGIN), rel=1e-3)
+    assert big.extents[0] == pytest.approx(2 * (2.5 + sizes.DISC_MARGIN), rel=1e-3)
 
 
 def test_lever_reaches_the_lever_tip():
     d = PROTOTYPE.replace(lever_length_mm=30.0)
     g = reference_geometry(d)
     lever = part_meshes(d)["lever"].mesh.vertices - g.p3
-    assert (lever @ g.lever_dir).max() == pytest.approx(30.0 + 0.8 * meshes.LEVER_WIDTH,
+    assert (lever @ g.lever_dir).max() == pytest.approx(30.0 + 0.8 * sizes.LEVER_WIDTH,
                                                         rel=1e-3)
 
 
@@ -91,12 +92,12 @@ def test_sleeves_stay_on_their_axes_through_the_cycle(name):
     for k in range(0, 36, 5):
         # c3: the frame's sleeve turns and slides on the fixed c3 line.
         r = _line_distance(_posed(parts["c3_sleeve"], cycle, k), g.p3, g.u3)
-        assert r.min() >= meshes.SLEEVE_INNER - 1e-9 and r.max() <= meshes.SLEEVE_OUTER + 0.1
+        assert r.min() >= sizes.SLEEVE_INNER - 1e-9 and r.max() <= sizes.SLEEVE_OUTER + 0.1
         # c1: the rod's inner rod stays inside the crank's c1 sleeve line.
         T = cycle.poses["crank"][k]
         c1_point, c1_dir = T[:3, :3] @ g.pin + T[:3, 3], T[:3, :3] @ g.u1
         rod = _line_distance(_posed(parts["c1_rod"], cycle, k), c1_point, c1_dir)
-        assert rod.max() <= meshes.ROD_RADIUS + 1e-9
+        assert rod.max() <= sizes.ROD_RADIUS + 1e-9
 
 
 def test_scene_has_one_posed_node_per_part():
