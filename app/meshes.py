@@ -159,7 +159,7 @@ def tube(inner: float, outer: float, start: np.ndarray, end: np.ndarray,
 
 def sphere(radius: float, centre: np.ndarray) -> Solid:
     """A ball of `radius` mm at `centre` (3,) mm."""
-    vertices, faces = _unit_sphere()
+    vertices, faces = unit_sphere()
     return Solid(vertices * radius + centre, faces)
 
 
@@ -369,7 +369,7 @@ def _circle(radius: float, sections: int) -> np.ndarray:
 
 
 @functools.cache
-def _unit_sphere() -> tuple[np.ndarray, np.ndarray]:
+def unit_sphere() -> tuple[np.ndarray, np.ndarray]:
     ball = trimesh.creation.icosphere(subdivisions=2)
     return np.asarray(ball.vertices), np.asarray(ball.faces)
 
