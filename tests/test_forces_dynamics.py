@@ -7,13 +7,13 @@ import math
 
 import numpy as np
 import pytest
+from force_helpers import ON, G, aero_wrench, body_states, kinetic_energy, spectral_rate
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from kin_helpers import designs, workable_designs
 
 from app.forces import JOINTS, mass_properties, solve_forces
 from app.kinematics import PRESETS, DesignError, solve
-from force_helpers import G, ON, aero_wrench, body_states, kinetic_energy, spectral_rate
-from kin_helpers import designs, workable_designs
 
 PROTOTYPE = PRESETS["paper-prototype"]
 SPATIAL = ["paper-prototype", "figure-eight", "quick-return", "paper-14-deg"]

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from force_helpers import trimesh_bodies
 from hypothesis import given, settings
+from kin_helpers import designs
 
 from app.forces import mass_properties
 from app.forces.mass import batch_mass, mesh_mass_properties
@@ -12,8 +14,6 @@ from app.kinematics import PRESETS, DesignError
 from app.kinematics.design import batch_of
 from app.kinematics.geometry import build_geometry
 from app.parts import layout_of
-from force_helpers import trimesh_bodies
-from kin_helpers import designs
 
 PROTOTYPE = PRESETS["paper-prototype"]
 

@@ -21,7 +21,7 @@ from ..kinematics.design import batch_of
 from ..kinematics.se3 import cross, rot_axis
 from ..parts import design_layout
 from .aero import AeroLoads, aero_loads
-from .dynamics import G, SCALE_M, normal_pair
+from .dynamics import SCALE_M, G, normal_pair
 from .mass import batch_mass
 from .motion import MM, hinge_point_motion
 from .solver import wing_shape

@@ -15,9 +15,8 @@ import numpy as np
 from ..kinematics import Cycle, Warning
 from ..kinematics.geometry import ReferenceGeometry
 from ..kinematics.summary import periodic_peak
-from .aero import VALID_REYNOLDS, VALID_STROKE_CHORDS, WingShape, reynolds_number, \
-    stroke_arc_chords
-from .dynamics import G, ILL_CONDITIONED, Reaction, Wrenches
+from .aero import VALID_REYNOLDS, VALID_STROKE_CHORDS, WingShape, reynolds_number, stroke_arc_chords
+from .dynamics import ILL_CONDITIONED, G, Reaction, Wrenches
 from .mass import MassBatch
 
 WINGS = 2                 # two mirrored wings, each on its own mechanism
