@@ -20,7 +20,7 @@ from ..kinematics import Design
 from ..kinematics.design import batch_of
 from ..kinematics.se3 import cross, rot_axis
 from ..parts import design_layout
-from .aero import AeroLoads, aero_loads
+from .aero import aero_loads
 from .dynamics import SCALE_M, G, normal_pair
 from .mass import batch_mass
 from .motion import MM, hinge_point_motion
@@ -37,7 +37,8 @@ class HingeDrive:
         torque_n_m: (N,) drive torque about +c3.
         force_n, moment_n_m: (N, 3) the hinge's force and moment (about the c3 point at the
             lever) on the frame.
-        aero: the air's loads (batch of one).
+        lift_n, aero_moment_c3_n_m, aero_power_w: (N,) the air's lift, moment about c3 and
+            the power it takes.
         inertia_c3_kg_m2: the frame's moment of inertia about c3.
     """
 
@@ -48,7 +49,9 @@ class HingeDrive:
     torque_n_m: np.ndarray
     force_n: np.ndarray
     moment_n_m: np.ndarray
-    aero: AeroLoads
+    lift_n: np.ndarray
+    aero_moment_c3_n_m: np.ndarray
+    aero_power_w: np.ndarray
     inertia_c3_kg_m2: float
 
 
@@ -89,7 +92,9 @@ def driven_hinge(design: Design, psi0_deg: float, samples: int = 360) -> HingeDr
     ea, eb = (e[0] for e in normal_pair(u3))
     return HingeDrive(time_s=t, psi_rad=psi, psi_rate=rate, psi_accel=accel,
                       torque_n_m=SCALE_M * x[:, 5], force_n=x[:, :3],
-                      moment_n_m=SCALE_M * (x[:, 3:4] * ea + x[:, 4:5] * eb), aero=air,
+                      moment_n_m=SCALE_M * (x[:, 3:4] * ea + x[:, 4:5] * eb),
+                      lift_n=air.lift_n[0], aero_moment_c3_n_m=air.moment_c3_n_m[0],
+                      aero_power_w=air.power_w[0],
                       inertia_c3_kg_m2=float(frame_inertia_c3(mass, g.p3, g.u3)[0]))
 
 
