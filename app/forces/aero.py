@@ -104,6 +104,17 @@ class AeroLoads:
     power_w: np.ndarray
 
 
+def aero_power(wing: WingShape, psi_rate: np.ndarray, slide3_rate_m_s: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(lift, drag, M3, power the air takes), each (M, N), of M wings at rates (M, N) rad/s
+    and slides along c3 (M, N) m/s: what a force map needs, without the vectors."""
+    q = 0.5 * RHO_AIR * psi_rate**2
+    lift = q * (wing.c_lift * wing.k2)[:, None]
+    drag = q * (wing.c_drag * wing.k2)[:, None]
+    m3 = -np.sign(psi_rate) * q * (wing.c_drag * wing.k3)[:, None]
+    return lift, drag, m3, -(m3 * psi_rate + lift * slide3_rate_m_s)
+
+
 def aero_loads(wing: WingShape, psi_rate: np.ndarray, slide3_rate_m_s: np.ndarray,
                u3: np.ndarray, span: np.ndarray) -> AeroLoads:
     """Blade-element loads of M wings over N samples.
@@ -114,18 +125,14 @@ def aero_loads(wing: WingShape, psi_rate: np.ndarray, slide3_rate_m_s: np.ndarra
         u3: (M, 3) c3 direction (fixed).
         span: (M, N, 3) span direction s of the wing now (the lever direction, turned).
     """
-    q = 0.5 * RHO_AIR * psi_rate**2                      # (M, N) per K2 or K3
-    sign = np.sign(psi_rate)
+    lift, drag, m3, power = aero_power(wing, psi_rate, slide3_rate_m_s)
     u3 = np.broadcast_to(u3[:, None, :], span.shape)
-    t = cross(u3, span)
-    lift = q * (wing.c_lift * wing.k2)[:, None]
-    drag = q * (wing.c_drag * wing.k2)[:, None]
-    m3 = -sign * q * (wing.c_drag * wing.k3)[:, None]
-    force = lift[..., None] * u3 - (sign * drag)[..., None] * t
-    # Lift at r s gives r s x u3; drag -sign D t at r s gives -sign D r u3 (s x t = u3).
-    moment = (q * (wing.c_lift * wing.k3)[:, None])[..., None] * cross(span, u3) \
-        + m3[..., None] * u3
-    power = -(m3 * psi_rate + lift * slide3_rate_m_s)
+    sign = np.sign(psi_rate)[..., None]
+    force = lift[..., None] * u3 - sign * drag[..., None] * cross(u3, span)
+    # Lift at r s gives r s x u3 (integral K3 where the force has K2); drag -sign D t at r s
+    # gives -sign D r u3, since s x t = u3: that is M3.
+    lever = (wing.k3 / wing.k2)[:, None, None]
+    moment = lever * lift[..., None] * cross(span, u3) + m3[..., None] * u3
     return AeroLoads(lift, drag, force, moment, m3, power)
 
 

@@ -141,21 +141,26 @@ def condition_samples(motion: Motion) -> np.ndarray:
     return np.concatenate([np.broadcast_to(even, (len(det), even.size)), near], axis=-1)
 
 
-def power_balance(mass: MassBatch, motion: Motion, aero: AeroLoads, rot: dict[str, np.ndarray],
-                  omega: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def power_balance(mass: MassBatch, motion: Motion, air_power_w: np.ndarray,
+                  rot: dict[str, np.ndarray], omega: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The motor torque (M, N) split by where its power goes: (kinetic energy, gravity, air),
-    each the power over the crank rate Omega (M,); their sum is the motor torque."""
+    each the power over the crank rate Omega (M,); their sum is the motor torque.
+
+    Args:
+        air_power_w: (M, N) the power the air takes from the wing.
+    """
     kinetic = gravity = 0.0
     for b in BODIES:
         m = mass.mass_kg[b][:, None]
         bm = motion.bodies[b]
-        # d/dt (1/2 m v^2 + 1/2 w . I w) = m v . a + w . I alpha  (w . (w x I w) = 0)
-        spin = dot(_body(rot[b], bm.omega), np.einsum("mij,mnj->mni", mass.inertia_kg_m2[b],
-                                                      _body(rot[b], bm.alpha)))
+        # d/dt (1/2 m v^2 + 1/2 w . I w) = m v . a + w . I alpha  (w . (w x I w) = 0), the
+        # spin part in the body's reference orientation, where its inertia is I0.
+        spin = dot(_body(rot[b], bm.omega), _body(rot[b], bm.alpha) @ mass.inertia_kg_m2[b])
         kinetic = kinetic + m * dot(bm.com_velocity, bm.com_accel) + spin
         gravity = gravity + m * G * bm.com_velocity[..., 2]
     om = omega[:, None]
-    return kinetic / om, gravity / om, aero.power_w / om
+    return kinetic / om, gravity / om, air_power_w / om
 
 
 # ----------------------------------------------------------------------------- the system

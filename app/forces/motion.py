@@ -124,8 +124,8 @@ def body_motion(kin: Kinematics, com0_mm: dict[str, np.ndarray]) -> Motion:
     coms = {b: carried(b, com0_mm[b]) for b in ("crank", "rod", "frame")}
 
     om = kin.omega[:, None, None]
-    w_crank = om * EZ
     rate, accel = kin.psi_rate[..., None], kin.psi_accel[..., None]
+    w_crank = np.broadcast_to(om * EZ, u1.shape)
     w_frame, a_frame = rate * u3, accel * u3
 
     def frame_at(x):       # velocity and acceleration of the frame's points x (m)
@@ -133,39 +133,37 @@ def body_motion(kin: Kinematics, com0_mm: dict[str, np.ndarray]) -> Motion:
                                   kin.slide3_accel)
 
     v_frame_pin, a_frame_pin = frame_at(pin)
-
+    along = _Pair(u1, -v)      # every unknown pair below: x along c1, y along -c2
     # Rod turn: w_rod = w_crank + a1 u1 = w_frame + b2 v.
-    a1, b2 = _pair(u1, -v, w_frame - w_crank)
+    a1, b2 = along.solve(w_frame - w_crank)
     w_rod = w_crank + a1 * u1
-    ez_u1 = cross(np.broadcast_to(EZ, u1.shape), u1)
-    da1, db2 = _pair(u1, -v, a_frame + b2 * cross(w_frame, v) - a1 * om * ez_u1)
+    ez_u1 = _ez_cross(u1)
+    da1, db2 = along.solve(a_frame + b2 * rate * cross(u3, v) - a1 * om * ez_u1)
     a_rod = da1 * u1 + a1 * om * ez_u1
     # Rod velocity at the pin: over the crank (slide s1 along c1) = over the frame (s2, c2).
-    v_pin_crank = cross(w_crank, pin)
-    arm = pin - q2
-    turn2 = b2 * cross(v, arm)
-    ds1, ds2 = _pair(u1, -v, v_frame_pin + turn2 - v_pin_crank)
+    v_pin_crank = om * _ez_cross(pin)
+    v_arm = cross(v, pin - q2)
+    turn2 = b2 * v_arm
+    ds1, ds2 = along.solve(v_frame_pin + turn2 - v_pin_crank)
     v_pin = v_pin_crank + ds1 * u1
     # Acceleration of the rod's point at the pin, both ways (relative + Coriolis).
     rel2 = turn2 + ds2 * v
-    centripetal = cross(w_crank, v_pin_crank)
+    centripetal = -om**2 * _flat(pin)
     coriolis1 = 2.0 * ds1 * om * ez_u1
-    rhs = (a_frame_pin + 2.0 * cross(w_frame, rel2) + db2 * cross(v, arm)
-           + b2 * cross(v, rel2) - centripetal - coriolis1)
-    dds1, _ = _pair(u1, -v, rhs)
+    rhs = (a_frame_pin + 2.0 * rate * cross(u3, rel2) + db2 * v_arm + b2 * cross(v, rel2)
+           - centripetal - coriolis1)
+    dds1, _ = along.solve(rhs)
     a_pin = centripetal + coriolis1 + dds1 * u1
 
-    def rigid(w, a, x0, v0, acc0, x):  # a body's point x from its point x0
-        r = x - x0
-        return v0 + cross(w, r), acc0 + cross(a, r) + cross(w, cross(w, r))
-
-    zero = np.zeros_like(u1)
+    r = coms["rod"] - pin
+    w_r = dot(w_rod, r)[..., None]
+    rod_v = v_pin + cross(w_rod, r)
+    rod_a = a_pin + cross(a_rod, r) + w_rod * w_r - r * dot(w_rod, w_rod)[..., None]
     crank_c = coms["crank"]
     bodies = {
-        "crank": BodyMotion(np.broadcast_to(w_crank, u1.shape), zero, crank_c,
-                            cross(w_crank, crank_c), cross(w_crank, cross(w_crank, crank_c))),
-        "rod": BodyMotion(w_rod, a_rod, coms["rod"],
-                          *rigid(w_rod, a_rod, pin, v_pin, a_pin, coms["rod"])),
+        "crank": BodyMotion(w_crank, np.zeros_like(u1), crank_c, om * _ez_cross(crank_c),
+                            -om**2 * _flat(crank_c)),
+        "rod": BodyMotion(w_rod, a_rod, coms["rod"], rod_v, rod_a),
         "frame": BodyMotion(w_frame, a_frame, coms["frame"], *frame_at(coms["frame"])),
     }
     span = _apply(rot["frame"], g.lever_dir)
@@ -176,22 +174,42 @@ def hinge_point_motion(x, point, axis, rate, accel, slide_rate, slide_accel):
     """Velocity and acceleration (M, N, 3) of the points x (M, N, 3) of a body that turns
     about a fixed line (a point on it, unit axis (M, N, 3)) at rate and acceleration (M, N)
     and slides along it (m/s, m/s^2)."""
-    r = x - point
-    w = rate[..., None] * axis
-    velocity = cross(w, r) + slide_rate[..., None] * axis
-    acc = (cross(accel[..., None] * axis, r) + cross(w, cross(w, r))
-           + slide_accel[..., None] * axis)
+    turn = cross(axis, x - point)                    # axis x r
+    rate, accel = rate[..., None], accel[..., None]
+    velocity = rate * turn + slide_rate[..., None] * axis
+    acc = accel * turn + rate**2 * cross(axis, turn) + slide_accel[..., None] * axis
     return velocity, acc
+
+
+def _ez_cross(x: np.ndarray) -> np.ndarray:
+    """e_z x x for vectors (..., 3)."""
+    out = np.empty_like(x)
+    out[..., 0], out[..., 1], out[..., 2] = -x[..., 1], x[..., 0], 0.0
+    return out
+
+
+def _flat(x: np.ndarray) -> np.ndarray:
+    """x without its z component: -e_z x (e_z x x)."""
+    out = x.copy()
+    out[..., 2] = 0.0
+    return out
+
+
+class _Pair:
+    """Solves x a + y b = r in the least-squares sense for unit a, b (M, N, 3) that are never
+    parallel (x, y (M, N, 1)); the part of r normal to both is what the loop closure zeroes."""
+
+    def __init__(self, a: np.ndarray, b: np.ndarray):
+        self.a, self.b = a, b
+        self.ab = dot(a, b)
+        self.det = 1.0 - self.ab * self.ab
+
+    def solve(self, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        ar, br = dot(self.a, r), dot(self.b, r)
+        return (((ar - self.ab * br) / self.det)[..., None],
+                ((br - self.ab * ar) / self.det)[..., None])
 
 
 def _apply(rot: np.ndarray, vec: np.ndarray) -> np.ndarray:
     """Rotations (M, N, 3, 3) applied to one vector per design (M, 3) -> (M, N, 3)."""
     return np.einsum("mnij,mj->mni", rot, vec)
-
-
-def _pair(a: np.ndarray, b: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """x, y (M, N, 1) with x a + y b = r in the least-squares sense (a, b (M, N, 3) unit,
-    never parallel)."""
-    ab, ar, br = dot(a, b), dot(a, r), dot(b, r)
-    det = 1.0 - ab * ab
-    return ((ar - ab * br) / det)[..., None], ((br - ab * ar) / det)[..., None]

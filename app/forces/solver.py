@@ -111,7 +111,7 @@ def forces_of(cycle: Cycle) -> ForceCycle:
     air = aero_loads(wing, kin.psi_rate, kin.slide3_rate, lay.geom.u3, motion.span)
     wrenches = solve_wrenches(mass, motion, air, kin.rot,
                               least_squares=design.reading == "planar")
-    split = power_balance(mass, motion, air, kin.rot, kin.omega)
+    split = power_balance(mass, motion, air.power_w, kin.rot, kin.omega)
     torque = wrenches.motor_torque_n_m[0]
     lift_point = motion.p3 + wing.centre_of_pressure_m[:, None, None] * motion.span
     arrays = {k: _read_only(v) for k, v in dict(

@@ -68,16 +68,7 @@ def sweep(design: Design, x_param: str, x_values, y_param: str, y_values,
     Raises:
         DesignError: a parameter that cannot be swept, or a grid over the size bound.
     """
-    xs, ys = _axis(x_param, x_values), _axis(y_param, y_values)
-    if x_param == y_param:
-        raise DesignError("invalid-parameter", "Pick two different parameters to sweep.",
-                          y_param)
-    if xs.size * ys.size > MAX_CELLS:
-        raise DesignError("invalid-parameter", f"A map of {xs.size} x {ys.size} cells is too "
-                          f"large: at most {MAX_CELLS} cells.", "x_values")
-    if not 8 <= samples <= 360:
-        raise DesignError("invalid-parameter", "samples must be from 8 to 360 for a map.",
-                          "samples")
+    xs, ys = check_grid(x_param, x_values, y_param, y_values, samples)
     gx, gy = np.meshgrid(xs, ys)
     flat_x, flat_y = gx.ravel(), gy.ravel()
     total = flat_x.size
@@ -97,6 +88,26 @@ def sweep(design: Design, x_param: str, x_values, y_param: str, y_values,
     shape = gy.shape
     return SweepMap(design, x_param, xs, y_param, ys, samples, pp.reshape(shape),
                     speed.reshape(shape), reason_of(codes).reshape(shape))
+
+
+def check_grid(x_param: str, x_values, y_param: str, y_values,
+               samples: int) -> tuple[np.ndarray, np.ndarray]:
+    """The two axes of a map as arrays, checked (the checks of every map, kinematic or not).
+
+    Raises:
+        DesignError: a parameter that cannot be swept, or a grid over the size bound.
+    """
+    xs, ys = _axis(x_param, x_values), _axis(y_param, y_values)
+    if x_param == y_param:
+        raise DesignError("invalid-parameter", "Pick two different parameters to sweep.",
+                          y_param)
+    if xs.size * ys.size > MAX_CELLS:
+        raise DesignError("invalid-parameter", f"A map of {xs.size} x {ys.size} cells is too "
+                          f"large: at most {MAX_CELLS} cells.", "x_values")
+    if not 8 <= samples <= 360:
+        raise DesignError("invalid-parameter", "samples must be from 8 to 360 for a map.",
+                          "samples")
+    return xs, ys
 
 
 def _axis(name: str, values) -> np.ndarray:
