@@ -6,7 +6,8 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from .export.report import format_summary, write_csv, write_json
+from .export.report import format_forces, format_summary, write_csv, write_json
+from .forces import forces_of
 from .kinematics import DESCRIPTIONS, METHODS, PRESETS, Design, DesignError, solve
 from .kinematics.design import parameter_choices, parameter_names, parameter_range
 
@@ -26,7 +27,7 @@ def _parser() -> argparse.ArgumentParser:
     p.set_defaults(run=_serve)
     serve.set_defaults(run=_serve)
 
-    s = sub.add_parser("solve", help="solve one crank turn and print its summary")
+    s = sub.add_parser("solve", help="solve one crank turn and print its summary and forces")
     s.add_argument("--preset", default="paper-prototype", choices=sorted(PRESETS))
     s.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="change one parameter, e.g. crank_radius_mm=2.0 (repeatable)")
@@ -65,12 +66,14 @@ def _solve(args: argparse.Namespace) -> int:
     except DesignError as err:
         print(f"rejected ({err.reason}): {err.message}", file=sys.stderr)
         return 2
+    forces = forces_of(cycle)
     print(format_summary(cycle, title=args.preset))
+    print(format_forces(forces))
     if args.csv:
-        write_csv(cycle, args.csv)
+        write_csv(cycle, args.csv, forces)
         print(f"wrote {args.csv}")
     if args.json:
-        write_json(cycle, args.json)
+        write_json(cycle, args.json, forces)
         print(f"wrote {args.json}")
     return 0
 

@@ -245,6 +245,12 @@ def wing_edge(lay: Layout) -> tuple[np.ndarray, np.ndarray]:
     return np.where(short, g.wing_tip - MIN_WING_MM * g.lever_dir, root), g.wing_tip
 
 
+def wing_root_mm(lay: Layout) -> np.ndarray:
+    """(M,) distance r0 of the wing root from the c3 axis along the span, mm."""
+    root, _ = wing_edge(lay)
+    return dot(root - lay.geom.p3, lay.geom.lever_dir)
+
+
 #: moving part name -> (body, shapes of a layout), in drawing order.
 MOVING_PARTS: dict[str, tuple[str, Callable[[Layout], list[Shape]]]] = {
     "crank": ("crank", crank_shapes),

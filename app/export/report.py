@@ -1,4 +1,10 @@
-"""A `Cycle` as text, CSV and JSON: the one place that turns a cycle into a document."""
+"""A `Cycle` (and its forces) as text, CSV and JSON: the one place that turns a cycle into a
+document.
+
+The CSV and JSON exports carry the forces of the cycle (`app.forces.forces_of`): the CSV as
+more columns after the kinematic ones, the JSON as a "forces" section; `cycle_to_dict` (what
+POST /api/solve returns) stays kinematic, `forces_to_dict` is what POST /api/forces returns.
+"""
 
 from __future__ import annotations
 
@@ -9,9 +15,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ..forces import ForceCycle, forces_of
 from ..kinematics import Cycle
 
 _AXES = ("x", "y", "z")
+#: Force arrays named after a joint (the reactions), kept apart in the JSON.
+JOINT_PREFIXES = ("crank_", "c1_", "c2_", "c3_")
 _COLUMN_NAMES = {
     "joint_angles_deg": ("crank", "c1", "c2", "c3"),
     "slides_mm": ("c1", "c2", "c3"),
@@ -34,14 +43,40 @@ def cycle_to_dict(cycle: Cycle, arrays: bool = True) -> dict:
     return out
 
 
-def cycle_json(cycle: Cycle) -> str:
-    return json.dumps(cycle_to_dict(cycle), separators=(",", ":"))
+def forces_to_dict(forces: ForceCycle, arrays: bool = True) -> dict:
+    """JSON-ready dict of a turn's forces: design, per-cycle summary, warnings, mass
+    properties, the wing root and (optionally) every per-sample array and joint reaction."""
+    out = {
+        "samples": forces.samples,
+        "design": forces.design.as_dict(),
+        "summary": forces.summary.as_dict(),
+        "warnings": [w.as_dict() for w in forces.warnings],
+        "kinematic_summary": forces.cycle.summary.as_dict(),
+        "mass": {b: m.as_dict() for b, m in forces.mass.items()},
+        "wing_root_mm": forces.wing_root_mm,
+    }
+    if arrays:
+        out["arrays"] = {name: value.tolist() for name, value in forces.arrays().items()
+                         if not name.startswith(JOINT_PREFIXES)}
+        out["arrays"]["crank_deg"] = forces.cycle.crank_deg.tolist()
+        out["arrays"]["time_s"] = forces.cycle.time_s.tolist()
+        out["reactions"] = {j: r.as_dict() for j, r in forces.reactions.items()}
+    return out
 
 
-def cycle_csv(cycle: Cycle) -> str:
-    """One row per sample; vector fields split into named columns (e.g. wing_tip_mm_x)."""
+def cycle_json(cycle: Cycle, forces: ForceCycle | None = None) -> str:
+    """The whole cycle (`cycle_to_dict`) with its forces (`forces_to_dict`) as "forces"."""
+    body = cycle_to_dict(cycle)
+    body["forces"] = forces_to_dict(forces or forces_of(cycle))
+    return json.dumps(body, separators=(",", ":"))
+
+
+def cycle_csv(cycle: Cycle, forces: ForceCycle | None = None) -> str:
+    """One row per sample; vector fields split into named columns (e.g. wing_tip_mm_x): the
+    kinematic columns, then the forces' (motor torque and power, lift, reactions...)."""
     columns, header = [], []
-    for name, value in cycle.arrays().items():
+    forces = forces or forces_of(cycle)
+    for name, value in (*cycle.arrays().items(), *forces.arrays().items()):
         if value.ndim == 1:
             columns.append(value)
             header.append(name)
@@ -59,12 +94,12 @@ def cycle_csv(cycle: Cycle) -> str:
     return buf.getvalue()
 
 
-def write_csv(cycle: Cycle, path: str | Path) -> None:
-    Path(path).write_text(cycle_csv(cycle))
+def write_csv(cycle: Cycle, path: str | Path, forces: ForceCycle | None = None) -> None:
+    Path(path).write_text(cycle_csv(cycle, forces))
 
 
-def write_json(cycle: Cycle, path: str | Path) -> None:
-    Path(path).write_text(cycle_json(cycle))
+def write_json(cycle: Cycle, path: str | Path, forces: ForceCycle | None = None) -> None:
+    Path(path).write_text(cycle_json(cycle, forces))
 
 
 def format_summary(cycle: Cycle, title: str = "") -> str:
@@ -87,4 +122,30 @@ def format_summary(cycle: Cycle, title: str = "") -> str:
     if cycle.warnings:
         lines.append("  warnings:")
         lines += [f"    - {w.code}: {w.message}" for w in cycle.warnings]
+    return "\n".join(lines)
+
+
+def format_forces(forces: ForceCycle) -> str:
+    """A readable summary of a turn's forces (will it fly?), with their warnings."""
+    s, d = forces.summary, forces.design
+    loads = ", ".join(f"{j} {1e3 * n:.2f}" for j, n in s.peak_reaction_n.items())
+    lines = [
+        f"  will it fly?      lift-to-weight {s.lift_to_weight:.3f}: {s.mean_lift_mn:.3f} mN "
+        f"of {s.weight_mn:.2f} mN ({d.vehicle_mass_g:g} g, two wings)",
+        f"  motor             torque peak {s.motor_torque_peak_mn_m:.4f} mN m (rms "
+        f"{s.motor_torque_rms_mn_m:.4f}, {100 * s.inertial_share:.0f}% inertia at the peak)",
+        f"  power             mean {s.motor_power_mean_mw:.3f} mW, peak "
+        f"{s.motor_power_peak_mw:.3f} mW (into the air {s.aero_power_mean_mw:.3f} mW)",
+        f"  joint loads       peak {loads} mN",
+        f"  masses            crank {s.body_mass_mg['crank']:.1f}, rod "
+        f"{s.body_mass_mg['rod']:.1f}, frame {s.body_mass_mg['frame']:.1f} mg (wing "
+        f"{s.wing_mass_mg:.1f})",
+        f"  spring hint       {s.spring_stiffness_n_m_rad * 1e3:.3f} mN m/rad about c3 "
+        f"cancels the frame's inertia at {d.crank_hz:g} Hz",
+        f"  quasi-steady      stroke arc {s.stroke_arc_chords:.2f} chords, Re "
+        f"{s.reynolds_number:.0f}, alpha {s.angle_of_attack_deg:g} deg",
+    ]
+    if forces.warnings:
+        lines.append("  force warnings:")
+        lines += [f"    - {w.code}: {w.message}" for w in forces.warnings]
     return "\n".join(lines)

@@ -24,7 +24,7 @@ import numpy as np
 from ..kinematics import BODIES, Design
 from ..kinematics.geometry import reference_geometry
 from ..kinematics.se3 import cross, dot
-from ..parts import MOVING_PARTS, Layout, Shape, design_layout, wing_edge
+from ..parts import MOVING_PARTS, Layout, Shape, design_layout, wing_edge, wing_root_mm
 
 G_CM3 = 1e-6        # kg/mm^3 per g/cm^3
 G_M2 = 1e-9         # kg/mm^2 per g/m^2
@@ -106,9 +106,7 @@ def batch_mass(lay: Layout, density_g_cm3: np.ndarray, areal_g_m2: np.ndarray) -
     for body, parts in pieces.items():
         masses[body], coms[body], inertia_mm = _combine(parts)
         inertias[body] = inertia_mm * KG_MM2
-    root, _ = wing_edge(lay)
-    return MassBatch(masses, coms, inertias, wing[0],
-                     dot(root - lay.geom.p3, lay.geom.lever_dir))
+    return MassBatch(masses, coms, inertias, wing[0], wing_root_mm(lay))
 
 
 def mesh_mass_properties(design: Design) -> dict[str, BodyMass]:

@@ -75,11 +75,13 @@ class ForceCycle:
         return self.cycle.samples
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """Per-sample arrays by name, in export order (reactions as <joint>_force_n etc.)."""
+        """Per-sample arrays by name, in export order (reactions as <joint>_force_n,
+        <joint>_moment_n_m and <joint>_point_mm)."""
         out = {name: getattr(self, name) for name in ARRAY_FIELDS}
         for joint, r in self.reactions.items():
             out[f"{joint}_force_n"] = r.force_n
             out[f"{joint}_moment_n_m"] = r.moment_n_m
+            out[f"{joint}_point_mm"] = r.point_mm
         return out
 
 

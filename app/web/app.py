@@ -12,7 +12,7 @@ from fastapi.staticfiles import StaticFiles
 from ..export.files import TurnRecorder
 from ..state import SharedDesign
 from . import pages, proxy
-from .api import analysis, design, export, health, presets, session, share, solve, sweep
+from .api import analysis, design, export, forces, health, presets, session, share, solve, sweep
 from .errors import install_error_handlers
 from .jobs import SweepService
 from .limits import MAX_BODY_BYTES, BodyLimit
@@ -61,7 +61,8 @@ def create_app(shared: SharedDesign, viewer_port: int, static_dir: Path = STATIC
     app.state.review = review or ReviewGate()
     app.state.sweeps = SweepService()
     install_error_handlers(app)
-    for module in (health, session, presets, design, solve, share, export, sweep, analysis):
+    for module in (health, session, presets, design, solve, forces, share, export, sweep,
+                   analysis):
         app.include_router(module.build_router(), prefix="/api")
     app.include_router(pages.build_router())
     app.include_router(proxy.build_router())

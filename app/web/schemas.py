@@ -154,7 +154,10 @@ def sweep_request_model() -> type[BaseModel]:
         from_shared=_from_shared_field(), **_axis_fields("x"), **_axis_fields("y"),
         samples=(int, Field(SWEEP_DEFAULT_SAMPLES, ge=SWEEP_MIN_SAMPLES,
                             le=SWEEP_MAX_SAMPLES, strict=True,
-                            description="Crank angles per design in the map.")))
+                            description="Crank angles per design in the map.")),
+        forces=(bool, Field(False, strict=True, description=(
+            "Also map the forces: lift_to_weight, motor_torque_peak_mn_m and "
+            "motor_power_mean_mw (about 3x slower)."))))
 
 
 @functools.cache
@@ -185,3 +188,19 @@ def jacobian_request_model() -> type[BaseModel]:
         from_shared=_from_shared_field(),
         crank_deg=(float, Field(0.0, ge=0.0, le=360.0, allow_inf_nan=False,
                                 description="Crank angle [deg], 0 to 360.")))
+
+
+@functools.cache
+def lift_synthesis_request_model() -> type[BaseModel]:
+    """A base design and the lift-to-weight it should reach."""
+    from ..forces.synthesis import LIFT_PARAMETERS
+
+    return create_model(
+        "LiftSynthesisRequest", __base__=design_patch_model(),
+        __doc__=("Find the crank frequency (or the rod length or crank radius, through the "
+                 "flapping amplitude) for which a design lifts a target share of its weight."),
+        from_shared=_from_shared_field(),
+        target_lift_to_weight=(float, Field(1.0, gt=0.0, lt=1000.0, allow_inf_nan=False,
+                                            description="Target lift-to-weight (1 = hover).")),
+        parameter=(Literal[LIFT_PARAMETERS], Field(  # type: ignore[valid-type]
+            LIFT_PARAMETERS[0], description="The parameter to change.")))

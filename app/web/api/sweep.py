@@ -1,6 +1,7 @@
 """POST /api/sweep (a map now) and POST /api/sweeps + GET /api/sweeps/{id} (a map as a
 background job with progress): peak-to-peak flapping, max wing-tip speed and the rejection
-reason over a grid of two parameters, by `app.kinematics.sweep.sweep`.
+reason over a grid of two parameters, by `app.kinematics.sweep.sweep`; with `"forces": true`
+also lift-to-weight, peak motor torque and mean motor power, by `app.forces.sweep.force_sweep`.
 """
 
 import json
@@ -10,6 +11,7 @@ import numpy as np
 from fastapi import APIRouter, Body, Depends, HTTPException, Response
 from pydantic import BaseModel
 
+from ...forces.sweep import force_sweep
 from ...kinematics import Design
 from ...kinematics.design import parameter_range
 from ...kinematics.sweep import SweepMap, sweep
@@ -68,6 +70,13 @@ def map_dict(result: SweepMap) -> dict:
     return result.as_dict()
 
 
+def compute(body: BaseModel, design: Design, xs: np.ndarray, ys: np.ndarray):
+    """The map function of a request: `progress -> SweepMap` (a `ForceMap` with forces)."""
+    run = force_sweep if body.forces else sweep
+    return lambda progress: run(design, body.x_param, xs, body.y_param, ys, body.samples,
+                                progress)
+
+
 def json_response(body: dict) -> Response:
     return Response(json.dumps(body, separators=(",", ":")), media_type="application/json")
 
@@ -85,8 +94,7 @@ def build_router() -> APIRouter:
         `marker` {x, y}. Rejected cells are null in the number maps, with their `reason`."""
         design, xs, ys = plan(body, shared)
         try:
-            result = sweeps.run(lambda progress: sweep(
-                design, body.x_param, xs, body.y_param, ys, body.samples, progress))
+            result = sweeps.run(compute(body, design, xs, ys))
         except BusyError as err:
             raise busy(err) from None
         return json_response({**map_dict(result), **marker(design, body.x_param,
@@ -97,9 +105,8 @@ def build_router() -> APIRouter:
         """Start the map in the background; poll GET /api/sweeps/{id} for its progress."""
         design, xs, ys = plan(body, shared)
         try:
-            job = sweeps.submit(lambda progress: sweep(
-                design, body.x_param, xs, body.y_param, ys, body.samples, progress),
-                total=xs.size * ys.size, extra=marker(design, body.x_param, body.y_param))
+            job = sweeps.submit(compute(body, design, xs, ys), total=xs.size * ys.size,
+                                extra=marker(design, body.x_param, body.y_param))
         except BusyError as err:
             raise busy(err) from None
         return job.as_dict(map_dict)

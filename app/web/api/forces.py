@@ -1,0 +1,66 @@
+"""POST /api/forces (will it fly? the forces of one crank turn, same body as /api/solve) and
+POST /api/forces/synthesize (the crank frequency, rod length or crank radius for a target
+lift-to-weight)."""
+
+import json
+from typing import Annotated
+
+from fastapi import APIRouter, Body, Depends, Response
+
+from ...export.report import forces_to_dict
+from ...forces import solve_forces
+from ...forces.synthesis import synthesize_lift
+from ...kinematics import PRESETS, DesignError
+from ...state import SharedDesign
+from ..errors import design_rejected
+from ..schemas import (
+    ErrorBody,
+    lift_synthesis_request_model,
+    patch_changes,
+    solve_request_model,
+)
+from ..share import DEFAULT_PRESET
+from .deps import body_design, get_shared
+
+Shared = Annotated[SharedDesign, Depends(get_shared)]
+
+
+def build_router() -> APIRouter:
+    request_model, synthesis_model = solve_request_model(), lift_synthesis_request_model()
+
+    def forces_of_design(request: Annotated[request_model, Body()]) -> Response:  # type: ignore[valid-type]
+        """The forces of the paper prototype (or `preset`) with the given changes: the
+        per-cycle summary (lift-to-weight, motor torque and power, joint loads, spring hint,
+        validity), warnings, mass properties and (unless `arrays` is false) every per-sample
+        array and the four joint reactions (`app.export.report.forces_to_dict`). A rejected
+        design is 422 with the reason /api/solve gives."""
+        preset, changes = patch_changes(request)
+        try:
+            design = PRESETS[preset or DEFAULT_PRESET].replace(**changes)
+            forces = solve_forces(design, request.samples)
+        except DesignError as err:
+            raise design_rejected(err) from None
+        body = json.dumps(forces_to_dict(forces, arrays=request.arrays), separators=(",", ":"))
+        return Response(body, media_type="application/json")
+
+    def synthesize_lift_of(shared: Shared,
+                           body: Annotated[synthesis_model, Body()]) -> dict:  # type: ignore[valid-type]
+        """The value of `parameter` that makes the design lift `target_lift_to_weight` times
+        its weight (`LiftProposal.as_dict()`): given even outside the lab's range
+        (`in_range` false, with a `note`); `design` and the `lift_to_weight` that
+        `solve_forces` gives when the proposal runs."""
+        design = body_design(body, shared)
+        try:
+            return synthesize_lift(design, body.target_lift_to_weight, body.parameter).as_dict()
+        except DesignError as err:
+            raise design_rejected(err) from None
+
+    router = APIRouter(tags=["forces"])
+    rejected = {422: {"model": ErrorBody, "description": "Rejected design or invalid input"}}
+    router.add_api_route(
+        "/forces", forces_of_design, methods=["POST"], summary="Forces of one crank turn",
+        responses={200: {"description": "The forces (app.export.report.forces_to_dict)"},
+                   **rejected})
+    router.add_api_route("/forces/synthesize", synthesize_lift_of, methods=["POST"],
+                         responses=rejected, summary="Lift synthesis")
+    return router
