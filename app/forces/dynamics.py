@@ -41,7 +41,7 @@ UNKNOWNS = 18
 ILL_CONDITIONED = 1e8
 #: The condition number (an SVD per sample, 5x the cost of the solve) is taken at this many
 #: evenly spaced crank angles, plus where the joint axes come closest to one plane.
-CONDITION_EVEN, CONDITION_NEAR_SINGULAR = 24, 4
+CONDITION_EVEN, CONDITION_NEAR_SINGULAR = 12, 3
 
 
 @dataclass(frozen=True)
@@ -147,17 +147,26 @@ def power_balance(mass: MassBatch, motion: Motion, air_power_w: np.ndarray,
     """The motor torque (M, N) split by where its power goes: (kinetic energy, gravity, air),
     each the power over the crank rate Omega (M,); their sum is the motor torque.
 
+    d/dt (1/2 m v^2 + 1/2 w . I w) = m v . a + w . I alpha (as w . (w x I w) = 0). The crank
+    turns uniformly about z: its kinetic energy is constant and its centre of mass stays
+    level, so it takes no power. The frame turns about the fixed c3 line: w and alpha lie
+    along c3, about which its rotation leaves the inertia unchanged, so w . I alpha =
+    (c3 . I0 c3) w . alpha. The rod's spin term is taken in its reference orientation.
+
     Args:
         air_power_w: (M, N) the power the air takes from the wing.
     """
-    kinetic = gravity = 0.0
-    for b in BODIES:
-        m = mass.mass_kg[b][:, None]
-        bm = motion.bodies[b]
-        # d/dt (1/2 m v^2 + 1/2 w . I w) = m v . a + w . I alpha  (w . (w x I w) = 0), the
-        # spin part in the body's reference orientation, where its inertia is I0.
-        spin = dot(_body(rot[b], bm.omega), _body(rot[b], bm.alpha) @ mass.inertia_kg_m2[b])
-        kinetic = kinetic + m * dot(bm.com_velocity, bm.com_accel) + spin
+    rod, frame = motion.bodies["rod"], motion.bodies["frame"]
+    u3 = motion.u3[:, 0]
+    spin_frame = np.einsum("mi,mij,mj->m", u3, mass.inertia_kg_m2["frame"], u3)[:, None] \
+        * dot(frame.omega, frame.alpha)
+    spin_rod = dot(_body(rot["rod"], rod.omega),
+                   _body(rot["rod"], rod.alpha) @ mass.inertia_kg_m2["rod"])
+    kinetic = spin_frame + spin_rod
+    gravity = 0.0
+    for b in ("rod", "frame"):
+        m, bm = mass.mass_kg[b][:, None], motion.bodies[b]
+        kinetic = kinetic + m * dot(bm.com_velocity, bm.com_accel)
         gravity = gravity + m * G * bm.com_velocity[..., 2]
     om = omega[:, None]
     return kinetic / om, gravity / om, air_power_w / om
@@ -176,7 +185,9 @@ def _system(mass: MassBatch, motion: Motion):
     the centre of mass over SCALE_M (3).
     """
     shape = motion.u1.shape[:-1]
-    lhs = np.zeros(shape + (UNKNOWNS, UNKNOWNS))
+    # Filled as (row, column, N, M), so that every block written is contiguous, and handed
+    # over as the (M, N, 18, 18) view the batched solve reads.
+    lhs = np.zeros((UNKNOWNS, UNKNOWNS) + shape[::-1])
     ex = np.broadcast_to(np.array([1.0, 0.0, 0.0]), motion.u1.shape)
     ey = np.broadcast_to(np.array([0.0, 1.0, 0.0]), motion.u1.shape)
     points = {"crank": np.zeros_like(motion.u1), "c1": motion.pin, "c2": motion.q2,
@@ -187,7 +198,10 @@ def _system(mass: MassBatch, motion: Motion):
     row = {b: 6 * i for i, b in enumerate(BODIES)}
     coms = {b: motion.bodies[b].com for b in BODIES}
     ez = np.broadcast_to(EZ, motion.u1.shape)
-    lhs[..., row["crank"] + 3:row["crank"] + 6, 0] = ez
+    # Blocks (first row, column, 3-vector (M, N, 3)); the moment arms' cross products are
+    # taken all at once.
+    blocks: list[tuple[int, int, np.ndarray]] = [(row["crank"] + 3, 0, ez)]
+    arms: list[tuple[int, int, np.ndarray, np.ndarray]] = []
     column = 1
     for joint in JOINTS:
         force_dirs = [ex, ey, ez] if joint == "crank" else axes[joint]
@@ -195,13 +209,19 @@ def _system(mass: MassBatch, motion: Motion):
         for body, sign in ((taker, 1.0), (giver, -1.0)):
             if body == "ground":
                 continue
-            r, arm = row[body], (points[joint] - coms[body]) / SCALE_M
+            r, arm = row[body], (points[joint] - coms[body]) * (sign / SCALE_M)
             for k, e in enumerate(force_dirs):
-                lhs[..., r:r + 3, column + k] = sign * e
-                lhs[..., r + 3:r + 6, column + k] = sign * cross(arm, e)
+                blocks.append((r, column + k, sign * e))
+                arms.append((r + 3, column + k, arm, e))
             for k, e in enumerate(axes[joint]):
-                lhs[..., r + 3:r + 6, column + len(force_dirs) + k] = sign * e
+                blocks.append((r + 3, column + len(force_dirs) + k, sign * e))
         column += len(force_dirs) + 2
+    moments = cross(np.stack([a[2] for a in arms]), np.stack([a[3] for a in arms]))
+    blocks += [(r, c, m) for (r, c, _, _), m in zip(arms, moments)]
+    rows = np.array([b[0] for b in blocks])[:, None] + np.arange(3)
+    cols = np.array([b[1] for b in blocks])[:, None]
+    lhs[rows, cols] = np.stack([b[2] for b in blocks]).transpose(0, 3, 2, 1)
+    lhs = lhs.transpose(3, 2, 0, 1)
     return lhs, axes, points
 
 

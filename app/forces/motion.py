@@ -16,6 +16,7 @@ Batched over M designs and N samples; SI units inside (m, m/s, m/s^2, rad/s, rad
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -95,7 +96,8 @@ class Motion:
         bodies: "crank", "rod", "frame" -> `BodyMotion`.
         u1, v, u3: directions of c1, c2, c3 (the crank axis is z).
         pin, q2, p3: points on c1 (carried by the crank), c2 and c3 (carried by the frame).
-        span: the wing's span direction.
+        frame_rot: (M, N, 3, 3) the frame's rotation; lever_dir: (M, 3) the span direction
+            at the reference.
     """
 
     bodies: dict[str, BodyMotion]
@@ -105,7 +107,13 @@ class Motion:
     pin: np.ndarray
     q2: np.ndarray
     p3: np.ndarray
-    span: np.ndarray
+    frame_rot: np.ndarray
+    lever_dir: np.ndarray
+
+    @functools.cached_property
+    def span(self) -> np.ndarray:
+        """The wing's span direction now (M, N, 3) (made on first use: a map needs none)."""
+        return _apply(self.frame_rot, self.lever_dir)
 
 
 def body_motion(kin: Kinematics, com0_mm: dict[str, np.ndarray]) -> Motion:
@@ -166,8 +174,7 @@ def body_motion(kin: Kinematics, com0_mm: dict[str, np.ndarray]) -> Motion:
         "rod": BodyMotion(w_rod, a_rod, coms["rod"], rod_v, rod_a),
         "frame": BodyMotion(w_frame, a_frame, coms["frame"], *frame_at(coms["frame"])),
     }
-    span = _apply(rot["frame"], g.lever_dir)
-    return Motion(bodies, u1, v, u3, pin, q2, p3, span)
+    return Motion(bodies, u1, v, u3, pin, q2, p3, rot["frame"], g.lever_dir)
 
 
 def hinge_point_motion(x, point, axis, rate, accel, slide_rate, slide_accel):

@@ -20,7 +20,7 @@ from ..kinematics import Design
 from ..kinematics.design import Batch, batch_of
 from ..kinematics.reasons import reason_of
 from ..kinematics.solver import crank_angles, evaluate
-from ..kinematics.sweep import CHUNK, SWEEP_SAMPLES, SweepMap, check_grid
+from ..kinematics.sweep import SWEEP_SAMPLES, SweepMap, check_grid
 from ..parts import layout_of
 from .aero import aero_power
 from .dynamics import power_balance
@@ -29,6 +29,9 @@ from .motion import MM, Kinematics, body_motion
 from .solver import wing_shape
 from .summary import lift_to_weight, power_mean, torque_peak
 
+#: Designs per vectorised block: smaller than the kinematic sweep's, as a design here holds
+#: many more arrays (they stay in cache) and the per-block overhead is still small.
+CHUNK = 128
 #: map quantity -> (what it is, unit, number format), as the viewer's map legend shows them.
 FORCE_QUANTITIES = {
     "lift_to_weight": ("lift-to-weight", "", "{:.3f}"),
