@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..forces.sweep import FORCE_QUANTITIES, force_sweep
 from ..kinematics import Design, DesignError
 from ..kinematics.analysis import SYNTHESIS_PARAMETERS, Proposal, jacobian_at, synthesize
 from ..kinematics.design import numeric_names, parameter_range
@@ -36,6 +37,7 @@ class MapRequest:
     x_values: np.ndarray
     y_param: str
     y_values: np.ndarray
+    forces: bool = False     # a `ForceMap` (lift-to-weight, motor torque and power) too
 
 
 class MapPanel:
@@ -84,7 +86,7 @@ class MapPanel:
         if x_param == y_param:
             raise DesignError("invalid-parameter", "Pick two different parameters.", y_param)
         return MapRequest(self._shared.design, x_param, _values(x, x_param), y_param,
-                          _values(y, y_param))
+                          _values(y, y_param), forces=self.quantity() in FORCE_QUANTITIES)
 
     # background
     def _compute(self, req: MapRequest, check: Callable[[], None]) -> SweepMap:
@@ -92,8 +94,9 @@ class MapPanel:
             check()
             self._show_progress(done, total)
 
-        return sweep(req.base, req.x_param, req.x_values, req.y_param, req.y_values,
-                     progress=progress)
+        run = force_sweep if req.forces else sweep
+        return run(req.base, req.x_param, req.x_values, req.y_param, req.y_values,
+                   progress=progress)
 
     def _show_progress(self, done: int, total: int) -> None:
         now = time.perf_counter()
@@ -124,6 +127,10 @@ class MapPanel:
         if self.map is None:
             return
         quantity = self.quantity()
+        if not hasattr(self.map, quantity):
+            self.h.status.content = (f"This map has no forces: **Compute map** again to "
+                                     f"colour it by {QUANTITIES[quantity][0]}.")
+            return
         if self._uri is None or self._uri[0] != quantity:
             self._uri = (quantity, png_uri(self.map, quantity))
         self.h.figure.content = map_html(self.map, quantity, current, self._label_of,

@@ -2,8 +2,9 @@
 
 Right (main) panel: the review notice (hidden unless in review mode), the status banner,
 readouts, compare, playback, share and export, then the design: preset, reset, reading, and
-one folder of sliders per parameter group. Left panel, three tabs: the trail legend and the
-four plots; the sweep map; synthesis and the Jacobian. Callbacks are attached by the viewer.
+one folder of sliders per parameter group. Left panel, four tabs: the trail legend and the
+four plots; the forces (`app.viewer.forces`); the sweep map; synthesis and the Jacobian.
+Callbacks are attached by the viewer.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from ..kinematics.design import (
     parameter_names,
     parameter_range,
 )
+from .forces import ForcesHandles, add_forces
 from .panels import (
     CompareHandles,
     MapHandles,
@@ -75,6 +77,7 @@ class GuiHandles:
     map: MapHandles
     synthesis: SynthesisHandles
     jacobian: viser.GuiMarkdownHandle
+    forces: ForcesHandles
 
 
 def label(name: str) -> str:
@@ -206,6 +209,8 @@ def _left_panel(gui: viser.GuiApi, design: Design) -> dict[str, Any]:
             axes=spec.axes, scales={"x": {"time": False}, **(spec.scales or {})},
             height=PLOT_HEIGHT, legend={"show": True})
             for key, spec in PLOTS.items()}
+    with panel.add_tab("Forces", viser.Icon.FEATHER):     # app.viewer.forces
+        forces = add_forces(gui)
     with panel.add_tab("Map", viser.Icon.GRID_DOTS):
         map_h = add_map(gui, label)
     with panel.add_tab("Analysis", viser.Icon.MATH_FUNCTION):
@@ -215,4 +220,5 @@ def _left_panel(gui: viser.GuiApi, design: Design) -> dict[str, Any]:
             jacobian = add_jacobian(gui)
     panel.dock_left()
     panel.set_width(LEFT_PANEL_PX)
-    return dict(legend=legend, plots=plots, map=map_h, synthesis=synthesis, jacobian=jacobian)
+    return dict(legend=legend, plots=plots, map=map_h, synthesis=synthesis, jacobian=jacobian,
+                forces=forces)

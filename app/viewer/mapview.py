@@ -16,14 +16,16 @@ from collections.abc import Callable
 
 import numpy as np
 
+from ..forces.sweep import FORCE_QUANTITIES
 from ..kinematics import Design
 from ..kinematics.sweep import SweepMap
 from .text import ramp
 
-#: quantity -> (what it is, unit, number format)
+#: quantity -> (what it is, unit, number format); the force ones need a `ForceMap`.
 QUANTITIES = {
     "flap_pp_deg": ("flap peak-to-peak", "°", "{:.1f}"),
     "wing_tip_speed_max_m_s": ("max wing-tip speed", " m/s", "{:.2f}"),
+    **FORCE_QUANTITIES,
 }
 #: Accepted cells: a perceptually even ramp (viridis anchors), low -> high.
 VALUE_ANCHORS = np.array([[68, 1, 84], [59, 82, 139], [33, 145, 140], [94, 201, 98],

@@ -27,6 +27,7 @@ from ..state import SharedDesign, Snapshot
 from .compare import chart_data, chart_series, compare_markdown
 from .downloads import DOWNLOADS
 from .explore import JacobianPanel, MapPanel, SynthesisPanel
+from .forces import ForcesPanel
 from .gui import GuiHandles, from_gui, input_handles, label, make_gui, resend_value, to_gui
 from .plots import PLOTS
 from .scene import MechanismScene, camera_view
@@ -72,6 +73,7 @@ class Viewer:
         self.map_panel = MapPanel(self.gui.map, shared, label)
         self.synthesis = SynthesisPanel(self.gui.synthesis, shared, label)
         self.jacobian = JacobianPanel(self.gui.jacobian, server.flush)
+        self.forces = ForcesPanel(self.gui.forces, server)     # the Forces tab and arrows
         self._phase = 0.0              # crank turns shown, 0..1
         self._applied = -1             # newest generation on screen
         self._apply_lock = threading.Lock()
@@ -97,6 +99,7 @@ class Viewer:
         self._thread.join(JOIN_TIMEOUT_S)
         self.map_panel.stop()
         self.jacobian.stop()
+        self.forces.stop()
         if self._owns_recorder:
             self._recorder.close()
         self.server.stop()
@@ -169,7 +172,7 @@ class Viewer:
         if self.gui.playing.value:
             return
         self._phase = (angle_deg / 360.0) % 1.0
-        self.scene.show_sample(self._sample())
+        self._show_sample()
         self._request_jacobian()
 
     def crank_deg(self) -> float:
@@ -279,8 +282,9 @@ class Viewer:
                 self._show_link()
                 self.synthesis.on_design(cycle.design)
                 self.map_panel.redraw(cycle.design)
+                self.forces.on_cycle(cycle)
                 if not g.playing.value:
-                    self.scene.show_sample(self._sample())
+                    self._show_sample()
             self.server.flush()
             self._request_jacobian()
 
@@ -339,6 +343,13 @@ class Viewer:
     def _sample(self) -> int:
         return int(round(self._phase * self.scene.cycle.samples)) % self.scene.cycle.samples
 
+    def _show_sample(self) -> None:
+        """Pose the force arrows and the bodies at the crank angle shown (the scene's flush
+        sends both)."""
+        sample = self._sample()
+        self.forces.show_sample(sample)
+        self.scene.show_sample(sample)
+
     def _animate(self) -> None:
         """Background loop: advance the crank at crank_hz / slowdown, pose the bodies."""
         period = 1.0 / FPS
@@ -349,7 +360,7 @@ class Viewer:
             if self.gui.playing.value:
                 turns_per_s = self.scene.cycle.design.crank_hz / self.gui.slowdown.value
                 self._phase = (self._phase + dt * turns_per_s) % 1.0
-                self.scene.show_sample(self._sample())
+                self._show_sample()
 
 
 def start_viewer(shared: SharedDesign, host: str = "127.0.0.1", port: int = 0,
