@@ -120,7 +120,7 @@ def test_arrow_scales_are_round_and_keep_arrows_short():
     for scale, top in zip(arrow_scales(f),
                           (max(np.linalg.norm(f.reactions[j].force_n, axis=1).max()
                                for j in JOINTS), np.abs(f.lift_n).max())):
-        assert top * scale <= 14.0 + 1e-9
+        assert top * scale <= 20.0 + 1e-9
         per_10 = 10.0 / scale
         assert per_10 == nice_ceil(per_10)
     assert [nice_ceil(x) for x in (0.7, 1.0, 1.3, 3.0, 7.0, 0.012)] == [1, 1, 2, 5, 10, 0.02]

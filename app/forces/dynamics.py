@@ -41,7 +41,7 @@ UNKNOWNS = 18
 ILL_CONDITIONED = 1e8
 #: The condition number (an SVD per sample, 5x the cost of the solve) is taken at this many
 #: evenly spaced crank angles, plus where the joint axes come closest to one plane.
-CONDITION_EVEN, CONDITION_NEAR_SINGULAR = 12, 3
+CONDITION_EVEN, CONDITION_NEAR_SINGULAR = 8, 2
 
 
 @dataclass(frozen=True)
@@ -96,10 +96,11 @@ def inertial_loads(mass: MassBatch, motion: Motion, rot: dict[str, np.ndarray]
         m = mass.mass_kg[b][:, None, None]
         bm = motion.bodies[b]
         force = m * (bm.com_accel + G * EZ)
-        inertia_now = _spatial_inertia(mass.inertia_kg_m2[b], rot[b])
-        moment = (np.einsum("mnij,mnj->mni", inertia_now, bm.alpha)
-                  + cross(bm.omega, np.einsum("mnij,mnj->mni", inertia_now, bm.omega)))
-        out[b] = (force, moment)
+        # In the body's reference orientation, where the inertia is I0: R (I0 R^T v).
+        inertia0, r = mass.inertia_kg_m2[b], rot[b]
+        spin = (_body(r, bm.alpha) @ inertia0, _body(r, bm.omega) @ inertia0)
+        i_alpha, i_omega = (np.einsum("mnij,mnj->mni", r, v) for v in spin)
+        out[b] = (force, i_alpha + cross(bm.omega, i_omega))
     return out
 
 
@@ -260,11 +261,6 @@ def normal_pair(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     a = cross(u, helper)
     a = a / np.sqrt(dot(a, a))[..., None]
     return a, cross(u, a)
-
-
-def _spatial_inertia(inertia0: np.ndarray, rot: np.ndarray) -> np.ndarray:
-    """R I0 R^T (M, N, 3, 3) from the inertia at the reference (M, 3, 3)."""
-    return rot @ inertia0[:, None] @ np.swapaxes(rot, -1, -2)
 
 
 def _body(rot: np.ndarray, vec: np.ndarray) -> np.ndarray:

@@ -3,15 +3,17 @@ take to hover, and force arrows in the scene.
 
 `add_forces` builds the tab's widgets (a `ForcesHandles`); `ForcesPanel` fills them from the
 `ForceCycle` of every accepted design (`forces_of(cycle)`, a few ms, in the update), works out
-the hover frequency and amplitude in the background (`LatestJob`: the newest design wins, never
-in a GUI callback), and poses the arrows of the four joint reactions and of the lift at the
-shown crank angle. The viewer calls `on_cycle`, `show_sample` and `stop`; nothing else.
+the hover frequency and amplitude in the background (`LatestJob`: the newest design wins,
+never in a GUI callback, a quarter second after the last change), and poses the arrows of
+the four joint reactions and of the lift at the shown crank angle. The viewer calls
+`on_cycle`, `show_sample` and `stop`; nothing else.
 """
 
 from __future__ import annotations
 
 import math
 import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -27,8 +29,9 @@ from .scene import AXIS_COLORS
 from .updates import assign, assign_series
 
 PLOT_HEIGHT = 170
+HOVER_DELAY_S = 0.25           # the hover synthesis waits this long for a newer design
 ARROW_MM = 10.0                # the length the arrow note speaks of
-ARROW_MAX_MM = 14.0            # the longest arrow of a cycle is at most this long
+ARROW_MAX_MM = 20.0            # the longest arrow of a cycle is at most this long
 LIFT_COLOR = (40, 120, 230)
 ARROW_COLORS = np.array([AXIS_COLORS[j] for j in JOINTS] + [LIFT_COLOR], dtype=np.uint8)
 ARROWS_HINT = ("Draw the force each joint's first body exerts on its second (ground on crank, "
@@ -112,7 +115,7 @@ class ForcesPanel:
         self._sample = 0
         self.arrows = server.scene.add_arrows(
             "/forces/arrows", np.zeros((len(ARROW_COLORS), 2, 3)) + [[0, 0, 0], [0, 0, 1e-4]],
-            ARROW_COLORS, shaft_radius=0.12, head_radius=0.32, head_length=0.8, visible=False)
+            ARROW_COLORS, shaft_radius=0.16, head_radius=0.45, head_length=1.0, visible=False)
         self.job = LatestJob(self._hover, self._deliver, name="flaplab-lift-synthesis")
         handles.show_arrows.on_update(lambda e: self.show_arrows(e.target.value))
 
@@ -156,6 +159,10 @@ class ForcesPanel:
     # background: what it would take to hover
     @staticmethod
     def _hover(design: Design, check: Callable[[], None]) -> tuple:
+        # A slider drag proposes many designs: wait (without the GIL) so that only the last
+        # is worked out, and the update that asked for it finishes first.
+        time.sleep(HOVER_DELAY_S)
+        check()
         by_hz = synthesize_lift(design, 1.0, "crank_hz")
         check()
         try:

@@ -109,7 +109,8 @@ def _note(p: LiftProposal) -> str:
         rng = parameter_range(p.parameter)
         return (f"{what.capitalize()} {p.value:.3g} {unit} is beyond this lab's "
                 f"{rng.min:g}-{rng.max:g} {unit}.")
-    return f"With the {what} at {p.value:.3g} {unit}: {p.note.split('but then: ')[-1]}"
+    why = p.note.split("but then: ")[-1].split(": ")[0].rstrip(".")
+    return f"With the {what} at {p.value:.3g} {unit}: {why[:1].lower()}{why[1:]}."
 
 
 def figures(f: ForceCycle) -> str:
