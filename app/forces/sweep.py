@@ -17,10 +17,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..kinematics import Design
-from ..kinematics.design import Batch, batch_of
+from ..kinematics.design import Batch
 from ..kinematics.reasons import reason_of
 from ..kinematics.solver import crank_angles, evaluate
-from ..kinematics.sweep import SWEEP_SAMPLES, SweepMap, check_grid
+from ..kinematics.sweep import SWEEP_SAMPLES, SweepMap, check_grid, grid_blocks
 from ..parts import layout_of
 from .aero import aero_power
 from .dynamics import power_balance
@@ -113,23 +113,19 @@ def force_sweep(design: Design, x_param: str, x_values, y_param: str, y_values,
         DesignError: a parameter that cannot be swept, or a grid over the size bound.
     """
     xs, ys = check_grid(x_param, x_values, y_param, y_values, samples)
-    gx, gy = np.meshgrid(xs, ys)
-    flat_x, flat_y = gx.ravel(), gy.ravel()
-    total = flat_x.size
+    total = xs.size * ys.size
     names = ("flap_pp_deg", "wing_tip_speed_max_m_s", *FORCE_QUANTITIES)
     out = {name: np.full(total, np.nan) for name in names}
     codes = np.zeros(total, dtype=np.int16)
     theta = crank_angles(samples)
-    for start in range(0, total, CHUNK):
-        part = slice(start, min(start + CHUNK, total))
-        batch = batch_of(design, **{x_param: flat_x[part], y_param: flat_y[part]})
+    for part, batch in grid_blocks(design, x_param, xs, y_param, ys, CHUNK):
         figures = force_figures(batch, theta)
         codes[part] = figures.codes
         for name in names:
             out[name][part] = getattr(figures, name)
         if progress is not None:
             progress(part.stop, total)
-    shape = gy.shape
+    shape = (ys.size, xs.size)
     return ForceMap(design, x_param, xs, y_param, ys, samples,
                     reason=reason_of(codes).reshape(shape),
                     **{name: value.reshape(shape) for name, value in out.items()})

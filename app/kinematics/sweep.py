@@ -7,12 +7,12 @@ a batch): peak-to-peak flapping, max wing-tip speed, or the reason the design is
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
 
-from .design import Design, batch_of, numeric_names, parameter_range
+from .design import Batch, Design, batch_of, numeric_names, parameter_range
 from .errors import DesignError
 from .reasons import reason_of
 from .solver import crank_angles, evaluate
@@ -69,15 +69,11 @@ def sweep(design: Design, x_param: str, x_values, y_param: str, y_values,
         DesignError: a parameter that cannot be swept, or a grid over the size bound.
     """
     xs, ys = check_grid(x_param, x_values, y_param, y_values, samples)
-    gx, gy = np.meshgrid(xs, ys)
-    flat_x, flat_y = gx.ravel(), gy.ravel()
-    total = flat_x.size
+    total = xs.size * ys.size
     pp, speed = np.full(total, np.nan), np.full(total, np.nan)
     codes = np.zeros(total, dtype=np.int16)
     theta = crank_angles(samples)
-    for start in range(0, total, CHUNK):
-        part = slice(start, min(start + CHUNK, total))
-        batch = batch_of(design, **{x_param: flat_x[part], y_param: flat_y[part]})
+    for part, batch in grid_blocks(design, x_param, xs, y_param, ys):
         ev = evaluate(batch, theta, accelerations=False, poses=False)
         ok = ev.codes == 0
         codes[part] = ev.codes
@@ -85,9 +81,20 @@ def sweep(design: Design, x_param: str, x_values, y_param: str, y_values,
         speed[part] = np.where(ok, ev.figures.wing_speed_max / 1e3, np.nan)
         if progress is not None:
             progress(part.stop, total)
-    shape = gy.shape
+    shape = (ys.size, xs.size)
     return SweepMap(design, x_param, xs, y_param, ys, samples, pp.reshape(shape),
                     speed.reshape(shape), reason_of(codes).reshape(shape))
+
+
+def grid_blocks(design: Design, x_param: str, xs: np.ndarray, y_param: str, ys: np.ndarray,
+                chunk: int = CHUNK) -> Iterator[tuple[slice, Batch]]:
+    """The grid's designs, row by row (y) and x within a row, in blocks of `chunk`: each
+    (the block's slice of the flattened (ny, nx) grid, its `Batch`)."""
+    gx, gy = np.meshgrid(xs, ys)
+    flat_x, flat_y = gx.ravel(), gy.ravel()
+    for start in range(0, flat_x.size, chunk):
+        part = slice(start, min(start + chunk, flat_x.size))
+        yield part, batch_of(design, **{x_param: flat_x[part], y_param: flat_y[part]})
 
 
 def check_grid(x_param: str, x_values, y_param: str, y_values,

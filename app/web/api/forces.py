@@ -10,16 +10,10 @@ from fastapi import APIRouter, Body, Depends, Response
 from ...export.report import forces_to_dict
 from ...forces import solve_forces
 from ...forces.synthesis import synthesize_lift
-from ...kinematics import PRESETS, DesignError
+from ...kinematics import DesignError
 from ...state import SharedDesign
 from ..errors import design_rejected
-from ..schemas import (
-    ErrorBody,
-    lift_synthesis_request_model,
-    patch_changes,
-    solve_request_model,
-)
-from ..share import DEFAULT_PRESET
+from ..schemas import ErrorBody, lift_synthesis_request_model, solve_request_model
 from .deps import body_design, get_shared
 
 Shared = Annotated[SharedDesign, Depends(get_shared)]
@@ -28,15 +22,15 @@ Shared = Annotated[SharedDesign, Depends(get_shared)]
 def build_router() -> APIRouter:
     request_model, synthesis_model = solve_request_model(), lift_synthesis_request_model()
 
-    def forces_of_design(request: Annotated[request_model, Body()]) -> Response:  # type: ignore[valid-type]
+    def forces_of_design(request: Annotated[request_model, Body()],  # type: ignore[valid-type]
+                         shared: Shared) -> Response:
         """The forces of the paper prototype (or `preset`) with the given changes: the
         per-cycle summary (lift-to-weight, motor torque and power, joint loads, spring hint,
         validity), warnings, mass properties and (unless `arrays` is false) every per-sample
         array and the four joint reactions (`app.export.report.forces_to_dict`). A rejected
         design is 422 with the reason /api/solve gives."""
-        preset, changes = patch_changes(request)
+        design = body_design(request, shared)
         try:
-            design = PRESETS[preset or DEFAULT_PRESET].replace(**changes)
             forces = solve_forces(design, request.samples)
         except DesignError as err:
             raise design_rejected(err) from None
