@@ -148,9 +148,13 @@ def test_kinetic_energy_and_lift_agree_with_the_cycle():
     mass = mass_properties(PROTOTYPE)
     assert np.allclose(f.kinetic_energy_j, kinetic_energy(body_states(f.cycle, mass), mass),
                        rtol=1e-9, atol=0)
-    force, _, _, lift, power = aero_wrench(f.cycle, f.wing_root_mm)
+    force, moment, point, lift, power = aero_wrench(f.cycle, f.wing_root_mm)
     assert np.allclose(f.lift_n, lift, rtol=1e-12, atol=1e-18)
     assert np.allclose(f.aero_force_n, force, rtol=1e-12, atol=1e-18)
+    assert np.allclose(f.aero_moment_n_m, moment, rtol=1e-12, atol=1e-20)
+    assert np.allclose(f.aero_point_mm * 1e-3, point, rtol=0, atol=1e-15)
+    assert np.allclose(f.aero_moment_n_m @ PROTOTYPE.joint_axes()["c3"].direction,
+                       f.aero_moment_c3_n_m, rtol=1e-12, atol=1e-20)
     assert np.allclose(f.aero_power_w, power, rtol=1e-9, atol=1e-12 * np.abs(power).max())
 
 

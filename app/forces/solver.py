@@ -39,8 +39,9 @@ class ForceCycle:
             exerts on its second (ground on crank, crank on rod, rod on frame, ground on frame).
         lift_n, drag_n: (N,) on the wing (lift along +c3).
         aero_force_n: (N, 3); aero_moment_c3_n_m: (N,); aero_power_w: (N,) the power the air
-            takes from the wing; lift_point_mm: (N, 3) the centre of pressure on the leading
-            edge.
+            takes from the wing; aero_moment_n_m: (N, 3) the air's whole moment about
+            aero_point_mm (N, 3), the c3-axis point of the wing root (on the frame);
+            lift_point_mm: (N, 3) the centre of pressure on the leading edge.
         residual: (N,) the largest residual of the Newton-Euler equations (N or N m; zero but
             for the planar reading's idle slide).
         summary: the per-cycle figures; warnings: what the designer should know.
@@ -61,6 +62,8 @@ class ForceCycle:
     aero_force_n: np.ndarray
     aero_moment_c3_n_m: np.ndarray
     aero_power_w: np.ndarray
+    aero_moment_n_m: np.ndarray
+    aero_point_mm: np.ndarray
     lift_point_mm: np.ndarray
     residual: np.ndarray
     summary: ForceSummary
@@ -88,7 +91,8 @@ class ForceCycle:
 #: Per-sample arrays of a `ForceCycle` (besides the reactions), in export order.
 ARRAY_FIELDS = ("motor_torque_n_m", "motor_power_w", "torque_inertia_n_m",
                 "torque_gravity_n_m", "torque_aero_n_m", "kinetic_energy_j", "lift_n",
-                "drag_n", "aero_force_n", "aero_moment_c3_n_m", "aero_power_w")
+                "drag_n", "aero_force_n", "aero_moment_c3_n_m", "aero_power_w",
+                "aero_moment_n_m", "aero_point_mm", "lift_point_mm")
 
 
 def solve_forces(design: Design, samples: int = 360) -> ForceCycle:
@@ -122,6 +126,7 @@ def forces_of(cycle: Cycle) -> ForceCycle:
         torque_aero_n_m=split[2][0], kinetic_energy_j=kinetic_energy(mass, motion, kin.rot)[0],
         lift_n=air.lift_n[0], drag_n=air.drag_n[0], aero_force_n=air.force_n[0],
         aero_moment_c3_n_m=air.moment_c3_n_m[0], aero_power_w=air.power_w[0],
+        aero_moment_n_m=air.moment_n_m[0], aero_point_mm=motion.p3[0] / MM,
         lift_point_mm=lift_point[0] / MM, residual=wrenches.residual[0]).items()}
     reactions = {j: Reaction(_read_only(wrenches.force_n[j][0]),
                              _read_only(wrenches.moment_n_m[j][0]),

@@ -151,6 +151,7 @@ def validity(f: ForceCycle) -> str:
 def arrow_note(scales: tuple[float, float], length_mm: float) -> str:
     """What an arrow's length means: (joint, lift) scales in mm per N."""
     joints, lift = scales
-    return (f"Arrows: joint reactions (what the first body exerts on the second) "
-            f"**{length_mm:g} mm = {1e3 * length_mm / joints:.3g} mN**; lift on the wing "
-            f"(blue) **{length_mm:g} mm = {1e3 * length_mm / lift:.3g} mN**.")
+    return (f"Arrows: joint reactions (what the first body exerts on the second; crank bearing "
+            f"black, c1 magenta, c2 teal, c3 brown, as the joint axes) **{length_mm:g} mm = "
+            f"{1e3 * length_mm / joints:.3g} mN**; lift on the wing (blue) **{length_mm:g} mm "
+            f"= {1e3 * length_mm / lift:.3g} mN**.")
