@@ -141,3 +141,11 @@ def test_exports_carry_the_forces(client, shared):
     assert doc["summary"] == json.loads(json.dumps(solve(shared.design, 24).summary.as_dict()))
     assert doc["forces"]["summary"]["lift_to_weight"] == pytest.approx(
         forces.summary.lift_to_weight)
+
+
+def test_landing_page_names_the_force_routes(client):
+    page = client.get("/").text
+    for text in ("/api/forces", "/api/forces/synthesize", '"forces": true'):
+        assert text in page
+    paths = client.get("/openapi.json").json()["paths"]
+    assert {"/api/forces", "/api/forces/synthesize"} <= set(paths)
