@@ -33,10 +33,12 @@ def _posed(ext: str) -> Callable[[float], str]:
 
 DOWNLOADS: dict[str, Download] = {
     "csv": Download(
-        "Cycle CSV", "One row per crank angle: angles, slides, tip paths and speeds.",
+        "Cycle CSV", "One row per crank angle: angles, slides, tip paths and speeds, then "
+        "the forces (motor torque and power, lift, joint reactions).",
         lambda _: "flaplab-cycle.csv", lambda c, _, __: cycle_csv(c).encode()),
     "json": Download(
-        "Cycle JSON", "The design, summary, warnings, joint axes and every array of the cycle.",
+        "Cycle JSON", "The design, summary, warnings, joint axes and every array of the cycle, "
+        "with its forces.",
         lambda _: "flaplab-cycle.json", lambda c, _, __: cycle_json(c).encode()),
     "stl": Download(
         "STL at this angle", "The mechanism posed at the crank angle shown, one named solid "
