@@ -8,7 +8,8 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from .export.files import mesh_files
-from .export.report import format_summary, write_csv, write_json
+from .export.report import format_forces, format_summary, write_csv, write_json
+from .forces import forces_of
 from .kinematics import DESCRIPTIONS, METHODS, PRESETS, Design, DesignError, solve
 from .kinematics.design import parameter_choices, parameter_names, parameter_range
 
@@ -28,7 +29,7 @@ def _parser() -> argparse.ArgumentParser:
     p.set_defaults(run=_serve)
     serve.set_defaults(run=_serve)
 
-    s = sub.add_parser("solve", help="solve one crank turn and print its summary")
+    s = sub.add_parser("solve", help="solve one crank turn and print its summary and forces")
     _design_options(s)
     s.add_argument("--samples", type=int, default=360)
     s.add_argument("--method", choices=METHODS, default="closed-form")
@@ -78,12 +79,14 @@ def _solve(args: argparse.Namespace) -> int:
     except DesignError as err:
         print(f"rejected ({err.reason}): {err.message}", file=sys.stderr)
         return 2
+    forces = forces_of(cycle)
     print(format_summary(cycle, title=args.preset))
+    print(format_forces(forces))
     if args.csv:
-        write_csv(cycle, args.csv)
+        write_csv(cycle, args.csv, forces)
         print(f"wrote {args.csv}")
     if args.json:
-        write_json(cycle, args.json)
+        write_json(cycle, args.json, forces)
         print(f"wrote {args.json}")
     return 0
 

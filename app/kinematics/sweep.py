@@ -7,7 +7,7 @@ a batch): peak-to-peak flapping, max wing-tip speed, or the reason the design is
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -71,6 +71,43 @@ def sweep(design: Design, x_param: str, x_values, y_param: str, y_values,
     Raises:
         DesignError: a parameter that cannot be swept, or a grid over the size bound.
     """
+    xs, ys = check_grid(x_param, x_values, y_param, y_values, samples)
+    total = xs.size * ys.size
+    pp, speed = np.full(total, np.nan), np.full(total, np.nan)
+    codes = np.zeros(total, dtype=np.int16)
+    theta = crank_angles(samples)
+    figures = _figures_function(design.reading)
+    chunk = min(CHUNK, max(MIN_CHUNK, total // PROGRESS_STEPS))
+    for part, batch in grid_blocks(design, x_param, xs, y_param, ys, chunk):
+        codes[part], fig = figures(batch, theta)
+        ok = codes[part] == 0
+        pp[part] = np.where(ok, np.degrees(fig.psi_max - fig.psi_min), np.nan)
+        speed[part] = np.where(ok, fig.wing_speed_max / 1e3, np.nan)
+        if progress is not None:
+            progress(part.stop, total)
+    shape = (ys.size, xs.size)
+    return SweepMap(design, x_param, xs, y_param, ys, samples, pp.reshape(shape),
+                    speed.reshape(shape), reason_of(codes).reshape(shape))
+
+
+def grid_blocks(design: Design, x_param: str, xs: np.ndarray, y_param: str, ys: np.ndarray,
+                chunk: int = CHUNK) -> Iterator[tuple[slice, Batch]]:
+    """The grid's designs, row by row (y) and x within a row, in blocks of `chunk`: each
+    (the block's slice of the flattened (ny, nx) grid, its `Batch`)."""
+    gx, gy = np.meshgrid(xs, ys)
+    flat_x, flat_y = gx.ravel(), gy.ravel()
+    for start in range(0, flat_x.size, chunk):
+        part = slice(start, min(start + chunk, flat_x.size))
+        yield part, batch_of(design, **{x_param: flat_x[part], y_param: flat_y[part]})
+
+
+def check_grid(x_param: str, x_values, y_param: str, y_values,
+               samples: int) -> tuple[np.ndarray, np.ndarray]:
+    """The two axes of a map as arrays, checked (the checks of every map, kinematic or not).
+
+    Raises:
+        DesignError: a parameter that cannot be swept, or a grid over the size bound.
+    """
     xs, ys = _axis(x_param, x_values), _axis(y_param, y_values)
     if x_param == y_param:
         raise DesignError("invalid-parameter", "Pick two different parameters to sweep.",
@@ -81,26 +118,7 @@ def sweep(design: Design, x_param: str, x_values, y_param: str, y_values,
     if not 8 <= samples <= 360:
         raise DesignError("invalid-parameter", "samples must be from 8 to 360 for a map.",
                           "samples")
-    gx, gy = np.meshgrid(xs, ys)
-    flat_x, flat_y = gx.ravel(), gy.ravel()
-    total = flat_x.size
-    pp, speed = np.full(total, np.nan), np.full(total, np.nan)
-    codes = np.zeros(total, dtype=np.int16)
-    theta = crank_angles(samples)
-    figures = _figures_function(design.reading)
-    chunk = min(CHUNK, max(MIN_CHUNK, total // PROGRESS_STEPS))
-    for start in range(0, total, chunk):
-        part = slice(start, min(start + chunk, total))
-        batch = batch_of(design, **{x_param: flat_x[part], y_param: flat_y[part]})
-        codes[part], fig = figures(batch, theta)
-        ok = codes[part] == 0
-        pp[part] = np.where(ok, np.degrees(fig.psi_max - fig.psi_min), np.nan)
-        speed[part] = np.where(ok, fig.wing_speed_max / 1e3, np.nan)
-        if progress is not None:
-            progress(part.stop, total)
-    shape = gy.shape
-    return SweepMap(design, x_param, xs, y_param, ys, samples, pp.reshape(shape),
-                    speed.reshape(shape), reason_of(codes).reshape(shape))
+    return xs, ys
 
 
 def _figures_function(reading: str) -> Callable[[Batch, np.ndarray], tuple[np.ndarray, Figures]]:
