@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 from hypothesis import given, settings
+from hypothesis import strategies as st
 from kin_helpers import closure_residuals, designs, periodic_rate, workable_designs
 
 from app.kinematics import PRESETS, REASONS, Cycle, DesignError, solve
@@ -85,6 +86,22 @@ def test_closed_form_matches_newton_for_any_design(design):
     newton = solve(design, 48, method="numeric")
     assert np.abs(closed.flap_deg - newton.flap_deg).max() < 1e-7
     assert np.abs(closed.slides_mm - newton.slides_mm).max() < 1e-7
+
+
+@settings(max_examples=10)
+@given(designs(reading="planar", stroke_limit_mm=10.0, crank_radius_mm=st.floats(0.5, 3.0),
+               rod_length_mm=st.floats(6.0, 20.0), frame_width_mm=st.floats(0.0, 2.0),
+               rod_offset_mm=st.floats(0.0, 1.0)))
+def test_numeric_solver_holds_the_idle_slide_at_zero(design):
+    """The planar reading's rod and frame can slide together along the parallel axes; both
+    methods hold that idle freedom at 0, so their c1 and c3 slides agree, not only their
+    difference (the continuation used to drift along it by ~1e-6 mm)."""
+    closed = _solve_or_none(design, 48)
+    if closed is None:
+        return
+    newton = solve(design, 48, method="numeric")
+    assert np.abs(newton.slides_mm[:, [0, 2]]).max() < 1e-10
+    assert np.abs(closed.slides_mm - newton.slides_mm).max() < 1e-9
 
 
 def _assert_rates_match(cycle: Cycle, rtol: float) -> None:

@@ -4,8 +4,10 @@ Unknowns per crank angle: the six joint variables x = (c1 turn, c1 slide, c2 tur
 c3 turn, c3 slide). Constraint: the product of the joint transforms around the loop, built from
 the reference axis lines alone, is the identity. Damped least squares (Levenberg-Marquardt) with
 a finite-difference Jacobian, with continuation over the crank cycle from the reference (x = 0).
-The damping keeps the minimum-norm solution where the loop has an idle freedom (planar
-reading). Rates come from spectral derivatives of the periodic joint histories.
+Where the loop has an idle freedom (the planar reading: rod and frame slide together along the
+parallel axes) the solution is taken with no component along it, the convention of the closed
+form (idle slide held at 0); without that the continuation lets it drift. Rates come from
+spectral derivatives of the periodic joint histories.
 """
 
 from __future__ import annotations
@@ -20,6 +22,9 @@ from .loop import LoopState
 MAX_ITERATIONS = 60
 TOLERANCE = 1e-13
 FD_STEP = 1e-7
+#: Singular values of the constraint Jacobian below this share of the largest one mark an idle
+#: freedom (a finite-difference Jacobian resolves a true zero to about 1e-9).
+IDLE_SHARE = 1e-6
 
 
 def solve_numeric(geom: ReferenceGeometry, omega: float, theta: np.ndarray) -> LoopState:
@@ -31,7 +36,7 @@ def solve_numeric(geom: ReferenceGeometry, omega: float, theta: np.ndarray) -> L
     for k, th in enumerate(theta):
         guess = x + (x - prev) if k > 1 else x
         prev = x
-        x = _newton(geom, th, guess)
+        x = _without_idle(geom, th, _newton(geom, th, guess))
         out[k] = x
     return _state(geom, omega, theta, out)
 
@@ -42,18 +47,36 @@ def loop_residual(geom: ReferenceGeometry, theta: float, x: np.ndarray) -> np.nd
     return np.concatenate([(t[:3, :3] - np.eye(3)).ravel(), t[:3, 3]])
 
 
+def _jacobian(geom: ReferenceGeometry, theta: float, x: np.ndarray) -> np.ndarray:
+    """(12, 6) central-difference Jacobian of `loop_residual` in the joint variables."""
+    jac = np.empty((12, 6))
+    for i in range(6):
+        dx = np.zeros(6)
+        dx[i] = FD_STEP
+        jac[:, i] = (loop_residual(geom, theta, x + dx)
+                     - loop_residual(geom, theta, x - dx)) / (2 * FD_STEP)
+    return jac
+
+
+def _without_idle(geom: ReferenceGeometry, theta: float, x: np.ndarray) -> np.ndarray:
+    """x with its component along the loop's idle freedoms removed (the minimum-norm solution),
+    where there are any and the loop stays closed without it; else x."""
+    _, sv, vt = np.linalg.svd(_jacobian(geom, theta, x))
+    idle = vt[sv < IDLE_SHARE * sv[0]]
+    if idle.size == 0:
+        return x
+    trial = x - idle.T @ (idle @ x)
+    r = loop_residual(geom, theta, trial)
+    return trial if r @ r < TOLERANCE**2 else x
+
+
 def _newton(geom: ReferenceGeometry, theta: float, x: np.ndarray) -> np.ndarray:
     damping = 1e-10
     r = loop_residual(geom, theta, x)
     for _ in range(MAX_ITERATIONS):
         if r @ r < TOLERANCE**2:
             return x
-        jac = np.empty((12, 6))
-        for i in range(6):
-            dx = np.zeros(6)
-            dx[i] = FD_STEP
-            jac[:, i] = (loop_residual(geom, theta, x + dx)
-                         - loop_residual(geom, theta, x - dx)) / (2 * FD_STEP)
+        jac = _jacobian(geom, theta, x)
         step = np.linalg.solve(jac.T @ jac + damping * np.eye(6), -jac.T @ r)
         trial = x + step
         r_trial = loop_residual(geom, theta, trial)
