@@ -14,7 +14,8 @@ from app.kinematics import PRESETS, solve
 from app.kinematics.analysis import jacobian_at, synthesize
 from app.kinematics.sweep import sweep
 from app.web.api import sweep as sweep_api
-from app.web.jobs import MAX_ACTIVE, MAX_JOBS, BusyError, SweepService
+from app.web.heavy import Busy
+from app.web.jobs import MAX_ACTIVE, MAX_JOBS, SweepService
 
 PROTOTYPE = PRESETS["paper-prototype"]
 XY = {"x_param": "crank_radius_mm", "y_param": "rod_length_mm"}
@@ -201,7 +202,7 @@ def test_closed_service_cancels_running_jobs_at_their_next_block():
     while job.active and time.monotonic() < deadline:
         time.sleep(0.01)
     assert job.state == "cancelled" and job.result is None
-    with pytest.raises(BusyError):
+    with pytest.raises(Busy):
         service.submit(work, total=2)
 
 

@@ -1,15 +1,24 @@
-"""A `Cycle` as text, CSV and JSON: the one place that turns a cycle into a document."""
+"""A `Cycle` as text, CSV and JSON: the one place that turns a cycle into a document.
+
+CSV and JSON also come in pieces (`cycle_csv_chunks`, `cycle_json_chunks`) of at most
+`CHUNK_VALUES` numbers each, so a 20,000-sample cycle (25 MB of JSON) is never held as one
+string and no piece keeps the interpreter busy for long (the web service streams them).
+"""
 
 from __future__ import annotations
 
 import csv
 import io
-import json
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
+import msgspec
 import numpy as np
 
 from ..kinematics import Cycle
+
+CHUNK_VALUES = 4096     # numbers per piece (about 80 kB of JSON, a few ms of work)
 
 _AXES = ("x", "y", "z")
 _COLUMN_NAMES = {
@@ -18,9 +27,10 @@ _COLUMN_NAMES = {
 }
 
 
-def cycle_to_dict(cycle: Cycle, arrays: bool = True) -> dict:
-    """JSON-ready dict: design, summary, warnings, joint axes and (optionally) the arrays."""
-    out = {
+def cycle_document(cycle: Cycle, arrays: bool = True) -> dict[str, Any]:
+    """The cycle's document: design, summary, warnings, joint axes and (optionally) the
+    per-sample arrays (N, ...) and body poses (N, 4, 4), those as numpy arrays."""
+    out: dict[str, Any] = {
         "method": cycle.method,
         "samples": cycle.samples,
         "design": cycle.design.as_dict(),
@@ -29,17 +39,56 @@ def cycle_to_dict(cycle: Cycle, arrays: bool = True) -> dict:
         "joint_axes": {k: a.as_dict() for k, a in cycle.design.joint_axes().items()},
     }
     if arrays:
-        out["arrays"] = {name: value.tolist() for name, value in cycle.arrays().items()}
-        out["poses"] = {name: value.tolist() for name, value in cycle.poses.items()}
+        out["arrays"] = dict(cycle.arrays())
+        out["poses"] = dict(cycle.poses)
+    return out
+
+
+def cycle_to_dict(cycle: Cycle, arrays: bool = True) -> dict:
+    """JSON-ready dict: `cycle_document` with the arrays as nested lists."""
+    out = cycle_document(cycle, arrays)
+    for key in ("arrays", "poses") if arrays else ():
+        out[key] = {name: value.tolist() for name, value in out[key].items()}
     return out
 
 
 def cycle_json(cycle: Cycle) -> str:
-    return json.dumps(cycle_to_dict(cycle), separators=(",", ":"))
+    return b"".join(cycle_json_chunks(cycle)).decode()
+
+
+def cycle_json_chunks(cycle: Cycle, arrays: bool = True) -> Iterator[bytes]:
+    """`cycle_to_dict(cycle, arrays)` as compact JSON, in pieces (non-finite numbers: null)."""
+    return json_chunks(cycle_document(cycle, arrays))
+
+
+def json_chunks(value: Any) -> Iterator[bytes]:
+    """Compact JSON of `value` (dicts, lists, scalars and numpy arrays, which become nested
+    lists), in pieces of at most `CHUNK_VALUES` array numbers."""
+    if isinstance(value, dict):
+        yield b"{"
+        for i, (key, item) in enumerate(value.items()):
+            yield (b"," if i else b"") + msgspec.json.encode(str(key)) + b":"
+            yield from json_chunks(item)
+        yield b"}"
+    elif isinstance(value, np.ndarray) and value.ndim > 0:
+        rows = max(1, CHUNK_VALUES // max(1, value[0].size))
+        yield b"["
+        for start in range(0, len(value), rows):
+            piece = msgspec.json.encode(value[start:start + rows].tolist())
+            yield (b"," if start else b"") + piece[1:-1]
+        yield b"]"
+    else:
+        yield msgspec.json.encode(value.tolist() if isinstance(value, np.generic | np.ndarray)
+                                  else value)
 
 
 def cycle_csv(cycle: Cycle) -> str:
     """One row per sample; vector fields split into named columns (e.g. wing_tip_mm_x)."""
+    return "".join(cycle_csv_chunks(cycle))
+
+
+def cycle_csv_chunks(cycle: Cycle) -> Iterator[str]:
+    """`cycle_csv(cycle)` in pieces of at most `CHUNK_VALUES` numbers."""
     columns, header = [], []
     for name, value in cycle.arrays().items():
         if value.ndim == 1:
@@ -52,11 +101,17 @@ def cycle_csv(cycle: Cycle) -> str:
             header.append(f"{name}_{label}" if name not in _COLUMN_NAMES
                           else f"{label}_{name}")
     table = np.column_stack(columns)
+    rows = max(1, CHUNK_VALUES // len(header))
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow(header)
-    writer.writerows([[f"{x:.12g}" for x in row] for row in table])
-    return buf.getvalue()
+    for start in range(0, len(table), rows):
+        writer.writerows([[f"{x:.12g}" for x in row] for row in table[start:start + rows]])
+        yield buf.getvalue()
+        buf.seek(0)
+        buf.truncate()
+    if not len(table):
+        yield buf.getvalue()
 
 
 def write_csv(cycle: Cycle, path: str | Path) -> None:

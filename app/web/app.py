@@ -14,6 +14,7 @@ from ..state import SharedDesign
 from . import pages, proxy
 from .api import analysis, design, export, health, presets, session, share, solve, sweep
 from .errors import install_error_handlers
+from .heavy import HeavyPool
 from .jobs import SweepService
 from .limits import MAX_BODY_BYTES, BodyLimit
 from .review import ReviewGate
@@ -49,6 +50,7 @@ def create_app(shared: SharedDesign, viewer_port: int, static_dir: Path = STATIC
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         yield
         app.state.sweeps.close()
+        app.state.heavy.close()
         if recorder is None:
             app.state.recorder.close()
 
@@ -59,7 +61,8 @@ def create_app(shared: SharedDesign, viewer_port: int, static_dir: Path = STATIC
     app.state.static_dir = Path(static_dir)
     app.state.recorder = recorder or TurnRecorder()
     app.state.review = review or ReviewGate()
-    app.state.sweeps = SweepService()
+    app.state.heavy = HeavyPool()        # solves, exports and sweeps: 429 busy when full
+    app.state.sweeps = SweepService(app.state.heavy)
     install_error_handlers(app)
     for module in (health, session, presets, design, solve, share, export, sweep, analysis):
         app.include_router(module.build_router(), prefix="/api")

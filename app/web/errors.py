@@ -2,7 +2,12 @@
 
 A rejected design is HTTP 422 with the core's reason code and sentence (`DesignError`); a
 request pydantic refuses is 422 with reason `invalid-parameter` (a field) or `invalid-request`
-(the body itself); other HTTP errors carry a reason derived from their status.
+(the body itself); a full heavy pool is 429 `busy` with a Retry-After header; other HTTP
+errors carry a reason derived from their status.
+
+A method a path does not serve is 405 with an Allow header naming every method of the path
+(all its routes, not only the first that matched), and OPTIONS on any served path is 204 with
+that Allow header.
 """
 
 from __future__ import annotations
@@ -12,11 +17,14 @@ from typing import Any
 
 from fastapi import FastAPI, HTTPException, Request
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import JSONResponse
+from fastapi.responses import JSONResponse, Response
 from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.routing import Match, Mount
+from starlette.staticfiles import StaticFiles
 
 from ..kinematics import DesignError, parameter_range
 from ..kinematics.design import parameter_names
+from .heavy import Busy
 
 #: Reasons the service adds to the core's `REASONS`.
 SERVICE_REASONS = ("invalid-request", "body-too-large", "not-found", "method-not-allowed",
@@ -44,9 +52,41 @@ def install_error_handlers(app: FastAPI) -> None:
     """Make every 4xx of `app` (including pydantic's 422s) carry a reason."""
     app.add_exception_handler(StarletteHTTPException, _http_error)
     app.add_exception_handler(RequestValidationError, _validation_error)
+    app.add_exception_handler(Busy, _busy)
 
 
-async def _http_error(request: Request, exc: StarletteHTTPException) -> JSONResponse:
+async def _busy(request: Request, exc: Exception) -> JSONResponse:
+    retry = exc.retry_after_s if isinstance(exc, Busy) else 1
+    return JSONResponse(error_body("busy", str(exc)), status_code=429,
+                        headers={"Retry-After": str(retry)})
+
+
+HTTP_METHODS = ("GET", "HEAD", "POST", "PUT", "PATCH", "DELETE")
+
+
+def allowed_methods(request: Request) -> list[str]:
+    """Every method some route fully serves at this request's path, and OPTIONS (static
+    files: GET and HEAD)."""
+    scope = request.scope     # as the app saw it (a mount changes root_path on the way in)
+    scope = {**scope, "root_path": scope.get("app_root_path", scope.get("root_path", ""))}
+    routes = request.app.router.routes
+    if any(isinstance(r, Mount) and isinstance(r.app, StaticFiles)
+           and r.matches(scope)[0] is Match.FULL for r in routes):
+        return ["GET", "HEAD", "OPTIONS"]
+    return [m for m in HTTP_METHODS
+            if any(r.matches({**scope, "method": m})[0] is Match.FULL for r in routes)
+            ] + ["OPTIONS"]
+
+
+async def _http_error(request: Request, exc: StarletteHTTPException) -> Response:
+    if exc.status_code == 405:
+        methods = allowed_methods(request)
+        allow = {"Allow": ", ".join(methods)}
+        if request.method == "OPTIONS":
+            return Response(status_code=204, headers=allow)
+        return JSONResponse(error_body("method-not-allowed", f"{request.method} is not served "
+                                       f"at {request.url.path}; it takes {allow['Allow']}."),
+                            status_code=405, headers={**(exc.headers or {}), **allow})
     detail = exc.detail
     if not (isinstance(detail, dict) and "reason" in detail):
         status = HTTPStatus(exc.status_code)
@@ -101,6 +141,10 @@ def _bound_sentence(name: str, kind: str, error: dict[str, Any]) -> str | None:
         return f"{name} must be at most {ctx.get('le')}, not {_shown(error)}."
     if kind in ("int_type", "int_parsing", "int_from_float"):
         return f"{name} must be a whole number, not {_shown(error)}."
+    if kind in ("float_type", "float_parsing", "finite_number"):
+        return f"{name} must be a finite decimal number, not {_shown(error)}."
+    if kind in ("bool_type", "bool_parsing"):
+        return f"{name} must be true or false, not {_shown(error)}."
     return None
 
 

@@ -11,7 +11,7 @@ from ...state import SharedDesign
 from .deps import get_shared
 
 
-def health(shared: Annotated[SharedDesign, Depends(get_shared)]) -> dict:
+async def health(shared: Annotated[SharedDesign, Depends(get_shared)]) -> dict:
     """`ok`, the viser version, and the generation of the shared design (higher is newer)."""
     return {"status": "ok", "viser": viser.__version__,
             "generation": shared.snapshot.generation}

@@ -3,19 +3,22 @@ background job with progress): peak-to-peak flapping, max wing-tip speed and the
 reason over a grid of two parameters, by `app.kinematics.sweep.sweep`.
 """
 
-import json
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Annotated
 
+import msgspec
 import numpy as np
 from fastapi import APIRouter, Body, Depends, HTTPException, Response
 from pydantic import BaseModel
 
-from ...kinematics import Design
+from ...kinematics import Design, DesignError
 from ...kinematics.design import parameter_range
 from ...kinematics.sweep import SweepMap, sweep
 from ...state import SharedDesign
-from ..errors import bad_parameter, error_body
-from ..jobs import MAX_ACTIVE, MAX_JOBS, MAX_RUNNING, BusyError, SweepService
+from ..errors import bad_parameter, design_rejected, error_body
+from ..heavy import CAPACITY, WORKERS, heavy
+from ..jobs import MAX_ACTIVE, MAX_JOBS, SweepService
 from ..schemas import (
     SWEEP_DEFAULT_COUNT,
     SWEEP_MAX_AXIS,
@@ -45,23 +48,55 @@ def axis(body: BaseModel, name: str) -> np.ndarray:
     count = SWEEP_DEFAULT_COUNT if count is None else count
     if count > 1 and not lo < hi:
         raise bad_parameter(f"{name}_max", f"{name}_max must be larger than {name}_min.")
-    return np.linspace(lo, hi, count)
+    with np.errstate(over="ignore", invalid="ignore"):
+        values = np.linspace(lo, hi, count)
+    if not np.isfinite(values).all():
+        raise bad_parameter(f"{name}_max", f"{name}_min and {name}_max are too far apart: the "
+                            f"values between them overflow (got {lo:g} to {hi:g}).")
+    return values
 
 
-def plan(body: BaseModel, shared: SharedDesign) -> tuple[Design, np.ndarray, np.ndarray]:
-    """The base design and both axes of a sweep request, checked against the bounds."""
+@dataclass(frozen=True)
+class Plan:
+    """A checked sweep request: the base design and both axes (x: columns, y: rows)."""
+
+    design: Design
+    x_param: str
+    xs: np.ndarray
+    y_param: str
+    ys: np.ndarray
+    samples: int
+
+    @property
+    def cells(self) -> int:
+        return self.xs.size * self.ys.size
+
+    def marker(self) -> dict:
+        """Where the base design sits on the map."""
+        return {"marker": {"x": getattr(self.design, self.x_param),
+                           "y": getattr(self.design, self.y_param)}}
+
+    def run(self, progress: Callable[[int, int], None] | None = None) -> SweepMap:
+        """The map (`app.kinematics.sweep.sweep`)."""
+        return sweep(self.design, self.x_param, self.xs, self.y_param, self.ys, self.samples,
+                     progress)
+
+
+def plan(body: BaseModel, shared: SharedDesign) -> Plan:
+    """The base design and both axes of a sweep request, checked against the bounds (a
+    request that passes cannot fail later as a job).
+
+    Raises:
+        HTTPException: 422 naming the field to blame.
+    """
     if body.x_param == body.y_param:
         raise bad_parameter("y_param", "Pick two different parameters to sweep.")
-    design, xs, ys = body_design(body, shared), axis(body, "x"), axis(body, "y")
-    if xs.size * ys.size > SWEEP_MAX_CELLS:
-        raise bad_parameter("ny", f"A map of {xs.size} x {ys.size} cells is too large: at "
-                            f"most {SWEEP_MAX_CELLS} cells.")
-    return design, xs, ys
-
-
-def marker(design: Design, x_param: str, y_param: str) -> dict:
-    """Where the base design sits on the map."""
-    return {"marker": {"x": getattr(design, x_param), "y": getattr(design, y_param)}}
+    checked = Plan(body_design(body, shared), body.x_param, axis(body, "x"), body.y_param,
+                   axis(body, "y"), body.samples)
+    if checked.cells > SWEEP_MAX_CELLS:
+        raise bad_parameter("ny", f"A map of {checked.xs.size} x {checked.ys.size} cells is "
+                            f"too large: at most {SWEEP_MAX_CELLS} cells.")
+    return checked
 
 
 def map_dict(result: SweepMap) -> dict:
@@ -69,39 +104,30 @@ def map_dict(result: SweepMap) -> dict:
 
 
 def json_response(body: dict) -> Response:
-    return Response(json.dumps(body, separators=(",", ":")), media_type="application/json")
-
-
-def busy(err: BusyError) -> HTTPException:
-    return HTTPException(429, detail=error_body("busy", str(err)))
+    return Response(msgspec.json.encode(body), media_type="application/json")
 
 
 def build_router() -> APIRouter:
     request_model = sweep_request_model()
 
-    def sweep_now(body: Annotated[request_model, Body()], shared: Shared,  # type: ignore[valid-type]
-                  sweeps: Sweeps) -> Response:
+    def planned(body: Annotated[request_model, Body()], shared: Shared) -> Plan:  # type: ignore[valid-type]
+        return plan(body, shared)
+
+    Planned = Annotated[Plan, Depends(planned)]
+
+    @heavy
+    def sweep_now(request: Planned) -> Response:
         """Compute the map now and return it (`SweepMap.as_dict()`) with the base design's
         `marker` {x, y}. Rejected cells are null in the number maps, with their `reason`."""
-        design, xs, ys = plan(body, shared)
         try:
-            result = sweeps.run(lambda progress: sweep(
-                design, body.x_param, xs, body.y_param, ys, body.samples, progress))
-        except BusyError as err:
-            raise busy(err) from None
-        return json_response({**map_dict(result), **marker(design, body.x_param,
-                                                             body.y_param)})
+            result = request.run()
+        except DesignError as err:
+            raise design_rejected(err) from None
+        return json_response({**map_dict(result), **request.marker()})
 
-    def start_sweep(body: Annotated[request_model, Body()], shared: Shared,  # type: ignore[valid-type]
-                    sweeps: Sweeps) -> dict:
+    def start_sweep(request: Planned, sweeps: Sweeps) -> dict:
         """Start the map in the background; poll GET /api/sweeps/{id} for its progress."""
-        design, xs, ys = plan(body, shared)
-        try:
-            job = sweeps.submit(lambda progress: sweep(
-                design, body.x_param, xs, body.y_param, ys, body.samples, progress),
-                total=xs.size * ys.size, extra=marker(design, body.x_param, body.y_param))
-        except BusyError as err:
-            raise busy(err) from None
+        job = sweeps.submit(request.run, total=request.cells, extra=request.marker())
         return job.as_dict(map_dict)
 
     def sweep_job(job_id: str, sweeps: Sweeps) -> Response:
@@ -116,11 +142,12 @@ def build_router() -> APIRouter:
 
     router = APIRouter(tags=["analysis"])
     errors = {422: {"model": ErrorBody, "description": "Invalid grid or rejected base design"},
-              429: {"model": ErrorBody, "description": "Too many sweeps at once"}}
+              429: {"model": ErrorBody, "description": "Too many heavy requests at once"}}
     router.add_api_route(
         "/sweep", sweep_now, methods=["POST"], responses=errors, summary="Sweep map, now",
-        description=(sweep_now.__doc__ or "") + f" At most {MAX_RUNNING} maps are computed "
-        f"at once; up to {SWEEP_MAX_AXIS} values per axis and {SWEEP_MAX_CELLS} cells.")
+        description=(sweep_now.__doc__ or "") + f" At most {WORKERS} heavy requests (maps, "
+        f"solves, exports) are computed at once and {CAPACITY} admitted; up to "
+        f"{SWEEP_MAX_AXIS} values per axis and {SWEEP_MAX_CELLS} cells.")
     router.add_api_route(
         "/sweeps", start_sweep, methods=["POST"], responses=errors,
         summary="Sweep map as a background job", description=(start_sweep.__doc__ or "")
