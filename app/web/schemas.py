@@ -71,14 +71,27 @@ def design_patch_model() -> type[BaseModel]:
                         **fields)
 
 
+def route_field(name: str) -> tuple[Any, Any]:
+    """The one definition of a non-design field that bodies and queries share: `samples`,
+    `crank_deg` or `seconds` (type, pydantic Field)."""
+    fields = {
+        "samples": (int, Field(DEFAULT_SAMPLES, ge=API_MIN_SAMPLES, le=API_MAX_SAMPLES,
+                               strict=True, description="Crank angles in one turn.")),
+        "crank_deg": (float, Field(0.0, ge=0.0, le=360.0, allow_inf_nan=False, strict=True,
+                                   description="Crank angle [deg], 0 to 360.")),
+        "seconds": (float, Field(2.0, ge=0.5, le=8.0, allow_inf_nan=False, strict=True,
+                                 description="Length of the slowed turn [s].")),
+    }
+    return fields[name]
+
+
 @functools.cache
 def solve_request_model() -> type[BaseModel]:
     """A design patch on the paper prototype (or `preset`), plus how to sample the turn."""
     return create_model(
         "SolveRequest", __base__=design_patch_model(),
         __doc__="Solve one crank turn of a design (the paper prototype plus these changes).",
-        samples=(int, Field(DEFAULT_SAMPLES, ge=API_MIN_SAMPLES, le=API_MAX_SAMPLES,
-                            strict=True, description="Crank angles in one turn.")),
+        samples=route_field("samples"),
         arrays=(bool, Field(True, strict=True, description=(
             "Include the per-sample arrays and poses (false: summary, warnings and axes "
             "only)."))))
@@ -167,7 +180,8 @@ def synthesis_request_model() -> type[BaseModel]:
         __doc__=("Find the rod length (or crank radius) that gives a target peak-to-peak "
                  "flapping; `hinge_angle_deg` among the design fields sets the hinge too."),
         from_shared=_from_shared_field(),
-        target_pp_deg=(float, Field(gt=0.0, lt=180.0, allow_inf_nan=False, description=(
+        target_pp_deg=(float, Field(gt=0.0, lt=180.0, allow_inf_nan=False, strict=True,
+                                    description=(
             "Target peak-to-peak flapping angle [deg], between 0 and 180."))),
         parameter=(Literal[SYNTHESIS_PARAMETERS], Field(  # type: ignore[valid-type]
             SYNTHESIS_PARAMETERS[0], description="The parameter to change.")),
@@ -182,6 +196,4 @@ def jacobian_request_model() -> type[BaseModel]:
     return create_model(
         "JacobianRequest", __base__=design_patch_model(),
         __doc__="The serial-chain Jacobian of a design at one crank angle.",
-        from_shared=_from_shared_field(),
-        crank_deg=(float, Field(0.0, ge=0.0, le=360.0, allow_inf_nan=False,
-                                description="Crank angle [deg], 0 to 360.")))
+        from_shared=_from_shared_field(), crank_deg=route_field("crank_deg"))

@@ -5,19 +5,19 @@ Jacobian, velocity ratio, manipulability and slide conditioning at one crank ang
 import math
 from typing import Annotated
 
-from fastapi import APIRouter, Body, Depends, Query, Request
+from fastapi import APIRouter, Body, Depends, Request
+from pydantic import BaseModel
 
-from ...kinematics import DesignError
+from ...kinematics import Design, DesignError
 from ...kinematics.analysis import jacobian_at, synthesize
 from ...state import SharedDesign
 from ..errors import design_rejected
+from ..query import query_dependency, query_parameters
 from ..review import read_only, request_is_editor
 from ..schemas import ErrorBody, jacobian_request_model, synthesis_request_model
-from .deps import body_design, get_shared
+from .deps import body_design, get_shared, query_design
 
 Shared = Annotated[SharedDesign, Depends(get_shared)]
-CrankDeg = Annotated[float, Query(ge=0.0, le=360.0, allow_inf_nan=False,
-                                  description="Crank angle [deg], 0 to 360.")]
 
 
 def jacobian_dict(report) -> dict:
@@ -28,16 +28,17 @@ def jacobian_dict(report) -> dict:
     return out
 
 
-def jacobian_of_shared(shared: Shared, crank_deg: CrankDeg = 0.0) -> dict:
-    """The Jacobian report of the shared design at `crank_deg`."""
+def jacobian_report(design: Design, crank_deg: float) -> dict:
+    """`jacobian_dict` of a design at a crank angle, a rejected design as a 422."""
     try:
-        return jacobian_dict(jacobian_at(shared.design, crank_deg))
+        return jacobian_dict(jacobian_at(design, crank_deg))
     except DesignError as err:
         raise design_rejected(err) from None
 
 
 def build_router() -> APIRouter:
     synthesis_model, jacobian_model = synthesis_request_model(), jacobian_request_model()
+    JacobianQuery = Annotated[BaseModel, Depends(query_dependency(jacobian_model))]
 
     def synthesize_design(request: Request, shared: Shared,
                           body: Annotated[synthesis_model, Body()]) -> dict:  # type: ignore[valid-type]
@@ -56,23 +57,26 @@ def build_router() -> APIRouter:
         return {**proposal.as_dict(), "applied": snap is not None,
                 "generation": snap.generation if snap else shared.snapshot.generation}
 
+    def jacobian_of_query(shared: Shared, query: JacobianQuery) -> dict:
+        """The Jacobian report at `crank_deg` of the shared design, or of the design the
+        query names (the fields of the POST body, as query parameters: `preset` or
+        `from_shared`, and design parameters)."""
+        return jacobian_report(query_design(query, shared), query.crank_deg)
+
     def jacobian_of_design(shared: Shared,
                            body: Annotated[jacobian_model, Body()]) -> dict:  # type: ignore[valid-type]
         """The Jacobian report of the design in the body (prototype, preset or shared design
         plus changes) at `crank_deg`."""
-        design = body_design(body, shared)
-        try:
-            return jacobian_dict(jacobian_at(design, body.crank_deg))
-        except DesignError as err:
-            raise design_rejected(err) from None
+        return jacobian_report(body_design(body, shared), body.crank_deg)
 
     router = APIRouter(tags=["analysis"])
     rejected = {422: {"model": ErrorBody, "description": "Rejected design or invalid input"}}
     router.add_api_route(
         "/synthesize", synthesize_design, methods=["POST"], summary="Amplitude synthesis",
         responses={**rejected, 403: {"model": ErrorBody, "description": "Read-only (review)"}})
-    router.add_api_route("/jacobian", jacobian_of_shared, methods=["GET"], responses=rejected,
-                         summary="Jacobian of the shared design")
+    router.add_api_route("/jacobian", jacobian_of_query, methods=["GET"], responses=rejected,
+                         summary="Jacobian of the shared (or a named) design",
+                         openapi_extra={"parameters": query_parameters(jacobian_model)})
     router.add_api_route("/jacobian", jacobian_of_design, methods=["POST"], responses=rejected,
                          summary="Jacobian of a given design")
     return router

@@ -12,7 +12,7 @@ from ...state import SharedDesign
 from ..errors import bad_parameter, design_rejected
 from ..jobs import SweepService
 from ..schemas import patch_changes
-from ..share import DEFAULT_PRESET, design_from_query
+from ..share import DEFAULT_PRESET
 
 
 def get_shared(request: Request) -> SharedDesign:
@@ -24,18 +24,15 @@ def get_recorder(request: Request) -> TurnRecorder:
     return request.app.state.recorder
 
 
-def query_design(request: Request, route_params: tuple[str, ...] = ()) -> Design:
-    """The design a GET names in its query (`preset` + changes), else the shared design.
+def query_design(query: BaseModel, shared: SharedDesign) -> Design:
+    """The design a GET's parsed query names (`preset`, `from_shared` and changes, read as
+    `body_design` reads a body), else the shared design.
 
     Raises:
-        HTTPException: 422 with the reason when the query names an invalid design.
+        HTTPException: 422 for a design the core rejects.
     """
-    if not any(k not in route_params for k in request.query_params):
-        return get_shared(request).design
-    try:
-        return design_from_query(request.query_params.multi_items(), ignore=route_params)
-    except DesignError as err:
-        raise design_rejected(err) from None
+    preset, changes = patch_changes(query)
+    return shared.design if preset is None and not changes else body_design(query, shared)
 
 
 def body_design(body: BaseModel, shared: SharedDesign) -> Design:

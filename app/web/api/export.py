@@ -2,108 +2,116 @@
 turn as an offline HTML page.
 
 Each export is of the shared design, or of the design named in the query the way a share link
-names it (`?preset=paper-prototype&crank_radius_mm=2`): query and share link are one format.
+names it (`?preset=paper-prototype&crank_radius_mm=2`): query and share link are one format,
+read by the same schema as a JSON body (`app.web.query`). Every export runs in the heavy pool
+(`app.web.heavy`: 429 `busy` when it is full); CSV and JSON are streamed.
 """
 
 from __future__ import annotations
 
-from typing import Annotated
+from collections.abc import Callable
+from typing import Annotated, TypeVar
 
-from fastapi import APIRouter, Depends, Query, Request, Response
+from fastapi import APIRouter, Depends, Response
+from pydantic import BaseModel
 
 from ...export.files import TurnRecorder, mechanism_glb, mechanism_stl
-from ...export.report import cycle_csv, cycle_json
+from ...export.report import cycle_csv_chunks, cycle_json_chunks
 from ...kinematics import Design, DesignError, solve
+from ...state import SharedDesign
 from ..errors import design_rejected
-from ..schemas import API_MAX_SAMPLES, API_MIN_SAMPLES, DEFAULT_SAMPLES
-from .deps import get_recorder, query_design
+from ..heavy import HeavyStream, heavy
+from ..query import export_query_model, query_dependency, query_parameters
+from ..schemas import ErrorBody
+from .deps import get_recorder, get_shared, query_design
 
+T = TypeVar("T")
 DESIGN_NOTE = (" Add `preset` and design parameters to the query (as in a share link) to export "
                "that design; without them the shared design is exported.")
-Samples = Annotated[int, Query(ge=API_MIN_SAMPLES, le=API_MAX_SAMPLES,
-                               description="Crank angles in one turn.")]
-CrankDeg = Annotated[float, Query(ge=0.0, le=360.0, allow_inf_nan=False,
-                                  description="Crank angle of the pose, deg (0.1 deg steps).")]
-
-
-def _design(names: tuple[str, ...]):
-    def dependency(request: Request) -> Design:
-        return query_design(request, names)
-    return dependency
+CycleQuery = export_query_model("samples")
+PoseQuery = export_query_model("crank_deg")
+TurnQuery = export_query_model("seconds")
+Shared = Annotated[SharedDesign, Depends(get_shared)]
+CycleArgs = Annotated[BaseModel, Depends(query_dependency(CycleQuery))]
+PoseArgs = Annotated[BaseModel, Depends(query_dependency(PoseQuery))]
+TurnArgs = Annotated[BaseModel, Depends(query_dependency(TurnQuery))]
 
 
 def _attachment(body: bytes | str, media_type: str, filename: str) -> Response:
-    return Response(body, media_type=media_type,
-                    headers={"Content-Disposition": f'attachment; filename="{filename}"'})
+    return Response(body, media_type=media_type, headers=_download(filename))
 
 
-def _cycle(design: Design, samples: int):
+def _download(filename: str) -> dict[str, str]:
+    return {"Content-Disposition": f'attachment; filename="{filename}"'}
+
+
+def _rejected(build: Callable[[], T]) -> T:
+    """`build()`, a design the core rejects as a 422."""
     try:
-        return solve(design, samples)
+        return build()
     except DesignError as err:
         raise design_rejected(err) from None
 
 
-def export_csv(design: Annotated[Design, Depends(_design(("samples",)))],
-               samples: Samples = DEFAULT_SAMPLES) -> Response:
-    """The cycle's arrays, one row per sample (`app.export.report.cycle_csv`)."""
-    return _attachment(cycle_csv(_cycle(design, samples)), "text/csv", "flaplab-cycle.csv")
+@heavy
+def export_csv(query: CycleArgs, shared: Shared) -> Response:
+    """The cycle's arrays, one row per sample (`app.export.report.cycle_csv`), streamed."""
+    cycle = _rejected(lambda: solve(query_design(query, shared), query.samples))
+    return HeavyStream((piece.encode() for piece in cycle_csv_chunks(cycle)),
+                       "text/csv; charset=utf-8", _download("flaplab-cycle.csv"))
 
 
-def export_json(design: Annotated[Design, Depends(_design(("samples",)))],
-                samples: Samples = DEFAULT_SAMPLES) -> Response:
-    """The whole cycle as JSON (`app.export.report.cycle_json`, as POST /api/solve returns it)."""
-    return _attachment(cycle_json(_cycle(design, samples)), "application/json",
-                       "flaplab-cycle.json")
+@heavy
+def export_json(query: CycleArgs, shared: Shared) -> Response:
+    """The whole cycle as JSON (`app.export.report.cycle_json`, as POST /api/solve returns
+    it), streamed."""
+    cycle = _rejected(lambda: solve(query_design(query, shared), query.samples))
+    return HeavyStream(cycle_json_chunks(cycle), "application/json",
+                       _download("flaplab-cycle.json"))
 
 
-def export_stl(design: Annotated[Design, Depends(_design(("crank_deg",)))],
-               crank_deg: CrankDeg = 0.0) -> Response:
-    """ASCII STL in mm, one named `solid` per part, posed at `crank_deg`."""
-    return _mechanism(mechanism_stl, design, crank_deg, "model/stl", "stl")
+@heavy
+def export_stl(query: PoseArgs, shared: Shared) -> Response:
+    """ASCII STL in mm, one named `solid` per part, posed at `crank_deg` (0.1 deg steps)."""
+    return _mechanism(mechanism_stl, query, shared, "model/stl", "stl")
 
 
-def export_glb(design: Annotated[Design, Depends(_design(("crank_deg",)))],
-               crank_deg: CrankDeg = 0.0) -> Response:
-    """Binary glTF in metres, one named node per part, posed at `crank_deg`."""
-    return _mechanism(mechanism_glb, design, crank_deg, "model/gltf-binary", "glb")
+@heavy
+def export_glb(query: PoseArgs, shared: Shared) -> Response:
+    """Binary glTF in metres, one named node per part, posed at `crank_deg` (0.1 deg steps)."""
+    return _mechanism(mechanism_glb, query, shared, "model/gltf-binary", "glb")
 
 
-def _mechanism(build, design: Design, crank_deg: float, media_type: str, ext: str
-               ) -> Response:
+def _mechanism(build: Callable[[Design, float], bytes], query: BaseModel,
+               shared: SharedDesign, media_type: str, ext: str) -> Response:
     """The mechanism file from `build(design, crank_deg)`, or 422 if the design is rejected."""
-    try:
-        data = build(design, crank_deg)
-    except DesignError as err:
-        raise design_rejected(err) from None
-    return _attachment(data, media_type, f"flaplab-{crank_deg:05.1f}deg.{ext}")
+    data = _rejected(lambda: build(query_design(query, shared), query.crank_deg))
+    return _attachment(data, media_type, f"flaplab-{query.crank_deg:05.1f}deg.{ext}")
 
 
-def export_html(design: Annotated[Design, Depends(_design(("seconds",)))],
-                recorder: Annotated[TurnRecorder, Depends(get_recorder)],
-                seconds: Annotated[float, Query(ge=0.5, le=8.0, allow_inf_nan=False,
-                                                description="Length of the slowed turn, s.")
-                                   ] = 2.0) -> Response:
-    """One turn as a self-contained HTML page (viser's player, 30 frames/s) that plays from
-    file:// with no server."""
-    try:
-        page = recorder.html(design, seconds, fps=30)
-    except DesignError as err:
-        raise design_rejected(err) from None
+@heavy
+def export_html(query: TurnArgs, shared: Shared,
+                recorder: Annotated[TurnRecorder, Depends(get_recorder)]) -> Response:
+    """One turn as a self-contained HTML page (viser's player, 30 frames/s, `seconds` long)
+    that plays from file:// with no server."""
+    page = _rejected(lambda: recorder.html(query_design(query, shared), query.seconds, fps=30))
     return _attachment(page, "text/html; charset=utf-8", "flaplab-cycle.html")
 
 
-ROUTES = (("/export/cycle.csv", export_csv, "Cycle as CSV"),
-          ("/export/cycle.json", export_json, "Cycle as JSON"),
-          ("/export/mechanism.stl", export_stl, "Posed mechanism as STL"),
-          ("/export/mechanism.glb", export_glb, "Posed mechanism as GLB"),
-          ("/export/cycle.html", export_html, "Animated turn as offline HTML"))
+ROUTES = (("/export/cycle.csv", export_csv, CycleQuery, "Cycle as CSV"),
+          ("/export/cycle.json", export_json, CycleQuery, "Cycle as JSON"),
+          ("/export/mechanism.stl", export_stl, PoseQuery, "Posed mechanism as STL"),
+          ("/export/mechanism.glb", export_glb, PoseQuery, "Posed mechanism as GLB"),
+          ("/export/cycle.html", export_html, TurnQuery, "Animated turn as offline HTML"))
 
 
 def build_router() -> APIRouter:
     router = APIRouter(tags=["exports"])
-    for path, handler, summary in ROUTES:
+    errors = {422: {"model": ErrorBody, "description": "Rejected design or invalid query"},
+              429: {"model": ErrorBody, "description": "Too many heavy requests at once"}}
+    for path, handler, model, summary in ROUTES:
         router.add_api_route(path, handler, methods=["GET"], summary=summary,
                              description=(handler.__doc__ or "") + DESIGN_NOTE,
-                             response_class=Response)
+                             response_class=Response, responses=errors,
+                             openapi_extra={"parameters": query_parameters(model)})
     return router
