@@ -95,6 +95,7 @@ def serve(shared: SharedDesign, viewer_port: int, sock: socket.socket,
           review: ReviewGate | None = None, recorder: TurnRecorder | None = None) -> None:
     """Run uvicorn on `sock` until SIGINT / SIGTERM, then shut down gracefully."""
     from .web import create_app
+    from .web.limits import uvicorn_config
 
     review = review or ReviewGate()
     host, port = sock.getsockname()[:2]
@@ -107,9 +108,7 @@ def serve(shared: SharedDesign, viewer_port: int, sock: socket.socket,
         print(f"  viewer link (share this):          {viewer}")
     print("Press Ctrl-C to stop.", flush=True)
     app = create_app(shared, viewer_port, review=review, recorder=recorder)
-    config = uvicorn.Config(app, log_level="warning",
-                            timeout_graceful_shutdown=GRACEFUL_SHUTDOWN_S,
-                            ws_max_size=16 * 1024 * 1024)
+    config = uvicorn_config(app, timeout_graceful_shutdown=GRACEFUL_SHUTDOWN_S)
     server = uvicorn.Server(config)
     # uvicorn re-raises the Ctrl-C it handled once its graceful shutdown is done.
     with contextlib.suppress(KeyboardInterrupt):

@@ -13,16 +13,18 @@ import zstandard
 from viser import _messages
 
 from app.server import bind_socket
+from app.web.limits import uvicorn_config
 
 SUBPROTOCOL = f"viser-v{viser.__version__}"
 DEADLINE_S = 30
 
 
 @contextlib.contextmanager
-def serving(app):
-    """`app` under uvicorn on a free loopback port, in a thread; yields host:port."""
+def serving(app, **config):
+    """`app` under uvicorn on a free loopback port, in a thread, with the public server's
+    settings (`app.web.limits.uvicorn_config(app, **config)`); yields host:port."""
     sock = bind_socket("127.0.0.1", 0)
-    server = uvicorn.Server(uvicorn.Config(app, log_level="warning"))
+    server = uvicorn.Server(uvicorn_config(app, **config))
     thread = threading.Thread(target=server.run, kwargs={"sockets": [sock]}, daemon=True)
     thread.start()
     deadline = time.monotonic() + DEADLINE_S

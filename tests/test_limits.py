@@ -1,0 +1,133 @@
+"""Connections that send too slowly are dropped: a request's head within the header timeout
+(from the connection, or from the request's first byte on a kept-alive one), its body within
+the body timeout. Real uvicorn on a loopback port, real sockets."""
+
+from __future__ import annotations
+
+import json
+import socket
+import time
+
+import pytest
+from web_helpers import serving
+
+from app.state import SharedDesign
+from app.web import create_app
+from app.web.limits import BODY_TIMEOUT_S, HEADER_TIMEOUT_S, BodyLimit, uvicorn_config
+
+SHORT_S = 0.5
+GUARD_S = 15        # a connection the server never closes would hang the test; this bounds it
+
+
+@pytest.fixture(scope="module")
+def host():
+    with serving(create_app(SharedDesign(), viewer_port=1), header_timeout_s=SHORT_S) as h:
+        yield h
+
+
+def connect(host: str) -> socket.socket:
+    name, port = host.split(":")
+    return socket.create_connection((name, int(port)), timeout=GUARD_S)
+
+
+def read_all(sock: socket.socket) -> bytes:
+    """Everything the server sends until it closes the connection."""
+    data = b""
+    while chunk := sock.recv(65536):
+        data += chunk
+    return data
+
+
+def answer(data: bytes) -> tuple[int, dict]:
+    head, _, body = data.partition(b"\r\n\r\n")
+    return int(head.split()[1]), json.loads(body)
+
+
+def test_the_public_server_config_has_the_timeouts():
+    config = uvicorn_config(create_app(SharedDesign(), viewer_port=1))
+    assert config.header_timeout_s == HEADER_TIMEOUT_S and config.timeout_keep_alive > 0
+    assert config.ws_ping_interval and config.ws_ping_timeout
+    assert 0 < HEADER_TIMEOUT_S <= 30 and 0 < BODY_TIMEOUT_S <= 30
+
+
+def test_a_connection_that_sends_nothing_is_closed(host):
+    with connect(host) as sock:
+        start = time.monotonic()
+        assert read_all(sock) == b""                  # closed without an answer
+        assert time.monotonic() - start < GUARD_S
+
+
+def test_a_request_head_that_stops_halfway_is_408(host):
+    with connect(host) as sock:
+        sock.sendall(b"GET /api/health HTTP/1.1\r\nHost: x\r\n")
+        status, body = answer(read_all(sock))
+    assert status == 408 and body["reason"] == "request-timeout" and body["message"]
+
+
+def test_a_slow_loris_is_closed_however_steadily_it_trickles(host):
+    request = b"GET /api/health HTTP/1.1\r\nHost: x\r\nX-Padding: " + b"a" * 100
+    with connect(host) as sock:
+        sent, closed = 0, False
+        for byte in request:                          # one byte every 50 ms: 5 s in all
+            try:
+                sock.sendall(bytes([byte]))
+            except OSError:
+                closed = True
+                break
+            sent += 1
+            time.sleep(0.05)
+        data = b"" if closed else read_all(sock)
+    assert closed or data.startswith(b"HTTP/1.1 408"), data
+    assert sent < len(request)                        # cut before the head was done
+
+
+def test_a_kept_alive_connection_times_its_next_head_too(host):
+    with connect(host) as sock:
+        sock.sendall(b"GET /api/health HTTP/1.1\r\nHost: x\r\n\r\n")
+        first = sock.recv(65536)
+        assert first.startswith(b"HTTP/1.1 200")
+        sock.sendall(b"GET /api/health HTTP/1.1\r\n")
+        status, body = answer(read_all(sock))
+    assert status == 408 and body["reason"] == "request-timeout"
+
+
+def test_a_prompt_request_is_answered_as_usual(host):
+    with connect(host) as sock:
+        time.sleep(SHORT_S / 2)
+        sock.sendall(b"GET /api/health HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
+        data = read_all(sock)
+    assert data.startswith(b"HTTP/1.1 200") and b'"status":"ok"' in data
+
+
+async def echo(scope, receive, send):
+    """An ASGI app that answers with the body it got."""
+    message = await receive()
+    await send({"type": "http.response.start", "status": 200, "headers": []})
+    await send({"type": "http.response.body", "body": message.get("body", b"")})
+
+
+@pytest.fixture(scope="module")
+def body_host():
+    with serving(BodyLimit(echo, timeout_s=SHORT_S)) as h:
+        yield h
+
+
+def test_a_body_that_stops_halfway_is_408(body_host):
+    with connect(body_host) as sock:
+        sock.sendall(b"POST / HTTP/1.1\r\nHost: x\r\ncontent-length: 100\r\n\r\n" + b"x" * 10)
+        status, body = answer(read_all(sock))
+    assert status == 408 and body["reason"] == "request-timeout"
+
+
+def test_a_whole_body_reaches_the_app(body_host):
+    with connect(body_host) as sock:
+        sock.sendall(b"POST / HTTP/1.1\r\nHost: x\r\nConnection: close\r\n"
+                     b"content-length: 5\r\n\r\nhello")
+        assert read_all(sock).endswith(b"\r\n5\r\nhello\r\n0\r\n\r\n")   # chunked
+
+
+def test_a_body_over_the_limit_is_413_unread(body_host):
+    with connect(body_host) as sock:
+        sock.sendall(b"POST / HTTP/1.1\r\nHost: x\r\ncontent-length: 10000000\r\n\r\n")
+        status, body = answer(read_all(sock))
+    assert status == 413 and body["reason"] == "body-too-large"
