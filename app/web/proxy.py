@@ -26,7 +26,12 @@ from fastapi import APIRouter, WebSocket, WebSocketDisconnect
 from websockets.asyncio.client import ClientConnection, connect
 
 from .review import Refusal, ReviewGate
-from .viser_wire import allowed_read_only, gui_update_frame, read_client_message
+from .viser_wire import (
+    allowed_read_only,
+    gui_update_frame,
+    read_client_message,
+    screen_client_message,
+)
 
 VIEWER_SOCKET_PATH = "/viewer"
 MAX_MESSAGE_BYTES = 64 * 1024 * 1024   # viser allows 50 MB messages
@@ -88,6 +93,8 @@ async def _browser_to_viser(ws: WebSocket, upstream: ClientConnection,
                 return
             data = message.get("bytes")
             data = data if data is not None else message.get("text", "")
+            if not screen_client_message(data, ws.app.state.review.state_of):
+                continue   # malformed: viser would log a traceback (one line logged instead)
             if read_only is not None and not await _admit(data, ws, read_only, lock):
                 continue
             await upstream.send(data)
