@@ -10,6 +10,7 @@ not change anything (see `app.web.review`).
 from __future__ import annotations
 
 import contextlib
+import gc
 import socket
 import sys
 
@@ -110,6 +111,9 @@ def serve(shared: SharedDesign, viewer_port: int, sock: socket.socket,
     app = create_app(shared, viewer_port, review=review, recorder=recorder)
     config = uvicorn_config(app, timeout_graceful_shutdown=GRACEFUL_SHUTDOWN_S)
     server = uvicorn.Server(config)
+    # What startup built (viewer scene, meshes, schemas: ~10^5 objects) lives until exit; a
+    # full garbage collection scanning it stalls every request ~0.1 s, so it is left out.
+    gc.freeze()
     # uvicorn re-raises the Ctrl-C it handled once its graceful shutdown is done.
     with contextlib.suppress(KeyboardInterrupt):
         server.run(sockets=[sock])

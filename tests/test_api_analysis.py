@@ -14,7 +14,7 @@ from app.kinematics import PRESETS, solve
 from app.kinematics.analysis import jacobian_at, synthesize
 from app.kinematics.sweep import sweep
 from app.web.api import sweep as sweep_api
-from app.web.heavy import Busy
+from app.web.heavy import WORKERS, Busy
 from app.web.jobs import MAX_ACTIVE, MAX_JOBS, SweepService
 
 PROTOTYPE = PRESETS["paper-prototype"]
@@ -158,15 +158,17 @@ def blocked_sweeps(monkeypatch):
     release.set()
 
 
-def test_third_sweep_job_is_429_busy_while_two_run(client, blocked_sweeps):
+def test_third_sweep_job_is_429_busy_while_two_are_active(client, blocked_sweeps):
     ids = [client.post("/api/sweeps", json={**XY, "nx": 2, "ny": 2}).json()["id"]
            for _ in range(MAX_ACTIVE)]
     assert_reason(client.post("/api/sweeps", json={**XY, "nx": 2, "ny": 2}), 429, "busy")
+    running = min(WORKERS, MAX_ACTIVE)      # the others wait in the heavy pool's queue
     deadline = time.monotonic() + 10
-    while time.monotonic() < deadline and any(
-            client.get(f"/api/sweeps/{i}").json()["done"] != 1 for i in ids):
+    while time.monotonic() < deadline and sum(
+            client.get(f"/api/sweeps/{i}").json()["done"] == 1 for i in ids) < running:
         time.sleep(0.02)
-    assert all(client.get(f"/api/sweeps/{i}").json()["state"] == "running" for i in ids)
+    states = sorted(client.get(f"/api/sweeps/{i}").json()["state"] for i in ids)
+    assert states == ["queued"] * (MAX_ACTIVE - running) + ["running"] * running
     blocked_sweeps.set()
     assert all(poll(client, i)[-1]["state"] == "done" for i in ids)
     assert client.post("/api/sweeps", json={**XY, "nx": 2, "ny": 2}).status_code == 200

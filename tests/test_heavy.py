@@ -1,4 +1,4 @@
-"""The heavy pool: solves, exports and sweep maps in two workers and a short queue; one more is
+"""The heavy pool: solves, exports and sweep maps in one worker and a short queue; one more is
 429 `busy` at once (never a worker parked waiting); large answers streamed, places given back
 whatever the client does."""
 
@@ -94,12 +94,6 @@ def test_closed_pool_refuses():
         pool.submit(lambda: None)
 
 
-def test_the_app_pool_is_sized_for_two_cores():
-    assert WORKERS == 2 and CAPACITY > WORKERS
-    with contextlib.closing(HeavyPool()) as pool:
-        assert pool.workers == 2 and pool.capacity == CAPACITY
-
-
 # ---------------------------------------------------------------- 429 busy over HTTP
 
 
@@ -107,7 +101,7 @@ def test_heavy_requests_beyond_capacity_are_429_at_once(served, gated_solve):
     base, app = served
     admitted = post_in_threads(f"{base}/api/solve", [{"samples": 16}] * CAPACITY)
     assert wait_for(lambda: app.state.heavy.admitted == CAPACITY, "every place taken")
-    assert gated_solve.calls == WORKERS           # two compute, the others wait in the queue
+    assert gated_solve.calls == WORKERS           # the worker computes, the others wait
     # The pool is full: the next heavy request of any kind is refused while all are blocked.
     refused = [httpx.post(f"{base}/api/solve", json={"samples": 16}, timeout=HANG_GUARD_S),
                httpx.post(f"{base}/api/sweep", json=XY, timeout=HANG_GUARD_S),

@@ -1,19 +1,31 @@
-"""Connections that send too slowly are dropped: a request's head within the header timeout
-(from the connection, or from the request's first byte on a kept-alive one), its body within
-the body timeout. Real uvicorn on a loopback port, real sockets."""
+"""The public server's limits: a request's head must arrive within the header timeout (from
+the connection, or from the request's first byte on a kept-alive one), its body within the
+body timeout; `serve` runs with these settings. Real uvicorn on a loopback port, real
+sockets."""
 
 from __future__ import annotations
 
+import contextlib
+import gc
+import io
 import json
 import socket
 import time
 
 import pytest
+import uvicorn
 from web_helpers import serving
 
+from app.server import bind_socket, serve
 from app.state import SharedDesign
 from app.web import create_app
-from app.web.limits import BODY_TIMEOUT_S, HEADER_TIMEOUT_S, BodyLimit, uvicorn_config
+from app.web.limits import (
+    BODY_TIMEOUT_S,
+    HEADER_TIMEOUT_S,
+    BodyLimit,
+    TimedH11Protocol,
+    uvicorn_config,
+)
 
 SHORT_S = 0.5
 GUARD_S = 15        # a connection the server never closes would hang the test; this bounds it
@@ -131,3 +143,21 @@ def test_a_body_over_the_limit_is_413_unread(body_host):
         sock.sendall(b"POST / HTTP/1.1\r\nHost: x\r\ncontent-length: 10000000\r\n\r\n")
         status, body = answer(read_all(sock))
     assert status == 413 and body["reason"] == "body-too-large"
+
+
+def test_serve_uses_the_public_config_and_freezes_the_startup_heap(monkeypatch):
+    seen = {}
+
+    def run(self, sockets):
+        seen["http"], seen["frozen"] = self.config.http, gc.get_freeze_count()
+
+    monkeypatch.setattr(uvicorn.Server, "run", run)
+    gc.unfreeze()
+    sock = bind_socket("127.0.0.1", 0)
+    try:
+        with contextlib.redirect_stdout(io.StringIO()):
+            serve(SharedDesign(), viewer_port=1, sock=sock)
+    finally:
+        sock.close()
+        gc.unfreeze()
+    assert seen["http"] is TimedH11Protocol and seen["frozen"] > 10_000

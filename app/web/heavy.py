@@ -8,8 +8,8 @@ answer is 429 `busy` at once.
 
     pool.submit(fn)                     # background work (sweep jobs) takes the same places
 
-Policy: `WORKERS` threads compute (the machine has two cores) and at most `WAITING` more heavy
-requests wait for one, so at most `CAPACITY` are admitted at once. One more is refused at once
+Policy: `WORKERS` thread computes and at most `WAITING` more heavy requests wait for it, so at
+most `CAPACITY` are admitted at once. One more is refused at once
 (`Busy`, HTTP 429 with a Retry-After estimated from recent run times): no thread ever waits
 for a place, the route awaits its future on the event loop. A request whose client goes away
 while it waits is dropped from the queue. A handler may return a `HeavyStream` (a large
@@ -17,11 +17,16 @@ answer, sent in pieces): the request keeps its place until the last piece is sen
 memory of answers in flight is bounded too, and a client that stops reading for
 `SEND_TIMEOUT_S` is cut off.
 
-The workers are threads: the event loop (every other route, the viewer's websockets) shares
-the interpreter with them. Long answers are therefore made in short pieces by the workers
-themselves (not by more threads), and a pool lowers the interpreter's switch interval to
-`SWITCH_INTERVAL_S` (from 5 ms) so that a busy worker lets the loop in sooner;
-benchmarks/bench_responsiveness.py measures the result.
+Sizing for two cores: the worker is a thread, and the heavy work (numpy on modest arrays,
+JSON) mostly holds the interpreter lock, so a second worker thread adds no throughput but
+makes the event loop (every other route, the viewer's websockets) wait longer for the
+interpreter. Measured on the 2-core machine: 200 x 200 sweeps 3.5 s/job with one worker vs
+4.1 s/job with two, 20,000-sample solves with their JSON 0.48 vs 0.65 s/job, and /api/health
+p95 under 8 concurrent such solves about 50 ms vs 80 ms. So one core computes and the loop
+keeps the other. Long answers are made in short pieces by the worker itself (not by more
+threads), and a pool lowers the interpreter's switch interval to `SWITCH_INTERVAL_S` (from
+5 ms) so that the busy worker lets the loop in sooner; benchmarks/bench_responsiveness.py
+measures the result.
 """
 
 from __future__ import annotations
@@ -43,8 +48,8 @@ from fastapi import Request
 from starlette.responses import Response, StreamingResponse
 from starlette.types import Message, Receive, Scope, Send
 
-WORKERS = 2                # threads computing at once: one per core of the 2-core machine
-WAITING = 6                # admitted requests waiting for a worker
+WORKERS = 1                # threads computing: with the event loop, the machine's two cores
+WAITING = 7                # admitted requests waiting for the worker
 CAPACITY = WORKERS + WAITING
 PIECE_BYTES = 256 * 1024   # a streamed answer is sent in pieces of about this size
 SEND_TIMEOUT_S = 30.0      # a streamed answer whose client reads nothing this long is cut

@@ -4,10 +4,10 @@
     job = sweeps.submit(fn, total)                   # poll sweeps.get(job.id).as_dict(...)
 
 A job takes a place in the `HeavyPool` (`app.web.heavy`) like any heavy request, so sweeps
-now (POST /api/sweep, run by the pool directly) and background sweeps share the same two
-workers. The job table keeps `MAX_JOBS` jobs: a new job evicts the oldest finished one, and is
-refused (`Busy`) while `MAX_ACTIVE` jobs are still queued or running, or when the pool is
-full. Results are kept as the core's `SweepMap` (numpy), turned into JSON only when asked for.
+now (POST /api/sweep, run by the pool directly) and background sweeps share its worker. The
+job table keeps `MAX_JOBS` jobs: a new job evicts the oldest finished one, and is refused
+(`Busy`) while `MAX_ACTIVE` jobs are still queued or running, or when the pool is full.
+Results are kept as the core's `SweepMap` (numpy), turned into JSON only when asked for.
 """
 
 from __future__ import annotations
@@ -87,8 +87,7 @@ class SweepService:
                            "wait for one to finish.", self._pool.retry_after_s())
             job = SweepJob(secrets.token_hex(8), total, extra=extra)
             future = self._pool.submit(lambda: self._work(job, fn))
-            future.add_done_callback(lambda f: f.cancelled() and setattr(job, "state",
-                                                                         "cancelled"))
+            future.add_done_callback(lambda f: self._dropped(job) if f.cancelled() else None)
             self._evict()
             self._jobs[job.id] = job
         return job
@@ -126,6 +125,11 @@ class SweepService:
             log.exception("sweep job %s failed", job.id)
             job.error = error_body("internal-error", "The sweep failed unexpectedly.")
             job.state = "failed"
+
+    @staticmethod
+    def _dropped(job: SweepJob) -> None:
+        """A job the pool dropped before it ran (at shutdown)."""
+        job.state = "cancelled"
 
     def _progress(self, job: SweepJob, done: int) -> None:
         if self._closed.is_set():

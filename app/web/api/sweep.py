@@ -145,8 +145,8 @@ def build_router() -> APIRouter:
               429: {"model": ErrorBody, "description": "Too many heavy requests at once"}}
     router.add_api_route(
         "/sweep", sweep_now, methods=["POST"], responses=errors, summary="Sweep map, now",
-        description=(sweep_now.__doc__ or "") + f" At most {WORKERS} heavy requests (maps, "
-        f"solves, exports) are computed at once and {CAPACITY} admitted; up to "
+        description=(sweep_now.__doc__ or "") + f" Heavy requests (maps, solves, exports) are "
+        f"computed {WORKERS} at a time and at most {CAPACITY} admitted (then 429 busy); up to "
         f"{SWEEP_MAX_AXIS} values per axis and {SWEEP_MAX_CELLS} cells.")
     router.add_api_route(
         "/sweeps", start_sweep, methods=["POST"], responses=errors,
