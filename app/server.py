@@ -10,6 +10,7 @@ not change anything (see `app.web.review`).
 from __future__ import annotations
 
 import contextlib
+import gc
 import socket
 import sys
 
@@ -95,6 +96,7 @@ def serve(shared: SharedDesign, viewer_port: int, sock: socket.socket,
           review: ReviewGate | None = None, recorder: TurnRecorder | None = None) -> None:
     """Run uvicorn on `sock` until SIGINT / SIGTERM, then shut down gracefully."""
     from .web import create_app
+    from .web.limits import uvicorn_config
 
     review = review or ReviewGate()
     host, port = sock.getsockname()[:2]
@@ -107,10 +109,11 @@ def serve(shared: SharedDesign, viewer_port: int, sock: socket.socket,
         print(f"  viewer link (share this):          {viewer}")
     print("Press Ctrl-C to stop.", flush=True)
     app = create_app(shared, viewer_port, review=review, recorder=recorder)
-    config = uvicorn.Config(app, log_level="warning",
-                            timeout_graceful_shutdown=GRACEFUL_SHUTDOWN_S,
-                            ws_max_size=16 * 1024 * 1024)
+    config = uvicorn_config(app, timeout_graceful_shutdown=GRACEFUL_SHUTDOWN_S)
     server = uvicorn.Server(config)
+    # What startup built (viewer scene, meshes, schemas: ~10^5 objects) lives until exit; a
+    # full garbage collection scanning it stalls every request ~0.1 s, so it is left out.
+    gc.freeze()
     # uvicorn re-raises the Ctrl-C it handled once its graceful shutdown is done.
     with contextlib.suppress(KeyboardInterrupt):
         server.run(sockets=[sock])

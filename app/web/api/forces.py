@@ -2,17 +2,17 @@
 POST /api/forces/synthesize (the crank frequency, rod length or crank radius for a target
 lift-to-weight)."""
 
-import json
 from typing import Annotated
 
 from fastapi import APIRouter, Body, Depends, Response
 
-from ...export.report import forces_to_dict
+from ...export.report import forces_to_dict, json_chunks
 from ...forces import solve_forces
 from ...forces.synthesis import synthesize_lift
 from ...kinematics import DesignError
 from ...state import SharedDesign
 from ..errors import design_rejected
+from ..heavy import HeavyStream, heavy
 from ..schemas import ErrorBody, lift_synthesis_request_model, solve_request_model
 from .deps import body_design, get_shared
 
@@ -22,6 +22,7 @@ Shared = Annotated[SharedDesign, Depends(get_shared)]
 def build_router() -> APIRouter:
     request_model, synthesis_model = solve_request_model(), lift_synthesis_request_model()
 
+    @heavy
     def forces_of_design(request: Annotated[request_model, Body()],  # type: ignore[valid-type]
                          shared: Shared) -> Response:
         """The forces of the paper prototype (or `preset`) with the given changes: the
@@ -34,8 +35,8 @@ def build_router() -> APIRouter:
             forces = solve_forces(design, request.samples)
         except DesignError as err:
             raise design_rejected(err) from None
-        body = json.dumps(forces_to_dict(forces, arrays=request.arrays), separators=(",", ":"))
-        return Response(body, media_type="application/json")
+        return HeavyStream(json_chunks(forces_to_dict(forces, arrays=request.arrays)),
+                           media_type="application/json")
 
     def synthesize_lift_of(shared: Shared,
                            body: Annotated[synthesis_model, Body()]) -> dict:  # type: ignore[valid-type]
@@ -54,6 +55,7 @@ def build_router() -> APIRouter:
     router.add_api_route(
         "/forces", forces_of_design, methods=["POST"], summary="Forces of one crank turn",
         responses={200: {"description": "The forces (app.export.report.forces_to_dict)"},
+                   429: {"model": ErrorBody, "description": "Too many heavy requests at once"},
                    **rejected})
     router.add_api_route("/forces/synthesize", synthesize_lift_of, methods=["POST"],
                          responses=rejected, summary="Lift synthesis")
