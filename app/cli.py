@@ -9,6 +9,7 @@ from collections.abc import Sequence
 from .export.report import format_summary, write_csv, write_json
 from .kinematics import DESCRIPTIONS, METHODS, PRESETS, Design, DesignError, solve
 from .kinematics.design import parameter_choices, parameter_names, parameter_range
+from .rooms.registry import DEFAULT_MAX_BROWSERS, DEFAULT_MAX_BROWSERS_PER_ROOM, DEFAULT_MAX_ROOMS
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -48,14 +49,38 @@ def _serve_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--preset", default="paper-prototype", choices=sorted(PRESETS),
                    help="design to start with")
     p.add_argument("--review", action="store_true",
-                   help="review mode: only the holder of the editor link may change the design")
+                   help="review mode: one presenter room; only the holder of the editor "
+                        "link may change the design, everyone else follows")
+    p.add_argument("--allowed-host", action="append", default=[], metavar="NAME",
+                   help="also answer requests for this host name or address (repeatable; "
+                        "always: the bound address, localhost, 127.0.0.1, [::1])")
+    p.add_argument("--max-rooms", type=_positive_int, default=DEFAULT_MAX_ROOMS,
+                   help=f"at most this many rooms at once (default {DEFAULT_MAX_ROOMS})")
+    p.add_argument("--idle-minutes", type=float, default=15.0,
+                   help="close a room nobody has been in for this long (default 15)")
+    p.add_argument("--max-viewers", type=_positive_int, default=DEFAULT_MAX_BROWSERS,
+                   help=f"at most this many connected viewer pages in all (default "
+                        f"{DEFAULT_MAX_BROWSERS})")
+    p.add_argument("--max-viewers-per-room", type=_positive_int,
+                   default=DEFAULT_MAX_BROWSERS_PER_ROOM,
+                   help=f"at most this many viewer pages in one room (default "
+                        f"{DEFAULT_MAX_BROWSERS_PER_ROOM})")
+
+
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, not {value}")
+    return value
 
 
 def _serve(args: argparse.Namespace) -> int:
     from .server import run
 
-    return run(host=args.host, port=args.port, preset=args.preset,
-               review=getattr(args, "review", False))
+    return run(host=args.host, port=args.port, preset=args.preset, review=args.review,
+               max_rooms=args.max_rooms, allowed=args.allowed_host,
+               idle_minutes=args.idle_minutes, max_viewers=args.max_viewers,
+               max_viewers_per_room=args.max_viewers_per_room)
 
 
 def _solve(args: argparse.Namespace) -> int:

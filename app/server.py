@@ -1,10 +1,14 @@
-"""`python -m app`: the viewer and the web service on one public port.
+"""`python -m app`: the lab's rooms and the web service on one public port.
 
-The viser server listens on an internal loopback port; FastAPI (uvicorn) serves the landing
-page, the API and the viewer's page on the public port and proxies the viewer's websocket.
-With `--review`, a random editor token is made and two links are printed: the editor's
-(which sets the editor cookie) and the one to share with everyone else, who can watch but
-not change anything (see `app.web.review`).
+FastAPI (uvicorn) serves the pages, the API and viser's page on the public port and proxies
+each viewer websocket to its room's viser server. Those servers (one per room, and the HTML
+recorder's) have no TCP port at all (`app.guarded_viser`), so the public port is the only
+door. Every browser that opens the printed URL gets a room of its own; at most `max_rooms`
+are open, and a room nobody has been in for `idle_minutes` closes.
+
+With `--review`, one presenter room is opened with a random editor token, and two links are
+printed: the editor's (which sets the editor cookie) and the one to share with everyone
+else, who follow but cannot change anything (see `app.web.review`).
 """
 
 from __future__ import annotations
@@ -12,51 +16,82 @@ from __future__ import annotations
 import contextlib
 import socket
 import sys
+from collections.abc import Iterable
 
 import uvicorn
 
 from .export.files import TurnRecorder
 from .kinematics import PRESETS
-from .state import SharedDesign
-from .web.review import EDITOR_QUERY, ReviewGate
+from .rooms import (
+    DEFAULT_MAX_BROWSERS,
+    DEFAULT_MAX_BROWSERS_PER_ROOM,
+    DEFAULT_MAX_ROOMS,
+    Room,
+    RoomRegistry,
+    new_token,
+)
+from .web.doors import WILDCARDS, allowed_hosts
+from .web.pages import room_path
+from .web.review import EDITOR_QUERY
 
 LOOPBACK = "127.0.0.1"
 GRACEFUL_SHUTDOWN_S = 3
+DEFAULT_IDLE_MINUTES = 15.0
 
 
 def run(host: str = LOOPBACK, port: int = 8000, preset: str = "paper-prototype",
-        review: bool = False) -> int:
+        review: bool = False, max_rooms: int = DEFAULT_MAX_ROOMS,
+        allowed: Iterable[str] = (), idle_minutes: float = DEFAULT_IDLE_MINUTES,
+        max_viewers: int = DEFAULT_MAX_BROWSERS,
+        max_viewers_per_room: int = DEFAULT_MAX_BROWSERS_PER_ROOM) -> int:
     """Serve FlapLab until Ctrl-C; returns the process exit code.
 
     Args:
         host: public interface; the default listens on this machine only.
         port: public port (0: any free port; the URL printed says which).
-        preset: the design every browser starts with.
-        review: review mode: only the holder of the printed editor link may change the design.
+        preset: the design every new room starts with.
+        review: review mode: one presenter room, which only the holder of the printed editor
+            link may change.
+        max_rooms: at most this many rooms at once.
+        allowed: more Host names to answer (besides the bound address and loopback).
+        idle_minutes: a room nobody has been in for this long closes.
+        max_viewers, max_viewers_per_room: caps on connected viewer pages.
     """
-    from .viewer import start_viewer
-
     try:
         sock = bind_socket(host, port)
     except OSError as err:
         print(f"FlapLab: cannot listen on {host}:{port}: {err.strerror or err}",
               file=sys.stderr)
         return 1
-    shared = SharedDesign(PRESETS[preset])
-    recorder = TurnRecorder()   # one private recorder for the viewer's and the API's HTML
-    viewer = start_viewer(shared, host=LOOPBACK, port=0, recorder=recorder,
-                          public_url=public_url(*sock.getsockname()[:2]))
-    gate = ReviewGate.start() if review else ReviewGate()
-    gate.gui_state = viewer.gui_state   # a refused browser's widget snaps back
-    if review:
-        viewer.show_read_only_notice()
+    url = public_url(*sock.getsockname()[:2])
+    recorder = TurnRecorder()   # one private recorder for the viewers' and the API's HTML
+    rooms = RoomRegistry(PRESETS[preset], open_face=viewer_factory(url, recorder),
+                         max_rooms=max_rooms, idle_s=idle_minutes * 60.0)
     try:
-        serve(shared, viewer.port, sock, gate, recorder)
+        rooms.open_default(editor_token=new_token() if review else None)
+        serve(rooms, sock, url, recorder, allowed_hosts(host, allowed), review,
+              max_viewers, max_viewers_per_room)
     finally:
-        viewer.stop()
+        rooms.close_all()
         recorder.close()
         sock.close()
     return 0
+
+
+def viewer_factory(url: str, recorder: TurnRecorder):
+    """`open_face` for the registry: a live viewer of the room, with its two links."""
+    from .viewer import start_viewer
+
+    def open_face(room: Room):
+        return start_viewer(room, public_url=url, recorder=recorder,
+                            invite_link=room_url(url, room))
+
+    return open_face
+
+
+def room_url(url: str, room: Room) -> str:
+    """The absolute address of a room (its "invite to this room" link)."""
+    return url.rstrip("/") + room_path(room.id)
 
 
 def bind_socket(host: str, port: int) -> socket.socket:
@@ -80,33 +115,39 @@ def bind_socket(host: str, port: int) -> socket.socket:
 
 def public_url(host: str, port: int) -> str:
     """The URL to open: the host as given, or localhost for a wildcard address."""
-    shown = "localhost" if host in ("0.0.0.0", "::", "") else host
+    shown = "localhost" if host in WILDCARDS else host
     if ":" in shown:
         shown = f"[{shown}]"
     return f"http://{shown}:{port}/"
 
 
-def review_links(url: str, gate: ReviewGate) -> tuple[str, str]:
+def review_links(url: str, room: Room) -> tuple[str, str]:
     """The editor link (carries the token; keep it) and the viewer link (share it)."""
-    return f"{url}viewer/?{EDITOR_QUERY}={gate.token}", f"{url}viewer/"
+    viewer = room_url(url, room)
+    return f"{viewer}?{EDITOR_QUERY}={room.editor_token}", viewer
 
 
-def serve(shared: SharedDesign, viewer_port: int, sock: socket.socket,
-          review: ReviewGate | None = None, recorder: TurnRecorder | None = None) -> None:
+def serve(rooms: RoomRegistry, sock: socket.socket, url: str, recorder: TurnRecorder,
+          hosts: frozenset[str], review: bool = False,
+          max_viewers: int = DEFAULT_MAX_BROWSERS,
+          max_viewers_per_room: int = DEFAULT_MAX_BROWSERS_PER_ROOM) -> None:
     """Run uvicorn on `sock` until SIGINT / SIGTERM, then shut down gracefully."""
     from .web import create_app
 
-    review = review or ReviewGate()
-    host, port = sock.getsockname()[:2]
-    url = public_url(host, port)
-    print(f"FlapLab is running: open {url}  (viewer {url}viewer/, API docs {url}docs)")
-    if review.enabled:
-        editor, viewer = review_links(url, review)
-        print("Review mode: only the editor can change the design.")
+    print(f"FlapLab is running: open {url}  (a room of its own for each browser; "
+          f"about {url}about, API docs {url}docs)")
+    if review:
+        editor, viewer = review_links(url, rooms.default)
+        print("Review mode: only the editor can change the design; everyone else follows.")
         print(f"  editor link (keep it to yourself): {editor}")
         print(f"  viewer link (share this):          {viewer}")
+    if sock.getsockname()[0] in WILDCARDS:
+        print("Other machines must use an allowed host name; add theirs with --allowed-host "
+              f"(now: {', '.join(sorted(hosts))}).")
     print("Press Ctrl-C to stop.", flush=True)
-    app = create_app(shared, viewer_port, review=review, recorder=recorder)
+    app = create_app(rooms, recorder=recorder, hosts=hosts, public_url=url,
+                     review_mode=review, max_viewers=max_viewers,
+                     max_viewers_per_room=max_viewers_per_room)
     config = uvicorn.Config(app, log_level="warning",
                             timeout_graceful_shutdown=GRACEFUL_SHUTDOWN_S,
                             ws_max_size=16 * 1024 * 1024)

@@ -1,89 +1,11 @@
-"""The one shared design that every browser and the API see (a design review).
+"""Compatibility name: the shared design is now a room (`app.rooms.Room`).
 
-Changes may arrive from several threads at once (viser runs callbacks on a thread pool, the
-API on its own workers). `SharedDesign.propose` serialises the recompute under one lock and
-numbers every accepted design with a generation; listeners are told in generation order, so an
-older result never overwrites a newer one. A rejected proposal changes nothing: the last valid
-design and its cycle stay.
+Code written against `SharedDesign` keeps working (a `Room` has the same interface:
+`snapshot`, `design`, `propose`, `try_propose`, `subscribe`, `unsubscribe`); new code imports
+`app.rooms`.
 """
 
-from __future__ import annotations
+from .rooms.room import DEFAULT_SAMPLES, Listener, Snapshot
+from .rooms.room import Room as SharedDesign
 
-import threading
-from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Any
-
-from .kinematics import Cycle, Design, DesignError, solve
-
-DEFAULT_SAMPLES = 360
-
-
-@dataclass(frozen=True)
-class Snapshot:
-    """An accepted design, its cycle and its generation number (higher is newer)."""
-
-    generation: int
-    design: Design
-    cycle: Cycle
-    source: str = ""
-
-
-Listener = Callable[[Snapshot], None]
-
-
-class SharedDesign:
-    """The current design, its solved cycle, and who wants to hear about changes."""
-
-    def __init__(self, design: Design | None = None, samples: int = DEFAULT_SAMPLES):
-        design = design or Design()
-        self._lock = threading.RLock()
-        self._listeners: list[Listener] = []
-        self.samples = samples
-        self._snapshot = Snapshot(0, design, solve(design, samples), "start")
-
-    @property
-    def snapshot(self) -> Snapshot:
-        return self._snapshot
-
-    @property
-    def design(self) -> Design:
-        return self._snapshot.design
-
-    def subscribe(self, listener: Listener) -> None:
-        with self._lock:
-            self._listeners.append(listener)
-
-    def unsubscribe(self, listener: Listener) -> None:
-        """Stop telling `listener` (no error if it was not subscribed)."""
-        with self._lock:
-            if listener in self._listeners:
-                self._listeners.remove(listener)
-
-    def propose(self, design: Design | None = None, source: str = "",
-                **changes: Any) -> Snapshot:
-        """Make `design` (or the current design with `changes`) the shared one.
-
-        Raises:
-            DesignError: the design is rejected; the shared design is unchanged.
-        """
-        with self._lock:
-            base = design if design is not None else self._snapshot.design
-            candidate = base.replace(**changes) if changes else base
-            if candidate == self._snapshot.design:
-                return self._snapshot
-            cycle = solve(candidate, self.samples)
-            snap = Snapshot(self._snapshot.generation + 1, candidate, cycle, source)
-            self._snapshot = snap
-            listeners = list(self._listeners)
-            for listener in listeners:
-                listener(snap)
-            return snap
-
-    def try_propose(self, design: Design | None = None, source: str = "",
-                    **changes: Any) -> tuple[Snapshot, DesignError | None]:
-        """Like `propose`, but returns the rejection instead of raising it."""
-        try:
-            return self.propose(design, source, **changes), None
-        except DesignError as err:
-            return self._snapshot, err
+__all__ = ["DEFAULT_SAMPLES", "Listener", "SharedDesign", "Snapshot"]

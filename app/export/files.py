@@ -10,8 +10,6 @@ both open at the right size elsewhere. Part names are those of `app.meshes.PARTS
 
 from __future__ import annotations
 
-import contextlib
-import io
 import math
 import re
 import threading
@@ -20,6 +18,7 @@ import numpy as np
 import trimesh
 import viser
 
+from ..guarded_viser import InternalServer, start_server
 from ..kinematics import Cycle, Design, solve
 from ..meshes import mechanism_scene, part_meshes
 
@@ -69,7 +68,8 @@ def mechanism_glb(design: Design, crank_deg: float = 0.0) -> bytes:
 
 
 class TurnRecorder:
-    """A private, loopback-only `ViserServer` that records turns as HTML, one at a time.
+    """A private `ViserServer` (no TCP port, no client: `app.guarded_viser`) that records
+    turns as HTML, one at a time.
 
     Started on first use, reused afterwards: every recording replaces the same named nodes,
     so nothing accumulates. Thread-safe; `close()` stops it.
@@ -77,7 +77,7 @@ class TurnRecorder:
 
     def __init__(self) -> None:
         self._lock = threading.Lock()
-        self._server: viser.ViserServer | None = None
+        self._server: InternalServer | None = None
 
     def html(self, design: Design, seconds: float = 2.0, fps: int = 30) -> str:
         """One crank turn of `design` slowed to `seconds`, as a self-contained HTML page.
@@ -92,8 +92,8 @@ class TurnRecorder:
         cycle = solve(design, frames)
         with self._lock:
             if self._server is None:
-                self._server = _quiet_server()
-            return _record_turn(self._server, design, cycle, seconds / frames)
+                self._server = start_server()
+            return _record_turn(self._server.viser, design, cycle, seconds / frames)
 
     def close(self) -> None:
         with self._lock:
@@ -120,13 +120,6 @@ def cycle_html(design: Design, seconds: float = 2.0, fps: int = 30,
         return recorder.html(design, seconds, fps)
     finally:
         recorder.close()
-
-
-def _quiet_server() -> viser.ViserServer:
-    """A viser server on a free loopback port, without the banner: its URL is not one to open
-    (viser prints it whatever `verbose` says)."""
-    with contextlib.redirect_stdout(io.StringIO()):
-        return viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
 
 
 def _record_turn(server: viser.ViserServer, design: Design, cycle: Cycle, dt: float) -> str:

@@ -1,12 +1,12 @@
 """The viewer: the live mechanism in the browser (viser scene, sliders, trails, plots).
 
-    >>> from app.state import SharedDesign
-    >>> viewer = start_viewer(SharedDesign())   # doctest: +SKIP
-    >>> viewer.port, viewer.stop()               # doctest: +SKIP
+    >>> from app.rooms import Room
+    >>> viewer = start_viewer(Room())            # doctest: +SKIP
+    >>> viewer.address, viewer.stop()            # doctest: +SKIP
 """
 
 from .gui import GuiHandles, make_gui
-from .viewer import DEFAULT_SLOWDOWN, FPS, Viewer, free_port, start_viewer
+from .viewer import DEFAULT_SLOWDOWN, FPS, Viewer, start_viewer
 
-__all__ = ["DEFAULT_SLOWDOWN", "FPS", "GuiHandles", "Viewer", "free_port", "make_gui",
+__all__ = ["DEFAULT_SLOWDOWN", "FPS", "GuiHandles", "Viewer", "make_gui",
            "start_viewer"]

@@ -109,17 +109,18 @@ def from_gui(name: str, value: Any) -> Any:
     return next(c for c in choices if to_gui(name, c) == value)
 
 
-def input_handles(handles: Any) -> Iterator[viser.GuiInputHandle]:
-    """Every input widget (not buttons) in a handle dataclass, its nested ones and dicts."""
+def input_handles(handles: Any, buttons: bool = False) -> Iterator[viser.GuiInputHandle]:
+    """Every input widget (and with `buttons`, every button) in a handle dataclass, its
+    nested ones and dicts."""
     if isinstance(handles, viser.GuiInputHandle):
-        if not isinstance(handles, viser.GuiButtonHandle):
+        if buttons or not isinstance(handles, viser.GuiButtonHandle):
             yield handles
     elif isinstance(handles, dict):
         for value in handles.values():
-            yield from input_handles(value)
+            yield from input_handles(value, buttons)
     elif is_dataclass(handles) and not hasattr(handles, "_impl"):   # ours, not a viser handle
         for f in fields(handles):
-            yield from input_handles(getattr(handles, f.name))
+            yield from input_handles(getattr(handles, f.name), buttons)
 
 
 def resend_value(handle: viser.GuiInputHandle) -> None:
@@ -131,8 +132,9 @@ def resend_value(handle: viser.GuiInputHandle) -> None:
 
 
 def make_gui(server: viser.ViserServer, design: Design, slowdown: float,
-             preset: str = "paper-prototype", link: str = "") -> GuiHandles:
-    """Build the whole GUI once, showing `design` (share link `link`); returns its handles."""
+             preset: str = "paper-prototype", link: str = "", invite: str = "") -> GuiHandles:
+    """Build the whole GUI once, showing `design` (share link `link`, the room's address
+    `invite`); returns its handles."""
     gui = server.gui
     gui.configure_theme(control_width="medium", show_share_button=False)
     gui.main_panel.dock_right()     # docked, so the 3D view is the free middle and frames it
@@ -145,7 +147,7 @@ def make_gui(server: viser.ViserServer, design: Design, slowdown: float,
     with gui.add_folder("Playback"):
         playback = _playback(gui, design, slowdown)
     with gui.add_folder("Share and export", expand_by_default=False):
-        share = add_share(gui, link)
+        share = add_share(gui, link, invite)
     with gui.add_folder("Design"):
         preset_h = gui.add_dropdown("preset", tuple(PRESETS), initial_value=preset,
                                     hint="Load a named design (changes it for everyone).")

@@ -26,6 +26,7 @@ JACOBIAN_HELP = "Pause the animation (or scrub) to evaluate it at another crank 
 
 @dataclass
 class ShareHandles:
+    invite: viser.GuiTextHandle
     link: viser.GuiTextHandle
     downloads: dict[str, viser.GuiButtonHandle]
 
@@ -67,13 +68,17 @@ class SynthesisHandles:
     apply: viser.GuiButtonHandle
 
 
-def add_share(gui: viser.GuiApi, link: str) -> ShareHandles:
-    """The share link (select and copy it) and one download button per file."""
-    link_h = gui.add_text("share link", link, hint="Open this link to see this design; it "
-                          "follows every change. Edits here are put back.")
+def add_share(gui: viser.GuiApi, link: str, invite: str = "") -> ShareHandles:
+    """The two links (select and copy them) and one download button per file."""
+    invite_h = gui.add_text("Invite to this room", invite, hint=(
+        "Whoever opens this link joins this room, live: the same design and playback, and "
+        "every change shows for everyone here. Edits here are put back."))
+    link_h = gui.add_text("Share this design (a copy)", link, hint=(
+        "Whoever opens this link gets a room of their own with a copy of this design; this "
+        "room does not change. The link follows every change. Edits here are put back."))
     downloads = {kind: gui.add_button(d.label, hint=d.hint, color="gray")
                  for kind, d in DOWNLOADS.items()}
-    return ShareHandles(link_h, downloads)
+    return ShareHandles(invite_h, link_h, downloads)
 
 
 def add_compare(gui: viser.GuiApi) -> CompareHandles:

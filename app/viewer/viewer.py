@@ -1,7 +1,7 @@
-"""`start_viewer`: the live mechanism for every browser, driven by one `SharedDesign`.
+"""`start_viewer`: the live mechanism for every browser in one room (`app.rooms.Room`).
 
 Every change, from any browser or from outside (the REST API), goes through
-`SharedDesign.propose`; the viewer listens and redraws everything from the accepted snapshot,
+`Room.propose`; the viewer listens and redraws everything from the accepted snapshot,
 newest generation only. Widgets are set back to the shared design on every snapshot; such an
 assignment runs the widget's callback at once in the same thread, which a thread-local flag
 turns into a no-op, so there is no feedback loop (and a stale widget value can never be
@@ -10,9 +10,6 @@ proposed back). A rejected proposal changes nothing on screen but the banners.
 
 from __future__ import annotations
 
-import contextlib
-import io
-import socket
 import threading
 import time
 from typing import Any
@@ -21,9 +18,10 @@ import viser
 
 from ..export.files import TurnRecorder
 from ..export.share import share_path
+from ..guarded_viser import InternalServer, start_server
 from ..kinematics import PRESETS, Cycle, Design, DesignError
 from ..kinematics.design import parameter_group, parameter_names
-from ..state import SharedDesign, Snapshot
+from ..rooms import Room, Snapshot
 from .compare import chart_data, chart_series, compare_markdown
 from .downloads import DOWNLOADS
 from .explore import JacobianPanel, MapPanel, SynthesisPanel
@@ -42,33 +40,37 @@ READ_ONLY_NOTICE = ("**Review mode**: only the editor's link can change the desi
 
 
 class Viewer:
-    """One viser server showing the shared design. Build it with `start_viewer`.
+    """One viser server showing one room's design. Build it with `start_viewer`.
 
     Attributes:
         server: the `viser.ViserServer`.
-        port: the port it really listens on.
+        address: the Unix socket it listens on (only the proxy may connect: see
+            `app.guarded_viser`).
         gui: every GUI handle (`GuiHandles`).
         scene: the 3D scene (`MechanismScene`).
-        shared: the `SharedDesign` it shows and edits.
+        shared: the `Room` it shows and edits.
         public_url: where browsers reach the service (share links are absolute if given).
+        invite_link: the address of this room (the "invite to this room" link), or "".
         reference: the pinned reference cycle, or None.
         map_panel, synthesis, jacobian: the exploration panels (`app.viewer.explore`).
     """
 
-    def __init__(self, shared: SharedDesign, server: viser.ViserServer,
+    def __init__(self, shared: Room, internal: InternalServer,
                  slowdown: float = DEFAULT_SLOWDOWN, public_url: str | None = None,
-                 recorder: TurnRecorder | None = None):
+                 recorder: TurnRecorder | None = None, invite_link: str = ""):
         snap = shared.snapshot
         self.shared = shared
-        self.server = server
-        self.port = server.get_port()
+        self._internal = internal
+        self.server = server = internal.viser
+        self.address = internal.address
         self.public_url = public_url
+        self.invite_link = invite_link
         self.reference: Cycle | None = None
         self._recorder = recorder or TurnRecorder()    # records HTML turns off the live server
         self._owns_recorder = recorder is None
         self.scene = MechanismScene(server, snap.cycle)
         self.gui: GuiHandles = make_gui(server, snap.design, slowdown, _preset_of(snap.design),
-                                        self.share_link(snap.design))
+                                        self.share_link(snap.design), invite_link)
         self.map_panel = MapPanel(self.gui.map, shared, label)
         self.synthesis = SynthesisPanel(self.gui.synthesis, shared, label)
         self.jacobian = JacobianPanel(self.gui.jacobian, server.flush)
@@ -91,15 +93,16 @@ class Viewer:
         return self._applied
 
     def stop(self) -> None:
-        """Stop the animation thread, the background panels and the server (the listener
-        becomes a no-op)."""
+        """Stop listening to the room, the animation thread, the background panels and the
+        server."""
         self._stop.set()
+        self.shared.unsubscribe(self._on_snapshot)
         self._thread.join(JOIN_TIMEOUT_S)
         self.map_panel.stop()
         self.jacobian.stop()
         if self._owns_recorder:
             self._recorder.close()
-        self.server.stop()
+        self._internal.stop()
 
     # ------------------------------------------------------------------ callbacks
 
@@ -116,6 +119,7 @@ class Viewer:
         g.show_trails.on_update(lambda e: self.scene.show_trails(e.target.value))
         g.frame_view.on_click(lambda e: self._frame_view(self.shared.design))
         g.share.link.on_update(lambda e: self._show_link())
+        g.share.invite.on_update(lambda e: self._show_link())
         for kind, button in g.share.downloads.items():
             button.on_click(lambda e, k=kind: self.send_download(k, e.client))
         g.compare.pin.on_click(lambda e: self.pin_reference())
@@ -194,8 +198,10 @@ class Viewer:
             client.send_file_download(*self.download(kind), save_immediately=True)
 
     def _show_link(self) -> None:
-        """The link field shows the shown design's link (edits to it are put back)."""
+        """The link fields show the room's address and the shown design's link (edits to
+        them are put back)."""
         self.gui.share.link.value = self.share_link(self.scene.cycle.design)
+        self.gui.share.invite.value = self.invite_link
 
     # ------------------------------------------------------------------ compare
 
@@ -240,8 +246,20 @@ class Viewer:
     def read_only_notice_update(self, text: str = READ_ONLY_NOTICE) -> tuple[str, dict]:
         """(element uuid, properties) that show the review-mode line in one browser only:
         a proxy that knows a browser is read-only can send it as a GUI update to that
-        browser (the shared GUI keeps the line hidden for the editor)."""
-        return self.gui.notice._impl.uuid, {"content": text, "visible": True}
+        browser (the shared GUI keeps the line hidden for the editor). The notice is a
+        markdown element, whose text viser sends as `_markdown`."""
+        return self.notice_id, {"_markdown": text, "visible": True}
+
+    @property
+    def notice_id(self) -> str:
+        """Element id of the (hidden) notice line at the top of the panel."""
+        return self.gui.notice._impl.uuid
+
+    def control_ids(self) -> frozenset[str]:
+        """Element ids of every control that changes the room: inputs and buttons, but not
+        the two link fields (a read-only browser may still select and copy them)."""
+        links = {self.gui.share.link._impl.uuid, self.gui.share.invite._impl.uuid}
+        return frozenset(h._impl.uuid for h in input_handles(self.gui, buttons=True)) - links
 
     def gui_state(self, uuid: str) -> dict[str, Any] | None:
         """{"value": v} of the input widget with this element uuid (None for a button or an
@@ -346,41 +364,29 @@ class Viewer:
         while not self._stop.wait(max(0.0, period - (time.perf_counter() - last))):
             now = time.perf_counter()
             dt, last = min(now - last, 0.25), now
-            if self.gui.playing.value:
+            if self.gui.playing.value and self.server.get_clients():   # nobody: no work
                 turns_per_s = self.scene.cycle.design.crank_hz / self.gui.slowdown.value
                 self._phase = (self._phase + dt * turns_per_s) % 1.0
                 self.scene.show_sample(self._sample())
 
 
-def start_viewer(shared: SharedDesign, host: str = "127.0.0.1", port: int = 0,
-                 slowdown: float = DEFAULT_SLOWDOWN, quiet: bool = True,
-                 public_url: str | None = None, recorder: TurnRecorder | None = None
-                 ) -> Viewer:
-    """Serve the viewer of `shared` on `host:port` (port 0: a free port) and return it.
+def start_viewer(shared: Room, slowdown: float = DEFAULT_SLOWDOWN,
+                 public_url: str | None = None, recorder: TurnRecorder | None = None,
+                 invite_link: str = "") -> Viewer:
+    """Serve the viewer of room `shared` on a private internal server and return it.
 
-    viser moves to the next free port if `port` is taken; `Viewer.port` is the real one.
-    `quiet` hides viser's banner, whose internal URL is not the one to open when the viewer
-    sits behind the public server's proxy. `public_url` (e.g. "http://127.0.0.1:8000/")
-    makes the share link absolute. `recorder` records the HTML downloads (default: the
+    The server has no TCP port: only the public service's proxy can reach it (see
+    `app.guarded_viser`), at `Viewer.address`. `public_url` (e.g. "http://127.0.0.1:8000/")
+    makes the share link absolute; `invite_link` is the room's own address, shown as the
+    "invite to this room" link. `recorder` records the HTML downloads (default: the
     viewer's own, started on first use); it never records on the live server.
     """
-    if port == 0:
-        port = free_port(host)
-    banner = contextlib.redirect_stdout(io.StringIO()) if quiet else contextlib.nullcontext()
-    with banner:
-        server = viser.ViserServer(host=host, port=port, label="FlapLab", verbose=False)
+    internal = start_server(label="FlapLab")
     try:
-        return Viewer(shared, server, slowdown, public_url, recorder)
+        return Viewer(shared, internal, slowdown, public_url, recorder, invite_link)
     except BaseException:
-        server.stop()
+        internal.stop()
         raise
-
-
-def free_port(host: str = "127.0.0.1") -> int:
-    """A port that was free on `host` a moment ago."""
-    with contextlib.closing(socket.socket(socket.AF_INET, socket.SOCK_STREAM)) as sock:
-        sock.bind((host, 0))
-        return int(sock.getsockname()[1])
 
 
 def _geometry(design: Design) -> dict:

@@ -1,6 +1,6 @@
 """The web service: FastAPI on one public port (landing page, viewer proxy, REST API, exports).
 
-    app = create_app(shared, viewer.port)     # app.server.run does this and serves it
+    app = create_app(rooms)     # a RoomRegistry; app.server.run does this and serves it
 
 Public helpers: `share_query(design)` / `share_path(design)` give a design's link,
 `design_from_query(params)` reads one back; `app.export.files` makes the STL / GLB / HTML files.

@@ -1,8 +1,11 @@
-"""`create_app(shared, viewer_port)`: the FastAPI application of the one public port."""
+"""`create_app(rooms)`: the FastAPI application of the one public port."""
 
 from __future__ import annotations
 
-from collections.abc import AsyncIterator
+import asyncio
+import contextlib
+import logging
+from collections.abc import AsyncIterator, Iterable
 from contextlib import asynccontextmanager
 from pathlib import Path
 
@@ -10,61 +13,122 @@ from fastapi import FastAPI
 from fastapi.staticfiles import StaticFiles
 
 from ..export.files import TurnRecorder
-from ..state import SharedDesign
+from ..rooms import DEFAULT_MAX_BROWSERS, DEFAULT_MAX_BROWSERS_PER_ROOM, Room, RoomRegistry
 from . import pages, proxy
-from .api import analysis, design, export, health, presets, session, share, solve, sweep
+from .api import (
+    analysis,
+    design,
+    export,
+    health,
+    presets,
+    session,
+    share,
+    solve,
+    sweep,
+)
+from .api import rooms as rooms_api
+from .doors import Doors, allowed_hosts
 from .errors import install_error_handlers
 from .jobs import SweepService
 from .limits import MAX_BODY_BYTES, BodyLimit
-from .review import ReviewGate
+from .proxy import SocketBook
 
-#: The landing page and its assets (the repository's static/ directory).
+#: The pages' assets (the repository's static/ directory).
 STATIC_DIR = Path(__file__).resolve().parents[2] / "static"
+#: How often empty rooms are looked at (they close after the registry's idle time).
+EXPIRY_CHECK_S = 30.0
+log = logging.getLogger(__name__)
 
 DESCRIPTION = """\
 FlapLab's REST API: the crank-driven triple-cylindrical-joint (R-C-C-C) flapping mechanism.
 Lengths in mm, angles in deg. A rejected design is HTTP 422 with
 `{"reason", "message", "parameter"}`; every other error carries a `reason` too.
-In review mode (`python -m app --review`) the routes that change the shared design answer
-403 `read-only` unless the request carries the editor cookie or `Authorization: Bearer <token>`.
+
+Every browser that opens the lab gets a room of its own (`/r/<id>/`). `/api/design` works on
+one default room (the presenter's in review mode); `/api/rooms` opens rooms and
+`/api/rooms/{id}/design` reads or changes any open room whose id you know.
+In review rooms (`python -m app --review`, or `POST /api/rooms {"review": true}`) the routes
+that change the room answer 403 `read-only` unless the request carries the room's editor
+cookie or `Authorization: Bearer <token>`. Requests whose Host is not an allowed name get
+400 `host-not-allowed`; state changes from another site's page (Origin) get 403
+`cross-origin`.
 """
 
 
-def create_app(shared: SharedDesign, viewer_port: int, static_dir: Path = STATIC_DIR,
-               max_body_bytes: int = MAX_BODY_BYTES, review: ReviewGate | None = None,
-               recorder: TurnRecorder | None = None) -> FastAPI:
-    """The service: landing page, viewer proxy, /api routes and /docs.
+def create_app(rooms: RoomRegistry | Room, static_dir: Path = STATIC_DIR,
+               max_body_bytes: int = MAX_BODY_BYTES, recorder: TurnRecorder | None = None,
+               hosts: Iterable[str] | None = None, public_url: str = "http://127.0.0.1/",
+               review_mode: bool = False, max_viewers: int = DEFAULT_MAX_BROWSERS,
+               max_viewers_per_room: int = DEFAULT_MAX_BROWSERS_PER_ROOM) -> FastAPI:
+    """The service: the rooms' pages and viewer proxy, /api routes and /docs.
 
     Args:
-        shared: the one design every browser and the API see.
-        viewer_port: loopback port of the viser server (`Viewer.port`).
-        static_dir: landing page directory (only files inside it are ever served).
+        rooms: the rooms (their default room is opened here, if it is not yet). A single
+            `Room` makes a registry whose default room it is, without viewers (API tests).
+        static_dir: pages' assets directory (only files inside it are ever served).
         max_body_bytes: larger request bodies are refused with 413 before parsing.
-        review: who may change the design (default: everyone, no review mode).
         recorder: records HTML exports (default: one of its own, closed at shutdown; a given
-            one, e.g. shared with the viewer, is left to its owner).
+            one, e.g. shared with the viewers, is left to its owner).
+        hosts: the Host names answered (default: `doors.allowed_hosts()`, the loopback
+            names); anything else gets 400.
+        public_url: the URL printed at start: absolute links use it when a request's Host
+            cannot be used.
+        review_mode: `/` leads to the default room, the presenter's (a review room), and
+            rooms are opened by the presenter only.
+        max_viewers, max_viewers_per_room: caps on proxied viewer sockets.
     """
+    registry = rooms if isinstance(rooms, RoomRegistry) else _single(rooms)
+    registry.open_default()
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        reaper = asyncio.create_task(_expire_rooms(registry))
         yield
+        reaper.cancel()
+        with contextlib.suppress(asyncio.CancelledError):
+            await reaper
         app.state.sweeps.close()
         if recorder is None:
             app.state.recorder.close()
 
     app = FastAPI(title="FlapLab", version="0.1.0", description=DESCRIPTION,
                   lifespan=lifespan, docs_url=None, redoc_url=None)
-    app.state.shared = shared
-    app.state.viewer_port = viewer_port
+    app.state.rooms = registry
+    app.state.sockets = SocketBook(max_viewers_per_room, max_viewers)
+    app.state.review_mode = review_mode
+    app.state.refusal_listeners = []
+    app.state.allowed_hosts = frozenset(hosts) if hosts is not None else allowed_hosts()
+    app.state.public_url = public_url
     app.state.static_dir = Path(static_dir)
     app.state.recorder = recorder or TurnRecorder()
-    app.state.review = review or ReviewGate()
     app.state.sweeps = SweepService()
     install_error_handlers(app)
-    for module in (health, session, presets, design, solve, share, export, sweep, analysis):
+    for module in (health, session, presets, design, rooms_api, solve, share, export, sweep,
+                   analysis):
         app.include_router(module.build_router(), prefix="/api")
     app.include_router(pages.build_router())
     app.include_router(proxy.build_router())
     app.mount("/static", StaticFiles(directory=static_dir), name="static")
     app.add_middleware(BodyLimit, limit=max_body_bytes)
+    app.add_middleware(Doors, allowed=app.state.allowed_hosts)
     return app
+
+
+def _single(room: Room) -> RoomRegistry:
+    """A registry without viewers whose default room is `room`."""
+    registry = RoomRegistry(room.design, samples=room.samples)
+    registry.adopt_default(room)
+    return registry
+
+
+async def _expire_rooms(registry: RoomRegistry) -> None:
+    """Close rooms that have been empty for the registry's idle time, every little while."""
+    while True:
+        await asyncio.sleep(min(EXPIRY_CHECK_S, max(registry.idle_s / 4, 0.05)))
+        try:
+            closed = await asyncio.to_thread(registry.expire)
+        except Exception:
+            log.exception("rooms: expiry failed")
+            continue
+        if closed:
+            log.info("rooms: closed %d empty room(s)", len(closed))

@@ -20,7 +20,8 @@ from ..kinematics.design import parameter_names
 
 #: Reasons the service adds to the core's `REASONS`.
 SERVICE_REASONS = ("invalid-request", "body-too-large", "not-found", "method-not-allowed",
-                   "read-only", "invalid-token", "busy", "internal-error")
+                   "read-only", "invalid-token", "busy", "internal-error",
+                   "lab-full", "host-not-allowed", "cross-origin")
 
 
 _STATUS_REASONS = {400: "invalid-request", 404: "not-found", 405: "method-not-allowed",

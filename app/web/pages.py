@@ -1,36 +1,50 @@
-"""The pages: the landing page, `/share?...` links, and the viewer's page under /viewer/.
+"""The pages: the lab's rooms, share links, the about page and the API docs.
 
-A share link is `/share?preset=<name>&<param>=<value>...`. Opening it makes that design the
-shared one (through `SharedDesign.propose`, so every open browser follows, as in a design
-review) and redirects (303) to the plain `/viewer/`: reloading the viewer later does not
-re-apply an old link over newer changes. `/viewer/?preset=...` is accepted too and redirected
-through `/share`.
+No GET here changes anything (a room comes into being only when its first viewer socket
+connects, see `app.web.proxy`; a share link opens through a POST):
 
-Review mode: the editor link `/viewer/?editor=<token>` sets the HttpOnly, SameSite=Strict
-editor cookie and redirects (303) to the plain `/viewer/`, so the token does not stay in the
-address bar or the history; a wrong token is 403 `invalid-token`. Opening a share link
-applies a design, so in review mode it is the editor's only (403 `read-only` for others).
+- `/` redirects (303) to `/r/<fresh random id>/`: each browser that opens the lab gets a
+  room of its own. In review mode (`--review`) it redirects to the presenter's room.
+- `/r/<id>/` is the lab in room <id>: viser's page, whose websocket `/r/<id>` joins that
+  room. Its address is the "invite to this room" link. If the lab or the room is full, a
+  page says so (503) instead.
+- `/share?preset=<name>&<param>=<value>...` is a "share this design" link: a page that
+  POSTs the same link (at once with a script, or with its button), and `POST /share` opens a
+  new room with a copy of that design and redirects (303) to it. A share link never changes
+  an existing room. An invalid link is a page that says why (422).
+- `/viewer/` (old links) redirects like `/`; `/viewer/?preset=...` goes through `/share`.
+
+Review rooms: the editor link `/r/<id>/?editor=<token>` sets the room's HttpOnly,
+SameSite=Strict editor cookie and redirects (303) to the plain `/r/<id>/`, so the token does
+not stay in the address bar or the history; a wrong token is a 403 page `invalid-token`.
+In review mode a share link is the presenter's only; anyone else gets a page that explains.
 """
 
 from __future__ import annotations
 
 import functools
 from pathlib import Path
-from typing import Annotated
 
 import viser
-from fastapi import APIRouter, Depends, HTTPException, Request
+from fastapi import APIRouter, Request
 from fastapi.openapi.docs import get_swagger_ui_html
 from fastapi.responses import FileResponse, HTMLResponse, RedirectResponse, Response
 
-from ..kinematics import DesignError
-from ..state import SharedDesign
-from .api.deps import get_shared
-from .errors import design_rejected, error_body
-from .review import EDITOR_COOKIE, EDITOR_QUERY, ReviewGate, get_review, require_editor
-from .share import SHARE_PATH, design_from_query, has_design_parameters
+from ..kinematics import Design, DesignError
+from ..rooms import RoomRegistry, RoomsFull, new_room_id, valid_room_id
+from .html import notice_page, post_page
+from .proxy import SocketBook
+from .review import EDITOR_QUERY, editor_cookie, is_editor
+from .share import SHARE_PATH, design_from_query, has_design_parameters, share_query
 
 VIEWER_PATH = "/viewer/"
+ROOM_PREFIX = "/r/"
+ABOUT_PATH = "/about"
+
+
+def room_path(room_id: str) -> str:
+    """The address of a room (its "invite to this room" link, without the host)."""
+    return f"{ROOM_PREFIX}{room_id}/"
 
 
 @functools.cache
@@ -39,45 +53,131 @@ def viewer_page() -> bytes:
     return (Path(viser.__file__).parent / "client" / "build" / "index.html").read_bytes()
 
 
-def landing(request: Request) -> FileResponse:
-    """What FlapLab is, the viewer, the API (static/index.html)."""
-    return FileResponse(request.app.state.static_dir / "index.html", media_type="text/html")
+def rooms_of(request: Request) -> RoomRegistry:
+    return request.app.state.rooms
 
 
-def viewer(request: Request) -> Response:
-    """The viewer page; it opens its websocket at /viewer, which is proxied to viser."""
-    if EDITOR_QUERY in request.query_params:
-        return editor_login(get_review(request), request.query_params[EDITOR_QUERY])
-    if has_design_parameters(request.query_params):
+def entrance(request: Request) -> Response:
+    """`/`: a new room of your own (nothing is made until its page connects), or in review
+    mode the presenter's room."""
+    return RedirectResponse(_entrance_path(request), status_code=303,
+                            headers={"Cache-Control": "no-store"})
+
+
+def _entrance_path(request: Request) -> str:
+    if request.app.state.review_mode:
+        return room_path(rooms_of(request).default.id)
+    return room_path(new_room_id())
+
+
+def about(request: Request) -> FileResponse:
+    """What FlapLab is, its links, review mode and the API (static/about.html)."""
+    return FileResponse(request.app.state.static_dir / "about.html", media_type="text/html")
+
+
+def old_viewer(request: Request) -> Response:
+    """`/viewer/` from before rooms: the editor link of the default room, a share link, or
+    the entrance."""
+    query = request.query_params
+    if EDITOR_QUERY in query:
+        return editor_login(request, rooms_of(request).default.id, query[EDITOR_QUERY])
+    if has_design_parameters(query):
         return RedirectResponse(f"{SHARE_PATH}?{request.url.query}", status_code=303)
+    return entrance(request)
+
+
+def room(request: Request, room_id: str) -> Response:
+    """The lab in room `room_id` (viser's page; its websocket joins the room)."""
+    query = request.query_params
+    if EDITOR_QUERY in query:
+        return editor_login(request, room_id, query[EDITOR_QUERY])
+    if not valid_room_id(room_id):
+        return notice_page("No such room", [
+            "This is not the address of a FlapLab room: a room's address is /r/ followed "
+            "by its id, as in the link you were given."], 404,
+            links=[("Open the lab", "/")], reason="not-found")
+    rooms = rooms_of(request)
+    if request.app.state.review_mode and room_id not in rooms:
+        return RedirectResponse(room_path(rooms.default.id), status_code=303)
+    if has_design_parameters(query):
+        return RedirectResponse(f"{SHARE_PATH}?{request.url.query}", status_code=303)
+    full = _full_reason(request, room_id)
+    if full:
+        return notice_page("The lab is full", [full], 503, links=[("Try again", room_path(
+            room_id))], reason="lab-full", headers={"Retry-After": "30"})
     return HTMLResponse(viewer_page(), headers={"Cache-Control": "no-cache"})
 
 
-def editor_login(review: ReviewGate, token: str) -> Response:
-    """Trade the editor link's token for the editor cookie, then show the plain viewer."""
-    if not review.enabled:
-        return RedirectResponse(VIEWER_PATH, status_code=303)   # everyone edits anyway
-    if not review.matches(token):
-        raise HTTPException(403, detail=error_body(
-            "invalid-token", "This editor link is not valid for this server (a new link is "
-            "printed each time FlapLab starts in review mode).", EDITOR_QUERY))
-    response = RedirectResponse(VIEWER_PATH, status_code=303)
-    response.set_cookie(EDITOR_COOKIE, token, httponly=True, samesite="strict", path="/")
+def _full_reason(request: Request, room_id: str) -> str | None:
+    """Why a browser could not be in room `room_id` now (None: it could)."""
+    book: SocketBook = request.app.state.sockets
+    reason = book.refusal(room_id)
+    if reason is None and not rooms_of(request).has_room_for(room_id):
+        reason = str(RoomsFull(rooms_of(request).max_rooms))
+    return reason
+
+
+def editor_login(request: Request, room_id: str, token: str) -> Response:
+    """Trade an editor link's token for the room's editor cookie, then show the room."""
+    target = rooms_of(request).get(room_id) if valid_room_id(room_id) else None
+    if target is None or not target.review:
+        return RedirectResponse(room_path(room_id) if valid_room_id(room_id) else "/",
+                                status_code=303)   # everyone edits there anyway
+    if not target.is_editor((token,)):
+        return notice_page("This editor link is not valid", [
+            "It does not carry this room's editor token. A new editor link is printed each "
+            "time FlapLab starts in review mode."], 403,
+            links=[("Follow the presenter", room_path(room_id))], reason="invalid-token")
+    response = RedirectResponse(room_path(room_id), status_code=303)
+    response.set_cookie(editor_cookie(room_id), token, httponly=True, samesite="strict",
+                        path="/")
     return response
 
 
-def share(request: Request, shared: Annotated[SharedDesign, Depends(get_shared)]) -> Response:
-    """Open a shared design: apply the link's design to the shared one, then show the viewer.
+def share_page(request: Request) -> Response:
+    """A share link: a page that opens the linked design in a new room with a POST."""
+    design = _shared_design(request)
+    if not isinstance(design, Design):
+        return design
+    return post_page("A shared design", [
+        "This link opens a copy of a design in a new room of your own. No other room "
+        "changes: whoever sent it keeps theirs."],
+        action=f"{SHARE_PATH}?{share_query(design)}", button="Open my copy")
+
+
+def share_open(request: Request) -> Response:
+    """POST /share: a new room with the link's design, then its page (303)."""
+    design = _shared_design(request)
+    if not isinstance(design, Design):
+        return design
+    try:
+        opened = rooms_of(request).create(design)
+    except RoomsFull as err:
+        return notice_page("The lab is full", [str(err)], 503, reason="lab-full",
+                           headers={"Retry-After": "30"})
+    return RedirectResponse(room_path(opened.id), status_code=303)
+
+
+def _shared_design(request: Request) -> Design | Response:
+    """The design a share link names, or the page that says why it cannot open here.
 
     Only the link's own names count (`websocket`, which viser's page adds to its URL, is
-    ignored). An invalid link is a 422 with its reason, and changes nothing.
-    """
+    ignored)."""
+    rooms = rooms_of(request)
+    if request.app.state.review_mode and not is_editor(rooms.default, request.cookies,
+                                                       request.headers):
+        return notice_page("View only: a review is running", [
+            "This FlapLab runs a review: everyone follows the presenter's design, so a "
+            "shared design cannot open here. Ask the presenter to open it, or follow the "
+            "presenter."], 403,
+            links=[("Follow the presenter", room_path(rooms.default.id))], reason="read-only")
     try:
-        design = design_from_query(request.query_params.multi_items(), ignore=("websocket",))
-        shared.propose(design, source="share")
+        return design_from_query(request.query_params.multi_items(), ignore=("websocket",))
     except DesignError as err:
-        raise design_rejected(err) from None
-    return RedirectResponse(VIEWER_PATH, status_code=303)
+        return notice_page("This share link cannot open", [
+            f"It names a design FlapLab cannot show: {err.message}",
+            "Check the link, or start from the lab and set the design there."], 422,
+            links=[("Open the lab", "/")], reason=err.reason)
 
 
 def docs(request: Request) -> HTMLResponse:
@@ -91,9 +191,11 @@ def docs(request: Request) -> HTMLResponse:
 
 def build_router() -> APIRouter:
     router = APIRouter(tags=["pages"], include_in_schema=False)
-    router.add_api_route("/", landing, methods=["GET"])
+    router.add_api_route("/", entrance, methods=["GET"])
+    router.add_api_route(ABOUT_PATH, about, methods=["GET"])
     router.add_api_route("/docs", docs, methods=["GET"])
-    router.add_api_route(VIEWER_PATH, viewer, methods=["GET"])
-    router.add_api_route(SHARE_PATH, share, methods=["GET"],
-                         dependencies=[Depends(require_editor)])
+    router.add_api_route(VIEWER_PATH, old_viewer, methods=["GET"])
+    router.add_api_route(ROOM_PREFIX + "{room_id}/", room, methods=["GET"])
+    router.add_api_route(SHARE_PATH, share_page, methods=["GET"])
+    router.add_api_route(SHARE_PATH, share_open, methods=["POST"])
     return router

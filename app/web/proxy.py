@@ -1,17 +1,24 @@
-"""The viewer's websocket, proxied to the internal viser port so one public port suffices.
+"""The viewer websockets, each proxied to its room's internal viser server.
 
-viser's page at /viewer/ derives its websocket URL from its own address: ws://<host>/viewer.
-This endpoint accepts that socket, opens one to ws://127.0.0.1:<viewer_port> offering the same
-`viser-v<version>` subprotocol, and then copies frames both ways (binary and text) until either
-side closes; the other side is then closed too. A socket whose Origin is another site is
-refused at the handshake (HTTP 403), so a foreign web page cannot drive the shared design
-through a visitor's browser. If the viewer is down, the socket is accepted and closed with
-1011 (viser's page then retries).
+viser's page derives its websocket URL from its own address: the page `/r/<id>/` opens
+`ws://<host>/r/<id>`. This endpoint accepts that socket, brings the browser into room <id>
+(opening the room, on the start design, if it is not open: this is how a room comes into
+being), opens a socket to the room's viser server through its door (`app.guarded_viser`),
+offering the same `viser-v<version>` subprotocol, and copies frames both ways until either
+side closes. `ws://<host>/viewer` (pages opened before rooms existed) joins the default room.
 
-Review mode (`app.web.review`): a socket without the editor cookie (or bearer token) is
-read-only. Its browser's messages pass only if `viser_wire.allowed_read_only` says so (camera
-and replies); a dropped GUI update is answered, to that browser only, with the server's
-current state of the element (`ReviewGate.state_of`), and the gate's refusal listeners run.
+Before anything is opened, the `Doors` middleware has checked Host and Origin. Then caps:
+at most `max_per_room` sockets in a room and `max_total` in all; past either, and when no
+room can be opened (`RoomsFull`), the socket is accepted, shown a notification that says
+why, and closed with code 1013 and the same reason (viser's page then retries).
+
+Review rooms (`app.web.review`): a socket without the room's editor cookie (or bearer token)
+is read-only. Its browser's messages pass only if `viser_wire.allowed_read_only` says so
+(camera and replies); a dropped GUI update is answered, to that browser only, with the
+current state of the element (`Face.gui_state`) and a notification that says why, and the
+app's refusal listeners run. Each browser of a review room sees the shared GUI through its
+own `GuiRewrite`: the room's controls arrive disabled for a read-only browser, and the notice
+line says "view only, following the presenter", or to the editor, "presenting, N following".
 """
 
 from __future__ import annotations
@@ -19,56 +26,220 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import logging
-from urllib.parse import urlsplit
+import time
+from dataclasses import dataclass, field
 
 import websockets
 from fastapi import APIRouter, WebSocket, WebSocketDisconnect
-from websockets.asyncio.client import ClientConnection, connect
+from websockets.asyncio.client import ClientConnection
 
-from .review import Refusal, ReviewGate
+from .. import guarded_viser
+from ..rooms import (
+    DEFAULT_MAX_BROWSERS,
+    DEFAULT_MAX_BROWSERS_PER_ROOM,
+    Room,
+    RoomRegistry,
+    RoomsFull,
+    valid_room_id,
+)
+from .review import Refusal, is_editor
+from .viser_frames import GuiRewrite, markdown_props, notification_frame
 from .viser_wire import allowed_read_only, gui_update_frame, read_client_message
 
-VIEWER_SOCKET_PATH = "/viewer"
-MAX_MESSAGE_BYTES = 64 * 1024 * 1024   # viser allows 50 MB messages
+ROOM_SOCKET_PATH = "/r/{room_id}"
+LEGACY_SOCKET_PATH = "/viewer"
+TRY_AGAIN = 1013                 # websocket close code: try again later
+REFUSAL_NOTE_EVERY_S = 4.0       # at most one "view only" notification per browser per 4 s
+FOLLOWER_NOTICE = ("**View only**, following the presenter: the design and the playback "
+                   "are the presenter's, so these controls are disabled.")
+REOPENED_NOTE = ("This room had closed (no browser was in it for a while): this is a new "
+                 "room with the start design.")
 log = logging.getLogger(__name__)
 
 
-def same_origin(ws: WebSocket) -> bool:
-    """True when the browser sent no Origin or its host is the one it connected to."""
-    origin = ws.headers.get("origin")
-    if origin is None:
-        return True
-    return urlsplit(origin).netloc.lower() == ws.headers.get("host", "").lower()
+def presenter_notice(followers: int) -> str:
+    """The editor's line in a review room."""
+    who = "nobody follows yet" if followers == 0 else \
+        f"{followers} following" if followers > 1 else "1 following"
+    return f"**Presenting**: {who} (view only). Your changes show in every browser here."
 
 
-async def viewer_socket(ws: WebSocket) -> None:
-    """Proxy one browser's viser websocket to the viewer's internal port."""
-    if not same_origin(ws):
-        await ws.close(code=1008, reason="cross-origin viewer connections are refused")
+@dataclass(eq=False)
+class Conn:
+    """One browser's proxied socket."""
+
+    ws: WebSocket
+    room: Room
+    editor: bool
+    rewrite: GuiRewrite | None = None
+    lock: asyncio.Lock = field(default_factory=asyncio.Lock)   # pumps and notes both send
+    noted_at: float = -1e9
+
+    async def send(self, frame: bytes) -> None:
+        async with self.lock:
+            await self.ws.send_bytes(frame)
+
+
+class SocketBook:
+    """The proxied viewer sockets, per room and in all (used on the event loop only).
+
+    A socket is counted from `reserve` (before the room is opened, so that concurrent
+    handshakes cannot pass a cap together) until `release`.
+    """
+
+    def __init__(self, max_per_room: int = DEFAULT_MAX_BROWSERS_PER_ROOM,
+                 max_total: int = DEFAULT_MAX_BROWSERS):
+        self.max_per_room = max_per_room
+        self.max_total = max_total
+        self.total = 0
+        self._counts: dict[str, int] = {}
+        self._conns: dict[str, dict[Conn, None]] = {}
+
+    def count(self, room_id: str) -> int:
+        return self._counts.get(room_id, 0)
+
+    def refusal(self, room_id: str) -> str | None:
+        """Why another socket for `room_id` may not open now (None: it may)."""
+        if self.total >= self.max_total:
+            return (f"FlapLab is at its limit of {self.max_total} connected browsers. "
+                    "Try again in a moment.")
+        if self.count(room_id) >= self.max_per_room:
+            return (f"This room is full: {self.max_per_room} browsers are in it, its limit. "
+                    "Open FlapLab's address for a room of your own.")
+        return None
+
+    def reserve(self, room_id: str) -> None:
+        self.total += 1
+        self._counts[room_id] = self.count(room_id) + 1
+
+    def release(self, room_id: str) -> None:
+        self.total -= 1
+        left = self.count(room_id) - 1
+        if left > 0:
+            self._counts[room_id] = left
+        else:
+            self._counts.pop(room_id, None)
+
+    def add(self, conn: Conn) -> None:
+        self._conns.setdefault(conn.room.id, {})[conn] = None
+
+    def discard(self, conn: Conn) -> None:
+        conns = self._conns.get(conn.room.id, {})
+        conns.pop(conn, None)
+        if not conns:
+            self._conns.pop(conn.room.id, None)
+
+    def conns(self, room_id: str) -> list[Conn]:
+        return list(self._conns.get(room_id, ()))
+
+
+async def room_socket(ws: WebSocket, room_id: str) -> None:
+    """Proxy one browser's viser websocket to room `room_id`'s viewer."""
+    await _serve(ws, room_id)
+
+
+async def legacy_socket(ws: WebSocket) -> None:
+    """`/viewer`: pages opened before rooms existed join the default room."""
+    rooms: RoomRegistry = ws.app.state.rooms
+    await _serve(ws, rooms.default.id)
+
+
+async def _serve(ws: WebSocket, room_id: str) -> None:
+    book: SocketBook = ws.app.state.sockets
+    if not valid_room_id(room_id):
+        await _turn_away(ws, 1008, "This is not the address of a FlapLab room.")
         return
-    offered = [p for p in ws.scope.get("subprotocols", []) if p.startswith("viser-v")]
-    url = f"ws://127.0.0.1:{ws.app.state.viewer_port}"
+    reason = book.refusal(room_id) or _review_refusal(ws, room_id)
+    if reason:
+        await _turn_away(ws, TRY_AGAIN, reason)
+        return
+    book.reserve(room_id)
     try:
-        upstream = await connect(url, subprotocols=offered or None, compression=None,
-                                 max_size=MAX_MESSAGE_BYTES, open_timeout=5)
-    except (OSError, asyncio.TimeoutError, websockets.WebSocketException) as err:
-        log.warning("viewer unreachable at %s: %s", url, err)
-        await ws.accept(subprotocol=offered[0] if offered else None)
-        await ws.close(code=1011, reason="viewer unavailable")
+        await _enter(ws, room_id)
+    finally:
+        book.release(room_id)
+
+
+def _review_refusal(ws: WebSocket, room_id: str) -> str | None:
+    """In review mode rooms are opened by the presenter only, not by a socket."""
+    rooms: RoomRegistry = ws.app.state.rooms
+    if ws.app.state.review_mode and room_id not in rooms:
+        return "This FlapLab runs a review: open the presenter's room (FlapLab's address)."
+    return None
+
+
+async def _enter(ws: WebSocket, room_id: str) -> None:
+    """Join (or open) the room, connect to its viewer, and pump until either side closes."""
+    rooms: RoomRegistry = ws.app.state.rooms
+    room = rooms.join_existing(room_id)
+    reopened = False
+    if room is None:
+        try:
+            room, _, reopened = await asyncio.to_thread(rooms.join, room_id)
+        except RoomsFull as err:
+            await _turn_away(ws, TRY_AGAIN, str(err))
+            return
+    try:
+        await _connect(ws, room, reopened)
+    finally:
+        rooms.leave(room)
+
+
+async def _connect(ws: WebSocket, room: Room, reopened: bool) -> None:
+    offered = _viser_subprotocols(ws)
+    face = room.face
+    if face is None:
+        await _turn_away(ws, 1011, "The viewer of this room is not available.")
         return
-    review: ReviewGate = ws.app.state.review
-    gate = None if review.is_editor(ws.cookies, ws.headers) else review
+    try:
+        upstream = await guarded_viser.connect(face.address, offered)
+    except (OSError, asyncio.TimeoutError, websockets.WebSocketException) as err:
+        log.warning("viewer of room %s unreachable: %s", room.id, err)
+        await _turn_away(ws, 1011, "The viewer of this room is not available.")
+        return
+    conn = Conn(ws, room, is_editor(room, ws.cookies, ws.headers))
+    if room.review:
+        conn.rewrite = _review_rewrite(conn, face)
+    book: SocketBook = ws.app.state.sockets
     async with upstream:
         await ws.accept(subprotocol=upstream.subprotocol)
-        await _pump_both(ws, upstream, gate)
+        book.add(conn)
+        try:
+            await _refresh_banners(book, room)
+            if reopened:
+                await conn.send(notification_frame("A new room", REOPENED_NOTE, "blue"))
+            await _pump_both(conn, upstream)
+        finally:
+            book.discard(conn)
+            with contextlib.suppress(Exception):
+                await _refresh_banners(book, room)
 
 
-async def _pump_both(ws: WebSocket, upstream: ClientConnection,
-                     read_only: ReviewGate | None) -> None:
-    """Copy frames both ways; with a `read_only` gate, filter the browser's frames."""
-    lock = asyncio.Lock()   # the pump and a re-sync may both send to the browser
-    tasks = [asyncio.create_task(_browser_to_viser(ws, upstream, read_only, lock)),
-             asyncio.create_task(_viser_to_browser(upstream, ws, lock))]
+def _review_rewrite(conn: Conn, face) -> GuiRewrite:
+    """This browser's view of a review room's GUI: its notice line, and for a read-only
+    browser every control disabled."""
+    text = presenter_notice(0) if conn.editor else FOLLOWER_NOTICE
+    disabled = () if conn.editor else face.control_ids()
+    return GuiRewrite(disabled, {face.notice_id: markdown_props(text)})
+
+
+async def _refresh_banners(book: SocketBook, room: Room) -> None:
+    """Tell the editors of a review room how many browsers follow them."""
+    if not room.review or room.face is None:
+        return
+    conns = book.conns(room.id)
+    props = markdown_props(presenter_notice(sum(not c.editor for c in conns)))
+    for conn in conns:
+        if conn.editor and conn.rewrite is not None:
+            conn.rewrite.override(room.face.notice_id, props)
+            with contextlib.suppress(Exception):
+                await conn.send(gui_update_frame(room.face.notice_id, props))
+
+
+async def _pump_both(conn: Conn, upstream: ClientConnection) -> None:
+    """Copy frames both ways; a read-only browser's frames are filtered."""
+    tasks = [asyncio.create_task(_browser_to_viser(conn, upstream)),
+             asyncio.create_task(_viser_to_browser(upstream, conn))]
     try:
         await asyncio.wait(tasks, return_when=asyncio.FIRST_COMPLETED)
     finally:
@@ -76,11 +247,11 @@ async def _pump_both(ws: WebSocket, upstream: ClientConnection,
             task.cancel()
         await asyncio.gather(*tasks, return_exceptions=True)
         with contextlib.suppress(Exception):
-            await ws.close()
+            await conn.ws.close()
 
 
-async def _browser_to_viser(ws: WebSocket, upstream: ClientConnection,
-                            read_only: ReviewGate | None, lock: asyncio.Lock) -> None:
+async def _browser_to_viser(conn: Conn, upstream: ClientConnection) -> None:
+    ws = conn.ws
     with contextlib.suppress(WebSocketDisconnect, websockets.ConnectionClosed, RuntimeError):
         while True:
             message = await ws.receive()
@@ -88,40 +259,85 @@ async def _browser_to_viser(ws: WebSocket, upstream: ClientConnection,
                 return
             data = message.get("bytes")
             data = data if data is not None else message.get("text", "")
-            if read_only is not None and not await _admit(data, ws, read_only, lock):
+            if not conn.editor and not await _admit(data, conn):
                 continue
             await upstream.send(data)
 
 
-async def _admit(data: bytes | str, ws: WebSocket, gate: ReviewGate,
-                 lock: asyncio.Lock) -> bool:
-    """Whether a read-only browser's frame may pass; if not, re-sync and tell the gate."""
+async def _admit(data: bytes | str, conn: Conn) -> bool:
+    """Whether a read-only browser's frame may pass; if not, snap its widget back, say why
+    (at most every few seconds) and tell the refusal listeners."""
     decoded = read_client_message(data)
     if allowed_read_only(decoded):
         return True
     refusal = Refusal(decoded.type if decoded else "undecodable",
                       decoded.uuid if decoded else None, decoded.updates if decoded else {})
-    if refusal.uuid is not None and refusal.message_type == "GuiUpdateMessage":
-        state = await asyncio.to_thread(gate.state_of, refusal.uuid)
+    face = conn.room.face
+    if face is not None and refusal.uuid is not None \
+            and refusal.message_type == "GuiUpdateMessage":
+        state = await asyncio.to_thread(_state_of, face, refusal.uuid)
         if state:
-            async with lock:
-                await ws.send_bytes(gui_update_frame(refusal.uuid, state))
-    await asyncio.to_thread(gate.refused, refusal)
+            await conn.send(gui_update_frame(refusal.uuid, state))
+    now = time.monotonic()
+    if now - conn.noted_at >= REFUSAL_NOTE_EVERY_S:
+        conn.noted_at = now
+        await conn.send(notification_frame("View only", (
+            "You are following the presenter: only the presenter's link can change this "
+            "room, so your change was not applied."), auto_close_seconds=6.0))
+    listeners = list(conn.ws.app.state.refusal_listeners)
+    if listeners:
+        await asyncio.to_thread(_tell, listeners, conn.room.id, refusal)
     return False
 
 
-async def _viser_to_browser(upstream: ClientConnection, ws: WebSocket,
-                            lock: asyncio.Lock) -> None:
+def _state_of(face, uuid: str) -> dict | None:
+    try:
+        return face.gui_state(uuid)
+    except Exception:
+        log.exception("review: gui_state failed")
+        return None
+
+
+def _tell(listeners, room_id: str, refusal: Refusal) -> None:
+    for listener in listeners:
+        try:
+            listener(room_id, refusal)
+        except Exception:
+            log.exception("review: refusal listener failed")
+
+
+async def _viser_to_browser(upstream: ClientConnection, conn: Conn) -> None:
+    ws, rewrite = conn.ws, conn.rewrite
     with contextlib.suppress(WebSocketDisconnect, websockets.ConnectionClosed, RuntimeError):
         async for data in upstream:
-            async with lock:
+            async with conn.lock:
                 if isinstance(data, bytes):
-                    await ws.send_bytes(data)
+                    await ws.send_bytes(rewrite(data) if rewrite is not None else data)
                 else:
                     await ws.send_text(data)
 
 
+async def _turn_away(ws: WebSocket, code: int, reason: str) -> None:
+    """Accept, show the browser why in a notification, and close with that reason."""
+    offered = _viser_subprotocols(ws)
+    with contextlib.suppress(Exception):
+        await ws.accept(subprotocol=offered[0] if offered else None)
+        await ws.send_bytes(notification_frame("FlapLab", reason, "red", None))
+        await ws.close(code=code, reason=_close_reason(reason))
+
+
+def _close_reason(text: str) -> str:
+    """A websocket close reason: at most 123 bytes of UTF-8."""
+    encoded = text.encode()
+    return text if len(encoded) <= 123 else encoded[:120].decode(errors="ignore") + "..."
+
+
+def _viser_subprotocols(ws: WebSocket) -> list[str]:
+    return [p for p in ws.scope.get("subprotocols", []) if p.startswith("viser-v")]
+
+
 def build_router() -> APIRouter:
     router = APIRouter()
-    router.add_api_websocket_route(VIEWER_SOCKET_PATH, viewer_socket)
+    router.add_api_websocket_route(ROOM_SOCKET_PATH, room_socket)
+    router.add_api_websocket_route(LEGACY_SOCKET_PATH, legacy_socket)
     return router

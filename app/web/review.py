@@ -1,38 +1,30 @@
-"""Review mode: one editor changes the design, every other browser watches (enforced here).
+"""Review rooms: one editor changes the design, every other browser follows (enforced here).
 
-    gate = ReviewGate.start()           # review mode, with a fresh random editor token
-    gate = ReviewGate()                 # no review mode: everyone may edit (the default)
+A room is a review when it has an editor token (`Room.editor_token`): the presenter's room
+of `python -m app --review`, or a room made with `POST /api/rooms {"review": true}`. The
+editor is whoever holds the token, as the room's editor cookie `flaplab_editor_<room id>`
+(set by opening the editor link `/r/<id>/?editor=<token>`; HttpOnly, SameSite=Strict) or as
+an `Authorization: Bearer <token>` header (scripts). Everyone else is read-only there: the
+routes that change the room answer 403 `read-only`, and the viewer websocket proxy drops
+their GUI messages, snaps their widget back, tells them why, and shows their controls
+disabled (see `app.web.proxy`).
 
-The editor is whoever holds the token, as the `flaplab_editor` cookie (set by opening the
-editor link `/viewer/?editor=<token>`; HttpOnly, SameSite=Strict) or as an
-`Authorization: Bearer <token>` header (scripts). In review mode everyone else is read-only:
-the routes that change the shared design answer 403 `read-only`, and the viewer websocket
-proxy drops their GUI messages (see `app.web.proxy`).
-
-Re-sync hook (for the viewer): a browser whose slider change was dropped still shows its own
-value. After each refusal the proxy
-  1. asks `gate.gui_state(uuid)` for the server's current properties of that GUI element
-     (e.g. {"value": 1.5}) and sends them to that one browser, so its widget snaps back; and
-  2. calls every `gate.on_refused(listener)` listener with a `Refusal`, in a worker thread.
-Both are optional; `app.server` sets `gui_state` to the viewer's `Viewer.gui_state`.
+Outside review rooms everyone edits.
 """
 
 from __future__ import annotations
 
-import logging
-import secrets
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 from fastapi import HTTPException, Request
 
+from ..rooms import Room
 from .errors import error_body
 
-EDITOR_COOKIE = "flaplab_editor"
+EDITOR_COOKIE_PREFIX = "flaplab_editor_"
 EDITOR_QUERY = "editor"
-TOKEN_BYTES = 24
-log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -50,80 +42,38 @@ class Refusal:
     updates: Mapping[str, Any] = field(default_factory=dict)
 
 
-GuiState = Callable[[str], "dict[str, Any] | None"]
-RefusalListener = Callable[[Refusal], None]
+#: Told of every refusal, in a worker thread: listener(room_id, refusal).
+RefusalListener = Callable[[str, Refusal], None]
 
 
-class ReviewGate:
-    """Who may change the shared design. Without a token (the default) everyone may."""
-
-    def __init__(self, token: str | None = None):
-        self.token = token
-        self.gui_state: GuiState | None = None
-        self._listeners: list[RefusalListener] = []
-
-    @classmethod
-    def start(cls) -> ReviewGate:
-        """Review mode with a fresh random editor token."""
-        return cls(secrets.token_urlsafe(TOKEN_BYTES))
-
-    @property
-    def enabled(self) -> bool:
-        return self.token is not None
-
-    def matches(self, candidate: str | None) -> bool:
-        """Whether `candidate` is the editor token (constant-time comparison)."""
-        if self.token is None or not candidate:
-            return False
-        return secrets.compare_digest(candidate.encode(), self.token.encode())
-
-    def is_editor(self, cookies: Mapping[str, str], headers: Mapping[str, str]) -> bool:
-        """Editor rights of a request or websocket: everyone outside review mode, else the
-        holder of the token (cookie or bearer header)."""
-        if not self.enabled:
-            return True
-        scheme, _, credential = headers.get("authorization", "").partition(" ")
-        bearer = credential.strip() if scheme.lower() == "bearer" else None
-        return self.matches(cookies.get(EDITOR_COOKIE)) or self.matches(bearer)
-
-    def on_refused(self, listener: RefusalListener) -> None:
-        """Call `listener(refusal)` after each dropped viewer message (in a worker thread)."""
-        self._listeners.append(listener)
-
-    def refused(self, refusal: Refusal) -> None:
-        """Tell every listener; a failing listener is logged, never raised to the proxy."""
-        for listener in list(self._listeners):
-            try:
-                listener(refusal)
-            except Exception:
-                log.exception("review: refusal listener failed")
-
-    def state_of(self, uuid: str) -> dict[str, Any] | None:
-        """The server's current properties of a GUI element, from `gui_state` (or None)."""
-        if self.gui_state is None:
-            return None
-        try:
-            return self.gui_state(uuid)
-        except Exception:
-            log.exception("review: gui_state failed")
-            return None
+def editor_cookie(room_id: str) -> str:
+    """The name of the cookie that carries the editor token of room `room_id`."""
+    return EDITOR_COOKIE_PREFIX + room_id
 
 
-def get_review(request: Request) -> ReviewGate:
-    return request.app.state.review
+def bearer_token(headers: Mapping[str, str]) -> str | None:
+    """The token of an `Authorization: Bearer <token>` header, if any."""
+    scheme, _, credential = headers.get("authorization", "").partition(" ")
+    return credential.strip() if scheme.lower() == "bearer" else None
+
+
+def is_editor(room: Room, cookies: Mapping[str, str], headers: Mapping[str, str]) -> bool:
+    """Whether a request or websocket may change `room` (always, outside review rooms)."""
+    return room.is_editor((cookies.get(editor_cookie(room.id)), bearer_token(headers)))
 
 
 def request_is_editor(request: Request) -> bool:
-    return get_review(request).is_editor(request.cookies, request.headers)
+    """Whether this request may change the default room (the presenter's, in review mode)."""
+    return is_editor(request.app.state.rooms.default, request.cookies, request.headers)
 
 
 def require_editor(request: Request) -> None:
-    """Dependency: 403 `read-only` unless the request may change the shared design."""
+    """Dependency: 403 `read-only` unless the request may change the default room."""
     if not request_is_editor(request):
         raise read_only()
 
 
 def read_only() -> HTTPException:
     return HTTPException(403, detail=error_body(
-        "read-only", "This FlapLab runs in review mode: only the editor may change the "
-        "design. Open the editor link, or send Authorization: Bearer <token>."))
+        "read-only", "This room is a review: only its editor may change the design. Open "
+        "the editor link, or send Authorization: Bearer <token>."))

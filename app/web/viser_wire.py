@@ -11,12 +11,12 @@ them fails a test instead of silently letting read-only browsers edit.
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
 from typing import Any
 
 import msgspec
-import zstandard
+
+from .viser_frames import messages_frame
 
 #: What a read-only browser may still send: its own camera and answers the server asked for.
 #: Everything else viser handles (GUI updates, button holds, forms, uploads, commands, scene
@@ -56,8 +56,4 @@ def allowed_read_only(message: ClientMessage | None) -> bool:
 
 def gui_update_frame(uuid: str, updates: dict[str, Any]) -> bytes:
     """A server -> browser frame that sets properties of one GUI element (zero buffers)."""
-    inner = msgspec.msgpack.encode({
-        "messages": [{"type": "GuiUpdateMessage", "uuid": uuid, "updates": updates}],
-        "timestampSec": time.perf_counter(), "binaryBufferLengths": []})
-    compressed = zstandard.ZstdCompressor(level=1).compress(inner)
-    return len(inner).to_bytes(8, "little") + len(compressed).to_bytes(8, "little") + compressed
+    return messages_frame([{"type": "GuiUpdateMessage", "uuid": uuid, "updates": updates}])

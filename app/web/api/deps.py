@@ -1,23 +1,50 @@
-"""Dependencies shared by the routers: the shared design, the recorder, the sweep service,
-the design a request names."""
+"""Dependencies shared by the routers: the rooms, the recorder, the sweep service, the design
+a request names, and absolute links."""
 
 from __future__ import annotations
 
-from fastapi import Request
+from fastapi import HTTPException, Request
 from pydantic import BaseModel
 
 from ...export.files import TurnRecorder
 from ...kinematics import PRESETS, Design, DesignError
-from ...state import SharedDesign
-from ..errors import bad_parameter, design_rejected
+from ...rooms import Room, RoomRegistry
+from ..doors import link_base
+from ..errors import bad_parameter, design_rejected, error_body
 from ..jobs import SweepService
 from ..schemas import patch_changes
 from ..share import DEFAULT_PRESET, design_from_query
 
 
-def get_shared(request: Request) -> SharedDesign:
-    """The one design every browser and the API see (set by `create_app`)."""
-    return request.app.state.shared
+def get_rooms(request: Request) -> RoomRegistry:
+    return request.app.state.rooms
+
+
+def get_shared(request: Request) -> Room:
+    """The default room: what `/api/design` and the routes without a room work on (the
+    presenter's room in review mode)."""
+    return get_rooms(request).default
+
+
+def get_room(request: Request, room_id: str) -> Room:
+    """The open room `room_id` of the path.
+
+    Raises:
+        HTTPException: 404 `not-found` when no open room has this id.
+    """
+    room = get_rooms(request).get(room_id)
+    if room is None:
+        raise HTTPException(404, detail=error_body(
+            "not-found", "No open room has this id: it may have closed (a room closes when "
+            "nobody has been in it for a while), or the id is mistyped.", "room_id"))
+    return room
+
+
+def absolute_url(request: Request, path: str) -> str:
+    """`path` on this service, absolute, with an allowed host (never an arbitrary Host)."""
+    base = link_base(request.headers.get("host"), request.app.state.allowed_hosts,
+                     request.app.state.public_url)
+    return base.rstrip("/") + path
 
 
 def get_recorder(request: Request) -> TurnRecorder:
@@ -38,7 +65,7 @@ def query_design(request: Request, route_params: tuple[str, ...] = ()) -> Design
         raise design_rejected(err) from None
 
 
-def body_design(body: BaseModel, shared: SharedDesign) -> Design:
+def body_design(body: BaseModel, shared: Room) -> Design:
     """The design a request body names: the paper prototype, `preset` or (with `from_shared`)
     the shared design, with the body's design fields on top.
 

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 from fastapi import APIRouter, Request
 
-from ..review import get_review, request_is_editor
+from ..review import request_is_editor
 
 
 def session(request: Request) -> dict:
-    """`review`: the server runs in review mode; `editor`: this request may change the shared
-    design (always true outside review mode)."""
-    return {"review": get_review(request).enabled, "editor": request_is_editor(request)}
+    """`review`: the server runs in review mode; `editor`: this request may change the default
+    room (the presenter's in review mode; always true outside review rooms). A room's own
+    rights are in `GET /api/rooms/{id}`."""
+    return {"review": request.app.state.review_mode, "editor": request_is_editor(request)}
 
 
 def build_router() -> APIRouter:

@@ -1,4 +1,4 @@
-"""GET /api/share-link: the link that opens the current shared design in a viewer."""
+"""GET /api/share-link: the "share this design" link of the default room's design."""
 
 from __future__ import annotations
 
@@ -6,18 +6,17 @@ from typing import Annotated
 
 from fastapi import APIRouter, Depends, Request
 
-from ...state import SharedDesign
+from ...rooms import Room
 from ..share import share_path, share_query
-from .deps import get_shared
+from .deps import absolute_url, get_shared
 
 
-def share_link(request: Request, shared: Annotated[SharedDesign, Depends(get_shared)]) -> dict:
-    """The current design's link: its query, its path, and the absolute URL as this request
-    reached the server."""
+def share_link(request: Request, shared: Annotated[Room, Depends(get_shared)]) -> dict:
+    """The default room's design as a link: its query, its path, and the absolute URL (on
+    an allowed host name). Opening it gives a new room with a copy of the design."""
     design = shared.design
     path = share_path(design)
-    return {"query": share_query(design), "path": path,
-            "url": str(request.base_url).rstrip("/") + path}
+    return {"query": share_query(design), "path": path, "url": absolute_url(request, path)}
 
 
 def build_router() -> APIRouter:

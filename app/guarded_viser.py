@@ -1,0 +1,145 @@
+"""The process's internal viser servers, with no TCP listener and a locked door.
+
+Every `ViserServer` opens a listener of its own and serves its full editing page there. The
+ones FlapLab starts (one per room, and the HTML recorder's) must take only connections that
+came through the public port's proxy, so here each one listens instead on a Unix socket in a
+private directory (mode 0700, removed at exit), and its websocket handshake demands a
+per-process secret header: anything else, a plain HTTP GET included, gets 403.
+
+    internal = start_server(label="FlapLab")   # an InternalServer
+    internal.viser.scene...                    # the ViserServer, as usual
+    async with connect(internal.address, ["viser-v1.1.1"]) as ws: ...   # the proxy's side
+    internal.stop()
+
+How: viser 1.1.1 has no option for either, but it builds its listener with
+`websockets.asyncio.server.serve(handler, host, port, process_request=...)` in the server's
+own thread while the constructor waits for it. `start_server` replaces that function for the
+duration of one construction (under a lock) by one that binds the Unix socket and wraps
+`process_request` with the door; nothing else in the process is affected.
+tests/test_doors.py checks this against the installed viser.
+"""
+
+from __future__ import annotations
+
+import atexit
+import contextlib
+import hmac
+import io
+import os
+import shutil
+import tempfile
+import threading
+import uuid
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from http import HTTPStatus
+from typing import Any
+
+import viser
+import websockets.asyncio.server as ws_server
+from websockets.asyncio.client import ClientConnection, unix_connect
+
+#: Header the proxy sends with the per-process secret.
+DOOR_HEADER = "X-FlapLab-Door"
+_SECRET = os.urandom(32).hex()
+REFUSED = ("This is an internal FlapLab port: it takes only the lab's own proxy. Open the "
+           "address FlapLab printed when it started.\n")
+MAX_MESSAGE_BYTES = 64 * 1024 * 1024   # viser allows 50 MB messages
+_construct_lock = threading.Lock()
+_run_dir: str | None = None
+
+
+@dataclass(frozen=True)
+class InternalServer:
+    """A `ViserServer` behind the door, and the Unix socket path it listens on."""
+
+    viser: viser.ViserServer
+    address: str
+
+    def stop(self) -> None:
+        """Stop the server and remove its socket file."""
+        self.viser.stop()
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(self.address)
+
+
+def start_server(label: str | None = None) -> InternalServer:
+    """A viser server on a fresh private Unix socket, taking only the proxy's connections.
+
+    viser's banner (whose URL is not one to open) is not printed.
+    """
+    with _construct_lock:
+        bound: list[str] = []
+        with _unix_listener(bound), contextlib.redirect_stdout(io.StringIO()):
+            server = viser.ViserServer(host="127.0.0.1", port=0, label=label, verbose=False)
+    return InternalServer(server, bound[-1])
+
+
+def connect(address: str, subprotocols: Sequence[str] | None = None,
+            open_timeout: float = 5.0) -> Any:
+    """Open a websocket to an internal server (use as `async with` or `await`)."""
+    return unix_connect(address, uri="ws://flaplab.internal/",
+                        additional_headers={DOOR_HEADER: _SECRET},
+                        subprotocols=list(subprotocols) if subprotocols else None,
+                        compression=None, max_size=MAX_MESSAGE_BYTES,
+                        open_timeout=open_timeout)
+
+
+def door_header() -> dict[str, str]:
+    """The header that opens the door (for in-process clients such as benchmarks)."""
+    return {DOOR_HEADER: _SECRET}
+
+
+def admits(request_headers: Any) -> bool:
+    """Whether a handshake's headers carry the secret and ask for a websocket."""
+    offered = request_headers.get(DOOR_HEADER, "")
+    upgrade = request_headers.get("Upgrade", "")
+    return hmac.compare_digest(offered.encode(), _SECRET.encode()) and \
+        upgrade.lower() == "websocket"
+
+
+@contextlib.contextmanager
+def _unix_listener(bound: list[str]) -> Iterator[None]:
+    """While active, `websockets.asyncio.server.serve` binds a fresh Unix socket (appended to
+    `bound`) instead of host:port, and puts the door in front of `process_request`."""
+    original = ws_server.serve
+
+    def serve(handler, host=None, port=None, *, process_request=None, **kwargs):
+        path = os.path.join(_private_dir(), f"viser-{uuid.uuid4().hex[:16]}.sock")
+        bound.append(path)
+        return original(handler, unix=True, path=path,
+                        process_request=_door(process_request), **kwargs)
+
+    ws_server.serve = serve
+    try:
+        yield
+    finally:
+        ws_server.serve = original
+
+
+def _door(inner):
+    """`process_request` that refuses (403) every handshake without the secret, and every
+    plain HTTP request, before viser sees it."""
+
+    def process_request(connection: ClientConnection, request):
+        if not admits(request.headers):
+            return connection.respond(HTTPStatus.FORBIDDEN, REFUSED)
+        return inner(connection, request) if inner is not None else None
+
+    return process_request
+
+
+def _private_dir() -> str:
+    """This process's directory for its sockets (0700; removed at exit)."""
+    global _run_dir
+    if _run_dir is None:
+        _run_dir = tempfile.mkdtemp(prefix="flaplab-", dir=_short_tmp())
+        os.chmod(_run_dir, 0o700)
+        atexit.register(shutil.rmtree, _run_dir, True)
+    return _run_dir
+
+
+def _short_tmp() -> str:
+    """A temporary directory whose socket paths fit in sun_path (108 bytes)."""
+    tmp = tempfile.gettempdir()
+    return tmp if len(tmp) < 60 else "/tmp"

@@ -1,0 +1,168 @@
+"""A room: one design space that everyone in it sees (a design review, per room).
+
+Changes may arrive from several threads at once (viser runs callbacks on a thread pool, the
+API on its own workers). `Room.propose` serialises the recompute under one lock and numbers
+every accepted design with a generation; listeners are told in generation order, so an older
+result never overwrites a newer one. A rejected proposal changes nothing: the last valid
+design and its cycle stay.
+
+A room may be a review: then it has an editor token, and only requests or browsers that
+present it may change the design (`Room.is_editor`); everyone else follows. The room's face
+(its live viewer: a `Face`) is attached by whoever opens rooms (`app.rooms.registry`); the
+room itself knows nothing of viser or FastAPI.
+"""
+
+from __future__ import annotations
+
+import re
+import secrets
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+from ..kinematics import Cycle, Design, DesignError, solve
+
+DEFAULT_SAMPLES = 360
+ROOM_ID_BYTES = 12                       # 16 URL-safe characters, 96 random bits
+ROOM_ID_PATTERN = re.compile(r"[A-Za-z0-9_-]{8,40}")
+TOKEN_BYTES = 24
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """An accepted design, its cycle and its generation number (higher is newer)."""
+
+    generation: int
+    design: Design
+    cycle: Cycle
+    source: str = ""
+
+
+Listener = Callable[[Snapshot], None]
+
+
+class Face(Protocol):
+    """What the web face needs of a room's live viewer (`app.viewer.Viewer` is one).
+
+    Attributes:
+        address: where the room's internal viser server listens (see `app.guarded_viser`).
+        notice_id: the GUI element that shows a per-browser banner (review mode).
+    """
+
+    address: str
+    notice_id: str
+
+    def stop(self) -> None:
+        """Stop the viewer (its server, threads and background jobs)."""
+
+    def gui_state(self, uuid: str) -> dict[str, Any] | None:
+        """The current properties of an input widget (what a refused browser snaps back to)."""
+
+    def control_ids(self) -> frozenset[str]:
+        """Element ids of every control that changes the room (disabled for read-only)."""
+
+
+def new_room_id() -> str:
+    """A fresh random room id (96 bits): knowing it is the right to join the room."""
+    return secrets.token_urlsafe(ROOM_ID_BYTES)
+
+
+def new_token() -> str:
+    """A fresh random editor token (192 bits)."""
+    return secrets.token_urlsafe(TOKEN_BYTES)
+
+
+def valid_room_id(text: str) -> bool:
+    """Whether `text` can name a room (8 to 40 URL-safe characters)."""
+    return ROOM_ID_PATTERN.fullmatch(text) is not None
+
+
+class Room:
+    """The current design of one room, its solved cycle, and who wants to hear about changes.
+
+    Attributes:
+        id: the room's id (its address is `/r/<id>/`).
+        editor_token: None for an open room (everyone edits); else only its holder edits.
+        face: the room's live viewer, once attached (None for a room without one).
+        samples: crank angles per solved turn.
+    """
+
+    def __init__(self, design: Design | None = None, samples: int = DEFAULT_SAMPLES,
+                 room_id: str | None = None, editor_token: str | None = None):
+        design = design or Design()
+        self.id = room_id or new_room_id()
+        self.editor_token = editor_token
+        self.face: Face | None = None
+        self.samples = samples
+        self._lock = threading.RLock()
+        self._listeners: list[Listener] = []
+        self._snapshot = Snapshot(0, design, solve(design, samples), "start")
+
+    def __repr__(self) -> str:
+        kind = "review room" if self.review else "room"
+        return f"<{kind} {self.id} generation {self._snapshot.generation}>"
+
+    # ------------------------------------------------------------------ rights
+
+    @property
+    def review(self) -> bool:
+        """Whether only the editor may change this room's design."""
+        return self.editor_token is not None
+
+    def is_editor(self, candidates: tuple[str | None, ...] | list[str | None]) -> bool:
+        """Whether any of `candidates` (cookie, bearer token...) grants editing here: always
+        in an open room; in a review room only the editor token (constant-time compare)."""
+        if self.editor_token is None:
+            return True
+        expected = self.editor_token.encode()
+        return any(bool(c) and secrets.compare_digest(c.encode(), expected)
+                   for c in candidates if isinstance(c, str))
+
+    # ------------------------------------------------------------------ the design
+
+    @property
+    def snapshot(self) -> Snapshot:
+        return self._snapshot
+
+    @property
+    def design(self) -> Design:
+        return self._snapshot.design
+
+    def subscribe(self, listener: Listener) -> None:
+        with self._lock:
+            self._listeners.append(listener)
+
+    def unsubscribe(self, listener: Listener) -> None:
+        """Stop telling `listener` (no error if it was not subscribed)."""
+        with self._lock:
+            if listener in self._listeners:
+                self._listeners.remove(listener)
+
+    def propose(self, design: Design | None = None, source: str = "",
+                **changes: Any) -> Snapshot:
+        """Make `design` (or the current design with `changes`) this room's design.
+
+        Raises:
+            DesignError: the design is rejected; the room's design is unchanged.
+        """
+        with self._lock:
+            base = design if design is not None else self._snapshot.design
+            candidate = base.replace(**changes) if changes else base
+            if candidate == self._snapshot.design:
+                return self._snapshot
+            cycle = solve(candidate, self.samples)
+            snap = Snapshot(self._snapshot.generation + 1, candidate, cycle, source)
+            self._snapshot = snap
+            listeners = list(self._listeners)
+            for listener in listeners:
+                listener(snap)
+            return snap
+
+    def try_propose(self, design: Design | None = None, source: str = "",
+                    **changes: Any) -> tuple[Snapshot, DesignError | None]:
+        """Like `propose`, but returns the rejection instead of raising it."""
+        try:
+            return self.propose(design, source, **changes), None
+        except DesignError as err:
+            return self._snapshot, err
