@@ -5,7 +5,7 @@ from fastapi.testclient import TestClient
 from hypothesis import HealthCheck, settings
 
 from app.kinematics import PRESETS
-from app.state import SharedDesign
+from app.rooms import Room
 from app.web import create_app
 
 settings.register_profile(
@@ -13,15 +13,18 @@ settings.register_profile(
     suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile("default")
 
+#: The test client's base URL: an allowed host (TestClient's own "testserver" is not one).
+BASE_URL = "http://127.0.0.1"
+
 
 @pytest.fixture
-def shared() -> SharedDesign:
-    """A fresh shared design on the paper prototype."""
-    return SharedDesign(PRESETS["paper-prototype"])
+def shared() -> Room:
+    """A fresh default room on the paper prototype."""
+    return Room(PRESETS["paper-prototype"])
 
 
 @pytest.fixture
 def client(shared):
-    """The web app on `shared`, without a viewer behind it."""
-    with TestClient(create_app(shared, viewer_port=1)) as c:
+    """The web app whose default room is `shared`, without viewers behind it."""
+    with TestClient(create_app(shared), base_url=BASE_URL) as c:
         yield c

@@ -216,24 +216,7 @@ def test_docs_page_has_swagger_and_an_offline_fallback(client):
     assert client.get("/static/docs-fallback.js").status_code == 200
 
 
-# ---------------------------------------------------------------- pages and links
-
-
-def test_landing_page_links_the_viewer_and_docs(client):
-    page = client.get("/")
-    assert page.status_code == 200 and "text/html" in page.headers["content-type"]
-    assert 'href="/viewer/"' in page.text and 'href="/docs"' in page.text
-    assert client.get("/static/style.css").status_code == 200
-
-
-def test_viewer_page_is_viser_client_of_the_installed_package(client):
-    import viser
-
-    page = client.get("/viewer/")
-    assert page.status_code == 200 and "<title>Viser</title>" in page.text
-    assert len(page.content) > 100_000 and viser.__version__ == "1.1.1"
-    assert client.get("/viewer", follow_redirects=False).headers["location"].endswith(
-        "/viewer/")
+# ---------------------------------------------------------------- links
 
 
 def test_share_link_of_the_current_design(client, shared):
@@ -241,41 +224,7 @@ def test_share_link_of_the_current_design(client, shared):
     body = client.get("/api/share-link").json()
     assert body["query"] == "preset=paper-prototype&crank_radius_mm=2.0"
     assert body["path"] == "/share?" + body["query"]
-    assert body["url"] == "http://testserver" + body["path"]
-
-
-def test_share_link_applies_the_design_and_redirects_to_the_viewer(client, shared):
-    design = PRESETS["figure-eight"].replace(wing_span_mm=50.0, branch=-1)
-    response = client.get("/share?" + share_query(design), follow_redirects=False)
-    assert response.status_code == 303 and response.headers["location"] == "/viewer/"
-    assert shared.design == design and shared.snapshot.source == "share"
-
-
-def test_viewer_with_design_query_goes_through_share(client, shared):
-    response = client.get("/viewer/?preset=paper-prototype&crank_radius_mm=2",
-                          follow_redirects=False)
-    assert response.status_code == 303
-    assert response.headers["location"] == "/share?preset=paper-prototype&crank_radius_mm=2"
-    client.get(response.headers["location"])
-    assert shared.design.crank_radius_mm == 2.0
-
-
-def test_viewer_ignores_viser_websocket_parameter(client, shared):
-    assert client.get("/viewer/?websocket=ws://x/viewer", follow_redirects=False) \
-        .status_code == 200
-    assert shared.snapshot.generation == 0
-
-
-@pytest.mark.parametrize("query, reason, parameter", [
-    ("preset=paper-prototype&hinge_angle_deg=5", "output-rotates", "hinge_angle_deg"),
-    ("preset=unknown", "invalid-parameter", "preset"),
-    ("crank_radius_mm=big", "invalid-parameter", "crank_radius_mm"),
-    ("crank_radius_mm=1&crank_radius_mm=2", "invalid-parameter", "crank_radius_mm"),
-    ("colour=red", "invalid-parameter", "colour"),
-])
-def test_bad_share_link_is_422_and_changes_nothing(client, shared, query, reason, parameter):
-    assert_reason(client.get("/share?" + query), 422, reason, parameter)
-    assert shared.snapshot.generation == 0
+    assert body["url"] == "http://127.0.0.1" + body["path"]
 
 
 # ---------------------------------------------------------------- exports
@@ -349,13 +298,3 @@ def test_export_html_embeds_a_viser_recording(client):
     assert "window.__VISER_EMBED_DATA__=" in response.text
     assert_reason(client.get("/api/export/cycle.html?seconds=60"), 422, "invalid-parameter",
                   "seconds")
-
-
-def test_landing_page_mentions_review_mode_and_the_analysis_routes(client):
-    page = client.get("/").text
-    for text in ("--review", "/api/sweep", "/api/sweeps", "/api/synthesize", "/api/jacobian",
-                 "/api/session", "Bearer"):
-        assert text in page, text
-    routes = set(client.get("/openapi.json").json()["paths"])
-    assert {"/api/sweep", "/api/sweeps", "/api/sweeps/{job_id}", "/api/synthesize",
-            "/api/jacobian", "/api/session"} <= routes

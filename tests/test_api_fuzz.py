@@ -11,9 +11,10 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from app.kinematics import PRESETS, REASONS, parameter_choices, parameter_names, parameter_range
-from app.state import SharedDesign
+from app.rooms import Room
 from app.web import create_app
 from app.web.errors import SERVICE_REASONS
+from app.web.html import REASON_HEADER
 
 NAMES = parameter_names()
 KNOWN_REASONS = set(REASONS) | set(SERVICE_REASONS)
@@ -44,15 +45,18 @@ design_bodies = st.fixed_dictionaries({}, optional={n: field_value(n) for n in N
 
 @pytest.fixture(scope="module")
 def client():
-    shared = SharedDesign(PRESETS["paper-prototype"], samples=32)
-    with TestClient(create_app(shared, viewer_port=1), raise_server_exceptions=False) as c:
+    shared = Room(PRESETS["paper-prototype"], samples=32)
+    with TestClient(create_app(shared), base_url="http://127.0.0.1",
+                    raise_server_exceptions=False) as c:
         c.shared = shared
         yield c
 
 
 def check(response) -> None:
     assert response.status_code < 500, response.text
-    if response.status_code >= 400:
+    if response.status_code >= 400 and "text/html" in response.headers.get("content-type", ""):
+        assert response.headers[REASON_HEADER] in KNOWN_REASONS, response.text   # a page
+    elif response.status_code >= 400:
         body = response.json()
         assert body["reason"] in KNOWN_REASONS, body
         assert isinstance(body["message"], str) and len(body["message"]) > 10, body

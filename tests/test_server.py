@@ -1,4 +1,5 @@
-"""The public server: the viewer websocket proxy, and `python -m app` end to end."""
+"""The public server: the viewer websocket proxy (one room per socket path), and
+`python -m app` end to end."""
 
 from __future__ import annotations
 
@@ -15,32 +16,52 @@ import urllib.request
 
 import httpx
 import pytest
-import viser
-from web_helpers import DEADLINE_S, SUBPROTOCOL, camera_message, decoded, serving, wait_for
+import trimesh
+from web_helpers import (
+    DEADLINE_S,
+    SUBPROTOCOL,
+    BareFace,
+    bare_server,
+    camera_message,
+    decoded,
+    frame_messages,
+    serving,
+    wait_for,
+)
 from websockets.exceptions import ConnectionClosed, InvalidStatus
 from websockets.sync.client import connect
 
+from app.kinematics import PRESETS
+from app.rooms import RoomRegistry, new_room_id
 from app.server import bind_socket, public_url, run
-from app.state import SharedDesign
 from app.web import create_app
 
-
-@pytest.fixture(scope="module")
-def bare_viser():
-    """A plain viser server (no FlapLab viewer) with one box in its scene."""
-    import trimesh
-
-    with contextlib.redirect_stdout(None):
-        server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    server.scene.add_mesh_trimesh("/box", trimesh.creation.box((1.0, 1.0, 1.0)))
-    yield server
-    server.stop()
+PROTOTYPE = PRESETS["paper-prototype"]
 
 
 @pytest.fixture(scope="module")
-def proxied(bare_viser):
-    with serving(create_app(SharedDesign(), bare_viser.get_port())) as host:
-        yield host
+def bare():
+    """A bare guarded viser server (no FlapLab viewer) with one box and a hidden notice."""
+    internal = bare_server()
+    internal.viser.scene.add_mesh_trimesh("/box", trimesh.creation.box((1.0, 1.0, 1.0)))
+    notice = internal.viser.gui.add_markdown("", visible=False)
+    yield internal, notice
+    internal.stop()
+
+
+@pytest.fixture
+def proxied(bare):
+    """The app, every room's face the bare server; yields (host, rooms)."""
+    internal, notice = bare
+    rooms = RoomRegistry(PROTOTYPE, lambda room: BareFace(internal, notice))
+    with serving(create_app(rooms)) as host:
+        yield host, rooms
+    assert wait_for(lambda: not internal.viser.get_clients())
+
+
+def room_socket(host: str, room_id: str | None = None, **options):
+    return connect(f"ws://{host}/r/{room_id or new_room_id()}", subprotocols=[SUBPROTOCOL],
+                   open_timeout=10, **options)
 
 
 def receive_some(ws, count: int = 1) -> list[bytes | str]:
@@ -48,32 +69,46 @@ def receive_some(ws, count: int = 1) -> list[bytes | str]:
 
 
 def test_proxy_echoes_the_viser_subprotocol_and_relays_the_scene(proxied):
-    with connect(f"ws://{proxied}/viewer", subprotocols=[SUBPROTOCOL],
-                 open_timeout=10) as ws:
+    host, _ = proxied
+    with room_socket(host) as ws:
         assert ws.subprotocol == SUBPROTOCOL
         assert isinstance(receive_some(ws)[0], bytes)
 
 
+def test_the_first_socket_opens_its_room_and_leaving_empties_it(proxied):
+    host, rooms = proxied
+    room_id = new_room_id()
+    assert room_id not in rooms
+    with room_socket(host, room_id) as ws, room_socket(host, room_id) as ws2:
+        receive_some(ws), receive_some(ws2)
+        room = rooms.get(room_id)
+        assert room is not None and room.design == PROTOTYPE
+        assert rooms.browsers(room) == 2 and len(rooms) == 2     # and the default room
+    assert wait_for(lambda: rooms.browsers(room) == 0)
+    assert room_id in rooms                                    # until it has been idle
+
+
 @contextlib.contextmanager
-def camera_sent(proxied, bare_viser):
+def camera_sent(host, internal):
     """A browser-like socket through the proxy that has sent one camera message."""
-    with connect(f"ws://{proxied}/viewer", subprotocols=[SUBPROTOCOL],
-                 open_timeout=10) as ws:
+    with room_socket(host) as ws:
         receive_some(ws)
         ws.send(camera_message())
-        assert wait_for(lambda: len(bare_viser.get_clients()) == 1)
+        assert wait_for(lambda: len(internal.viser.get_clients()) == 1)
         yield ws
 
 
-def test_proxy_relays_browser_messages_to_viser(proxied, bare_viser):
-    with camera_sent(proxied, bare_viser):
-        camera = next(iter(bare_viser.get_clients().values())).camera
+def test_proxy_relays_browser_messages_to_viser(proxied, bare):
+    internal, _ = bare
+    with camera_sent(proxied[0], internal):
+        camera = next(iter(internal.viser.get_clients().values())).camera
         assert tuple(camera.position) == pytest.approx((0.0, 0.0, 1.0))
 
 
-def test_proxy_relays_later_scene_updates_to_the_browser(proxied, bare_viser):
-    with camera_sent(proxied, bare_viser) as ws:
-        bare_viser.scene.add_label("/proxy-marker", text="proxied-marker-7341")
+def test_proxy_relays_later_scene_updates_to_the_browser(proxied, bare):
+    internal, _ = bare
+    with camera_sent(proxied[0], internal) as ws:
+        internal.viser.scene.add_label("/proxy-marker", text="proxied-marker-7341")
         deadline = time.monotonic() + 10
         seen = b""
         while b"proxied-marker-7341" not in seen and time.monotonic() < deadline:
@@ -81,45 +116,82 @@ def test_proxy_relays_later_scene_updates_to_the_browser(proxied, bare_viser):
         assert b"proxied-marker-7341" in seen
 
 
-def test_disconnecting_the_browser_disconnects_viser(proxied, bare_viser):
-    with connect(f"ws://{proxied}/viewer", subprotocols=[SUBPROTOCOL], open_timeout=10) as ws:
+def test_disconnecting_the_browser_disconnects_viser(proxied, bare):
+    internal, _ = bare
+    with room_socket(proxied[0]) as ws:
         receive_some(ws)
         ws.send(camera_message())
-        assert wait_for(lambda: len(bare_viser.get_clients()) == 1)
-    assert wait_for(lambda: not bare_viser.get_clients())
+        assert wait_for(lambda: len(internal.viser.get_clients()) == 1)
+    assert wait_for(lambda: not internal.viser.get_clients())
 
 
-def test_cross_origin_socket_is_refused_at_the_handshake(proxied, bare_viser):
+def test_cross_origin_socket_is_refused_at_the_handshake(proxied):
+    host, rooms = proxied
+    count = len(rooms)
     with pytest.raises(InvalidStatus) as info:
-        connect(f"ws://{proxied}/viewer", subprotocols=[SUBPROTOCOL], open_timeout=10,
-                origin="http://evil.example")
+        room_socket(host, origin="http://evil.example")
     assert info.value.response.status_code == 403
+    assert b"cross-origin" in info.value.response.body and len(rooms) == count
 
 
 def test_same_origin_socket_is_accepted(proxied):
-    with connect(f"ws://{proxied}/viewer", subprotocols=[SUBPROTOCOL], open_timeout=10,
-                 origin=f"http://{proxied}") as ws:
+    host, _ = proxied
+    with room_socket(host, origin=f"http://{host}") as ws:
         assert receive_some(ws)
 
 
+def test_an_invalid_room_id_is_closed_without_opening_anything(proxied):
+    host, rooms = proxied
+    count = len(rooms)
+    with pytest.raises(ConnectionClosed) as info, room_socket(host, "bad.id") as ws:
+        while True:
+            ws.recv(timeout=10)
+    assert info.value.rcvd.code == 1008 and len(rooms) == count
+
+
+def test_the_old_viewer_socket_joins_the_default_room(proxied):
+    host, rooms = proxied
+    with connect(f"ws://{host}/viewer", subprotocols=[SUBPROTOCOL], open_timeout=10) as ws:
+        receive_some(ws)
+        assert wait_for(lambda: rooms.browsers(rooms.default) == 1)
+
+
+def test_a_closed_room_comes_back_new_and_says_so(proxied):
+    host, rooms = proxied
+    room_id = new_room_id()
+    with room_socket(host, room_id) as ws:
+        receive_some(ws)
+    old = rooms.get(room_id)
+    old.propose(crank_radius_mm=2.0)
+    assert wait_for(lambda: rooms.browsers(old) == 0) and rooms.close(room_id)
+    with room_socket(host, room_id) as ws:
+        notes = []
+        deadline = time.monotonic() + 10
+        while not notes and time.monotonic() < deadline:
+            notes = [m for m in frame_messages(ws.recv(timeout=10))
+                     if m["type"] == "NotificationShowMessage"]
+        assert "had closed" in notes[0]["props"]["body"]
+        assert rooms.get(room_id) is not old and rooms.get(room_id).design == PROTOTYPE
+
+
 def test_viewer_down_closes_the_socket_with_1011():
-    with serving(create_app(SharedDesign(), viewer_port=free_port())) as host, \
-            pytest.raises(ConnectionClosed) as info, \
-            connect(f"ws://{host}/viewer", subprotocols=[SUBPROTOCOL], open_timeout=10) as ws:
-        ws.recv(timeout=10)
-    assert info.value.rcvd.code == 1011
+    class Gone(BareFace):
+        def __init__(self):
+            self.address, self.notice_id = "/nonexistent/viser.sock", "n"
+
+    rooms = RoomRegistry(PROTOTYPE, lambda room: Gone())
+    with serving(create_app(rooms)) as host, pytest.raises(ConnectionClosed) as info, \
+            room_socket(host) as ws:
+        while True:
+            ws.recv(timeout=10)
+    assert info.value.rcvd.code == 1011 and "not available" in info.value.rcvd.reason
 
 
 def test_proxied_page_and_api_share_the_one_port(proxied):
-    page = httpx.get(f"http://{proxied}/viewer/", timeout=10)
+    host, _ = proxied
+    page = httpx.get(f"http://{host}/r/{new_room_id()}/", timeout=10)
     assert page.status_code == 200 and "<title>Viser</title>" in page.text
-    assert httpx.get(f"http://{proxied}/api/health", timeout=10).json()["status"] == "ok"
-
-
-def free_port() -> int:
-    with contextlib.closing(socket.socket()) as sock:
-        sock.bind(("127.0.0.1", 0))
-        return sock.getsockname()[1]
+    assert httpx.get(f"http://{host}/api/health", timeout=10).json()["status"] == "ok"
 
 
 # ---------------------------------------------------------------- run()
@@ -129,7 +201,7 @@ def test_small_responses_do_not_wait_for_a_delayed_ack(proxied):
     """bind_socket's sockets get TCP_NODELAY from asyncio (a bare socket would add ~40 ms)."""
     with contextlib.closing(bind_socket("127.0.0.1", 0)) as sock:
         assert sock.proto == socket.IPPROTO_TCP
-    with httpx.Client(base_url=f"http://{proxied}", timeout=10) as client:
+    with httpx.Client(base_url=f"http://{proxied[0]}", timeout=10) as client:
         times = []
         for _ in range(9):
             start = time.perf_counter()
@@ -144,10 +216,12 @@ def test_public_url():
     assert public_url("::1", 8000) == "http://[::1]:8000/"
 
 
-def test_run_defaults_to_loopback():
+def test_run_defaults_to_loopback_and_32_rooms():
     import inspect
 
-    assert inspect.signature(run).parameters["host"].default == "127.0.0.1"
+    parameters = inspect.signature(run).parameters
+    assert parameters["host"].default == "127.0.0.1"
+    assert parameters["max_rooms"].default == 32 and parameters["idle_minutes"].default == 15
 
 
 def test_busy_port_is_an_error_not_a_silent_move(capsys):
@@ -156,15 +230,19 @@ def test_busy_port_is_an_error_not_a_silent_move(capsys):
     assert "cannot listen" in capsys.readouterr().err
 
 
-def listening_addresses(pid: int) -> list[tuple[str, int]]:
-    """(address hex, port) of every TCP socket process `pid` listens on (Linux /proc)."""
+def socket_inodes(pid: int) -> set[str]:
     inodes = set()
     for fd in os.listdir(f"/proc/{pid}/fd"):
         with contextlib.suppress(OSError):
             target = os.readlink(f"/proc/{pid}/fd/{fd}")
             if target.startswith("socket:["):
                 inodes.add(target[8:-1])
-    found = []
+    return inodes
+
+
+def listening_addresses(pid: int) -> list[tuple[str, int]]:
+    """(address hex, port) of every TCP socket process `pid` listens on (Linux /proc)."""
+    inodes, found = socket_inodes(pid), []
     for table in ("/proc/net/tcp", "/proc/net/tcp6"):
         with open(table) as f:
             for line in f.readlines()[1:]:
@@ -173,6 +251,18 @@ def listening_addresses(pid: int) -> list[tuple[str, int]]:
                 if state == "0A" and inode in inodes:
                     address, port = local.split(":")
                     found.append((address, int(port, 16)))
+    return found
+
+
+def listening_unix_paths(pid: int) -> list[str]:
+    """Paths of every Unix socket process `pid` listens on (Linux /proc/net/unix)."""
+    inodes, found = socket_inodes(pid), []
+    with open("/proc/net/unix") as f:
+        for line in f.readlines()[1:]:
+            cols = line.split()
+            flags, inode = cols[3], cols[6]
+            if inode in inodes and int(flags, 16) & 0x10000 and len(cols) > 7:   # listening
+                found.append(cols[7])
     return found
 
 
@@ -201,7 +291,8 @@ def running_review():
     yield from start_app("--review")
 
 
-def test_python_m_app_serves_everything_on_loopback_and_stops_on_ctrl_c(running_app):
+def test_python_m_app_serves_everything_on_one_loopback_port_and_stops_on_ctrl_c(
+        running_app):
     proc, url = running_app
     assert url.startswith("http://127.0.0.1:")
     solved = json.load(urllib.request.urlopen(urllib.request.Request(
@@ -210,12 +301,14 @@ def test_python_m_app_serves_everything_on_loopback_and_stops_on_ctrl_c(running_
     assert round(solved["summary"]["flap_pp_deg"], 3) == 17.945
     rejected = httpx.post(f"{url}/api/solve", json={"hinge_angle_deg": 5}, timeout=30)
     assert rejected.status_code == 422 and rejected.json()["reason"] == "output-rotates"
-    addresses = listening_addresses(proc.pid)
-    assert len(addresses) == 2, addresses          # the public port and the viewer's
-    assert all(a == "0100007F" for a, _ in addresses), addresses
-    ws = connect(url.replace("http", "ws") + "/viewer", subprotocols=[SUBPROTOCOL],
-                 open_timeout=10)
-    assert ws.recv(timeout=10)                    # a browser is connected during Ctrl-C
+    entrance = httpx.get(url + "/", timeout=30)
+    room_path = entrance.headers["location"]
+    assert entrance.status_code == 303 and re.fullmatch(r"/r/[\w-]{16}/", room_path)
+    ws = connect(url.replace("http", "ws") + room_path.rstrip("/"),
+                 subprotocols=[SUBPROTOCOL], open_timeout=30)
+    assert ws.recv(timeout=30)                    # a browser is connected during Ctrl-C
+    port = int(url.rsplit(":", 1)[1])
+    assert listening_addresses(proc.pid) == [("0100007F", port)]   # one TCP port: public
     proc.send_signal(signal.SIGINT)
     assert proc.wait(DEADLINE_S) == 0
     assert "FlapLab stopped." in proc.stdout.read()
@@ -224,20 +317,22 @@ def test_python_m_app_serves_everything_on_loopback_and_stops_on_ctrl_c(running_
 
 def test_python_m_app_review_prints_both_links_and_refuses_others(running_review):
     proc, url = running_review
-    lines = [proc.stdout.readline() for _ in range(3)]
-    editor = re.search(r"editor link.*?(http://\S+/viewer/\?editor=(\S+))", "".join(lines))
-    viewer = re.search(r"viewer link.*?(http://\S+/viewer/)\s", "".join(lines))
+    lines = "".join(proc.stdout.readline() for _ in range(3))
+    editor = re.search(r"editor link.*?(http://\S+/r/([\w-]+)/\?editor=(\S+))", lines)
+    viewer = re.search(r"viewer link.*?(http://\S+/r/[\w-]+/)\s", lines)
     assert editor and viewer, lines
-    token = editor.group(2)
-    assert len(token) >= 32 and viewer.group(1) == f"{url}/viewer/"
+    room_id, token = editor.group(2), editor.group(3)
+    assert len(token) >= 32 and viewer.group(1) == f"{url}/r/{room_id}/"
+    assert httpx.get(url + "/", timeout=30).headers["location"] == f"/r/{room_id}/"
     refused = httpx.put(f"{url}/api/design", json={"crank_radius_mm": 2.0}, timeout=30)
     assert refused.status_code == 403 and refused.json()["reason"] == "read-only"
     accepted = httpx.put(f"{url}/api/design", json={"crank_radius_mm": 2.0}, timeout=30,
                          headers={"Authorization": f"Bearer {token}"})
     assert accepted.status_code == 200 and accepted.json()["design"]["crank_radius_mm"] == 2.0
+    assert accepted.json()["room"] == room_id
     with httpx.Client(timeout=30) as browser:
         login = browser.get(editor.group(1), follow_redirects=False)
-        assert login.status_code == 303 and login.headers["location"] == "/viewer/"
+        assert login.status_code == 303 and login.headers["location"] == f"/r/{room_id}/"
         assert browser.get(f"{url}/api/session").json() == {"review": True, "editor": True}
     assert httpx.get(f"{url}/api/session", timeout=30).json() == {"review": True,
                                                                    "editor": False}

@@ -1,27 +1,40 @@
-"""Helpers for tests that serve the app for real: uvicorn in a thread, viser's wire format."""
+"""Helpers for tests that serve the app for real: uvicorn in a thread, a whole lab with its
+rooms' viewers, rooms over bare viser servers, and viser's wire format."""
 
 from __future__ import annotations
 
 import contextlib
+import socket
 import threading
 import time
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass
+from typing import Any
 
 import msgspec
 import uvicorn
 import viser
 import zstandard
+from fastapi import FastAPI
 from viser import _messages
 
-from app.server import bind_socket
+from app.export.files import TurnRecorder
+from app.guarded_viser import InternalServer, start_server
+from app.kinematics import PRESETS
+from app.rooms import Room, RoomRegistry
+from app.server import bind_socket, public_url, viewer_factory
+from app.web import create_app
 
 SUBPROTOCOL = f"viser-v{viser.__version__}"
 DEADLINE_S = 30
+EDITOR_TOKEN = "test-editor-token-0123456789abcdef"
 
 
 @contextlib.contextmanager
-def serving(app):
-    """`app` under uvicorn on a free loopback port, in a thread; yields host:port."""
-    sock = bind_socket("127.0.0.1", 0)
+def serving(app, sock: socket.socket | None = None):
+    """`app` under uvicorn on `sock` (default: a free loopback port), in a thread; yields
+    host:port."""
+    sock = sock or bind_socket("127.0.0.1", 0)
     server = uvicorn.Server(uvicorn.Config(app, log_level="warning"))
     thread = threading.Thread(target=server.run, kwargs={"sockets": [sock]}, daemon=True)
     thread.start()
@@ -35,6 +48,68 @@ def serving(app):
         server.should_exit = True
         thread.join(DEADLINE_S)
         sock.close()
+
+
+@dataclass
+class Lab:
+    """A whole lab served on loopback: base URL (no trailing slash), rooms, the app."""
+
+    url: str
+    rooms: RoomRegistry
+    app: FastAPI
+
+    @property
+    def host(self) -> str:
+        return self.url.removeprefix("http://")
+
+    def room_url(self, room: Room) -> str:
+        return f"{self.url}/r/{room.id}/"
+
+
+@contextlib.contextmanager
+def running_lab(review: bool = False, preset: str = "paper-prototype", max_rooms: int = 32,
+                **options: Any) -> Iterator[Lab]:
+    """The app as `python -m app` runs it (real viewers, one per room), in a thread. With
+    `review`, the default room is the presenter's, with editor token `EDITOR_TOKEN`."""
+    sock = bind_socket("127.0.0.1", 0)
+    url = public_url(*sock.getsockname()[:2])
+    recorder = TurnRecorder()
+    rooms = RoomRegistry(PRESETS[preset], viewer_factory(url, recorder), max_rooms=max_rooms)
+    try:
+        rooms.open_default(editor_token=EDITOR_TOKEN if review else None)
+        app = create_app(rooms, recorder=recorder, public_url=url, review_mode=review,
+                         **options)
+        with serving(app, sock) as host:
+            yield Lab(f"http://{host}", rooms, app)
+    finally:
+        rooms.close_all()
+        recorder.close()
+
+
+class BareFace:
+    """A room's face over a bare guarded viser server (no FlapLab viewer): a hidden notice,
+    and the given controls (their `gui_state` is their value)."""
+
+    def __init__(self, internal: InternalServer, notice: Any, controls: Iterable[Any] = ()):
+        self.internal, self.address = internal, internal.address
+        self.notice_id = notice._impl.uuid
+        self.controls = {c._impl.uuid: c for c in controls}
+        self.stopped = False
+
+    def stop(self) -> None:
+        self.stopped = True      # the server belongs to the test fixture
+
+    def gui_state(self, uuid: str) -> dict | None:
+        control = self.controls.get(uuid)
+        return None if control is None else {"value": control.value}
+
+    def control_ids(self) -> frozenset[str]:
+        return frozenset(self.controls)
+
+
+def bare_server() -> InternalServer:
+    """A guarded viser server with nothing in it (stop it yourself)."""
+    return start_server()
 
 
 def camera_message(position=(0.0, 0.0, 1.0)) -> bytes:
