@@ -13,7 +13,6 @@ from web_helpers import assert_reason
 from app.export.report import cycle_csv
 from app.kinematics import PRESETS, parameter_names, parameter_range, solve
 from app.meshes import mechanism_scene, part_meshes
-from app.web import share_query
 
 PROTOTYPE = PRESETS["paper-prototype"]
 

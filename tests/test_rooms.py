@@ -249,7 +249,7 @@ def test_many_browsers_arriving_at_once_open_one_room(rooms, faces):
 
 
 def test_close_all_stops_every_face(rooms, faces):
-    rooms.default
+    rooms.open_default()
     rooms.join(new_room_id())
     rooms.close_all()
     assert len(rooms) == 0 and all(f.stopped for f in faces)

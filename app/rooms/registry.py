@@ -27,7 +27,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from ..kinematics import Design
-from .room import DEFAULT_SAMPLES, Face, Room, new_room_id
+from .room import DEFAULT_SAMPLES, Face, Room, new_room_id, room_cycle
 
 DEFAULT_MAX_ROOMS = 32
 DEFAULT_IDLE_S = 15 * 60.0
@@ -126,6 +126,10 @@ class RoomRegistry:
                 return True
             return len(self._rooms) < self.max_rooms or self._victim() is not None
 
+    def check(self, design: Design) -> None:
+        """Raise the `DesignError` a new room would raise for `design` (nothing is opened)."""
+        room_cycle(design, self.samples)
+
     @property
     def default(self) -> Room:
         """The pinned room `/api/design` works on (opened on first use)."""
@@ -157,6 +161,7 @@ class RoomRegistry:
 
         Raises:
             RoomsFull: at the limit with no empty room to reclaim.
+            DesignError: `design` is rejected.
             ValueError: `room_id` is already open.
         """
         with self._create_lock:
@@ -246,7 +251,12 @@ class RoomRegistry:
 
     def _create(self, design: Design | None, editor_token: str | None, room_id: str,
                 pinned: bool) -> Room:
-        """Build and register a room (the caller holds `_create_lock`)."""
+        """Build and register a room (the caller holds `_create_lock`).
+
+        Raises:
+            DesignError: `design` is rejected (nothing is reclaimed then).
+        """
+        room = Room(design or self.start, self.samples, room_id, editor_token)
         with self._lock:
             if room_id in self._rooms:
                 raise ValueError(f"room {room_id} is already open")
@@ -259,7 +269,6 @@ class RoomRegistry:
         if victim is not None:
             log.info("rooms: reclaimed empty room %s for a new one", victim.id)
             _stop_face(victim)
-        room = Room(design or self.start, self.samples, room_id, editor_token)
         if self._open_face is not None:
             room.face = self._open_face(room)
         with self._lock:

@@ -63,6 +63,16 @@ class Face(Protocol):
         """Element ids of every control that changes the room (disabled for read-only)."""
 
 
+def room_cycle(design: Design, samples: int = DEFAULT_SAMPLES) -> Cycle:
+    """The cycle a room shows for `design`: the one place that decides which designs a room
+    accepts.
+
+    Raises:
+        DesignError: the design is rejected.
+    """
+    return solve(design, samples)
+
+
 def new_room_id() -> str:
     """A fresh random room id (96 bits): knowing it is the right to join the room."""
     return secrets.token_urlsafe(ROOM_ID_BYTES)
@@ -97,7 +107,7 @@ class Room:
         self.samples = samples
         self._lock = threading.RLock()
         self._listeners: list[Listener] = []
-        self._snapshot = Snapshot(0, design, solve(design, samples), "start")
+        self._snapshot = Snapshot(0, design, room_cycle(design, samples), "start")
 
     def __repr__(self) -> str:
         kind = "review room" if self.review else "room"
@@ -151,7 +161,7 @@ class Room:
             candidate = base.replace(**changes) if changes else base
             if candidate == self._snapshot.design:
                 return self._snapshot
-            cycle = solve(candidate, self.samples)
+            cycle = room_cycle(candidate, self.samples)
             snap = Snapshot(self._snapshot.generation + 1, candidate, cycle, source)
             self._snapshot = snap
             listeners = list(self._listeners)

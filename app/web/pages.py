@@ -172,7 +172,9 @@ def _shared_design(request: Request) -> Design | Response:
             "presenter."], 403,
             links=[("Follow the presenter", room_path(rooms.default.id))], reason="read-only")
     try:
-        return design_from_query(request.query_params.multi_items(), ignore=("websocket",))
+        design = design_from_query(request.query_params.multi_items(), ignore=("websocket",))
+        rooms.check(design)
+        return design
     except DesignError as err:
         return notice_page("This share link cannot open", [
             f"It names a design FlapLab cannot show: {err.message}",

@@ -16,8 +16,9 @@ from typing import Annotated
 from fastapi import APIRouter, Body, Depends, HTTPException, Request
 from pydantic import BaseModel, Field, create_model
 
+from ...kinematics import DesignError
 from ...rooms import Room, RoomsFull, new_token
-from ..errors import error_body
+from ..errors import design_rejected, error_body
 from ..pages import room_path
 from ..review import EDITOR_QUERY, is_editor, require_editor
 from ..schemas import ErrorBody, design_patch_model
@@ -61,6 +62,8 @@ def build_router() -> APIRouter:
         token = new_token() if body.review else None
         try:
             room = get_rooms(request).create(design, editor_token=token)
+        except DesignError as err:
+            raise design_rejected(err) from None
         except RoomsFull as err:
             raise HTTPException(503, detail=error_body("lab-full", str(err)),
                                 headers={"Retry-After": "30"}) from None
