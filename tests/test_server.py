@@ -5,12 +5,9 @@ from __future__ import annotations
 
 import contextlib
 import json
-import os
 import re
 import signal
 import socket
-import subprocess
-import sys
 import time
 import urllib.request
 
@@ -25,7 +22,9 @@ from web_helpers import (
     camera_message,
     decoded,
     frame_messages,
+    listening_addresses,
     serving,
+    start_app,
     wait_for,
 )
 from websockets.exceptions import ConnectionClosed, InvalidStatus
@@ -228,57 +227,6 @@ def test_busy_port_is_an_error_not_a_silent_move(capsys):
     with contextlib.closing(bind_socket("127.0.0.1", 0)) as taken:
         assert run(port=taken.getsockname()[1]) == 1
     assert "cannot listen" in capsys.readouterr().err
-
-
-def socket_inodes(pid: int) -> set[str]:
-    inodes = set()
-    for fd in os.listdir(f"/proc/{pid}/fd"):
-        with contextlib.suppress(OSError):
-            target = os.readlink(f"/proc/{pid}/fd/{fd}")
-            if target.startswith("socket:["):
-                inodes.add(target[8:-1])
-    return inodes
-
-
-def listening_addresses(pid: int) -> list[tuple[str, int]]:
-    """(address hex, port) of every TCP socket process `pid` listens on (Linux /proc)."""
-    inodes, found = socket_inodes(pid), []
-    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
-        with open(table) as f:
-            for line in f.readlines()[1:]:
-                cols = line.split()
-                local, state, inode = cols[1], cols[3], cols[9]
-                if state == "0A" and inode in inodes:
-                    address, port = local.split(":")
-                    found.append((address, int(port, 16)))
-    return found
-
-
-def listening_unix_paths(pid: int) -> list[str]:
-    """Paths of every Unix socket process `pid` listens on (Linux /proc/net/unix)."""
-    inodes, found = socket_inodes(pid), []
-    with open("/proc/net/unix") as f:
-        for line in f.readlines()[1:]:
-            cols = line.split()
-            flags, inode = cols[3], cols[6]
-            if inode in inodes and int(flags, 16) & 0x10000 and len(cols) > 7:   # listening
-                found.append(cols[7])
-    return found
-
-
-def start_app(*options: str):
-    """`python -m app --port 0 <options>` in a subprocess; yields (process, base URL)."""
-    proc = subprocess.Popen([sys.executable, "-m", "app", "--port", "0", *options],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        line = proc.stdout.readline()   # blocks until the first line; the process flushes it
-        match = re.search(r"open (http://\S+)/", line)
-        assert match, line + proc.stderr.read()
-        yield proc, match.group(1)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait(DEADLINE_S)
 
 
 @pytest.fixture

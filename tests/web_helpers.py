@@ -4,7 +4,11 @@ rooms' viewers, rooms over bare viser servers, and viser's wire format."""
 from __future__ import annotations
 
 import contextlib
+import os
+import re
 import socket
+import subprocess
+import sys
 import threading
 import time
 from collections.abc import Iterable, Iterator
@@ -158,3 +162,57 @@ def assert_reason(response, status: int, reason: str, parameter: str | None = No
     if parameter is not None:
         assert body["parameter"] == parameter, body
     return body
+
+
+# ---------------------------------------------------------------- a served process
+
+
+def socket_inodes(pid: int) -> set[str]:
+    inodes = set()
+    for fd in os.listdir(f"/proc/{pid}/fd"):
+        with contextlib.suppress(OSError):
+            target = os.readlink(f"/proc/{pid}/fd/{fd}")
+            if target.startswith("socket:["):
+                inodes.add(target[8:-1])
+    return inodes
+
+
+def listening_addresses(pid: int) -> list[tuple[str, int]]:
+    """(address hex, port) of every TCP socket process `pid` listens on (Linux /proc)."""
+    inodes, found = socket_inodes(pid), []
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        with open(table) as f:
+            for line in f.readlines()[1:]:
+                cols = line.split()
+                local, state, inode = cols[1], cols[3], cols[9]
+                if state == "0A" and inode in inodes:
+                    address, port = local.split(":")
+                    found.append((address, int(port, 16)))
+    return found
+
+
+def listening_unix_paths(pid: int) -> list[str]:
+    """Paths of every Unix socket process `pid` listens on (Linux /proc/net/unix)."""
+    inodes, found = socket_inodes(pid), []
+    with open("/proc/net/unix") as f:
+        for line in f.readlines()[1:]:
+            cols = line.split()
+            flags, inode = cols[3], cols[6]
+            if inode in inodes and int(flags, 16) & 0x10000 and len(cols) > 7:   # listening
+                found.append(cols[7])
+    return found
+
+
+def start_app(*options: str):
+    """`python -m app --port 0 <options>` in a subprocess; yields (process, base URL)."""
+    proc = subprocess.Popen([sys.executable, "-m", "app", "--port", "0", *options],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        line = proc.stdout.readline()   # blocks until the first line; the process flushes it
+        match = re.search(r"open (http://\S+)/", line)
+        assert match, line + proc.stderr.read()
+        yield proc, match.group(1)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(DEADLINE_S)
