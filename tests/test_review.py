@@ -8,10 +8,12 @@ from __future__ import annotations
 
 import contextlib
 import time
+from dataclasses import dataclass, field
 
 import msgspec
 import numpy as np
 import pytest
+import viser
 from fastapi.testclient import TestClient
 from viser import _messages
 from web_helpers import (
@@ -28,6 +30,7 @@ from web_helpers import (
 )
 from websockets.sync.client import connect
 
+from app.guarded_viser import InternalServer
 from app.kinematics import PRESETS
 from app.rooms import Room, RoomRegistry
 from app.web import create_app, share_query
@@ -327,14 +330,30 @@ def test_messages_frame_round_trips():
 # ---------------------------------------------------------------- the websocket proxy
 
 
+@dataclass
+class SliderServer:
+    """A bare guarded viser server with a hidden notice, one slider (value 1.0) and a
+    download button (a control that acts for the pressing browser only)."""
+
+    internal: InternalServer
+    notice: viser.GuiMarkdownHandle
+    slider: viser.GuiSliderHandle
+    download: viser.GuiButtonHandle
+    presses: list = field(default_factory=list)
+
+    def __iter__(self):
+        return iter((self.internal, self.notice, self.slider))
+
+
 @pytest.fixture(scope="module")
 def slider_server():
-    """A bare guarded viser server with a hidden notice and one slider (value 1.0)."""
     internal = bare_server()
-    notice = internal.viser.gui.add_markdown("", visible=False)
-    slider = internal.viser.gui.add_slider("radius", min=0.0, max=5.0, step=0.1,
-                                           initial_value=1.0)
-    yield internal, notice, slider
+    gui = internal.viser.gui
+    site = SliderServer(internal, gui.add_markdown("", visible=False),
+                        gui.add_slider("radius", min=0.0, max=5.0, step=0.1, initial_value=1.0),
+                        gui.add_button("Download"))
+    site.download.on_click(lambda e: site.presses.append(e.client_id))
+    yield site
     internal.stop()
 
 
@@ -343,7 +362,8 @@ def proxy_over(slider_server, review: bool):
     internal, notice, slider = slider_server
     slider.value = 1.0
     refusals: list[Refusal] = []
-    rooms = RoomRegistry(PROTOTYPE, lambda room: BareFace(internal, notice, [slider]))
+    rooms = RoomRegistry(PROTOTYPE, lambda room: BareFace(
+        internal, notice, [slider, slider_server.download]))
     room = rooms.open_default(editor_token=TOKEN if review else None)
     app = create_app(rooms, review_mode=review)
     app.state.refusal_listeners.append(lambda room_id, r: refusals.append(r))
@@ -452,6 +472,23 @@ def test_the_presenter_sees_it_presents_and_how_many_follow(review_proxy, slider
                          and "2 following" in m.get("updates", {}).get("_markdown", ""))
         frames_until(editor, lambda m: m.get("uuid") == notice._impl.uuid
                      and "nobody follows" in m.get("updates", {}).get("_markdown", ""))
+
+
+def test_a_follower_may_press_its_own_download_but_change_nothing_else(review_proxy,
+                                                                       slider_server):
+    host, room, refusals = review_proxy
+    download, presses = slider_server.download, slider_server.presses
+    presses.clear()
+    with open_socket(host, room) as ws:
+        seen = frames_until(ws, about(download._impl.uuid))
+        assert created_in(seen, download)["props"]["disabled"] is False
+        ws.send(camera_message())
+        ws.send(gui_update_message(download._impl.uuid, value=True))
+        assert wait_for(lambda: len(presses) == 1)
+        ws.send(gui_update_message(download._impl.uuid, value=True, label="hacked"))
+        ws.send(gui_update_message(download._impl.uuid, visible=False))
+        assert wait_for(lambda: len(refusals) == 2)
+    assert download.label == "Download" and download.visible and len(presses) == 1
 
 
 def test_wrong_cookie_is_read_only(review_proxy, slider_server):

@@ -128,6 +128,9 @@ class FakeFace:
     def control_ids(self):
         return frozenset()
 
+    def personal_ids(self):
+        return frozenset()
+
 
 @pytest.fixture
 def clock() -> FakeClock:

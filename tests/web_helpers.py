@@ -108,7 +108,11 @@ class BareFace:
         return None if control is None else {"value": control.value}
 
     def control_ids(self) -> frozenset[str]:
-        return frozenset(self.controls)
+        return frozenset(self.controls) - self.personal_ids()
+
+    def personal_ids(self) -> frozenset[str]:
+        return frozenset(u for u, c in self.controls.items()
+                         if isinstance(c, viser.GuiButtonHandle))
 
 
 def bare_server() -> InternalServer:

@@ -62,6 +62,10 @@ class Face(Protocol):
     def control_ids(self) -> frozenset[str]:
         """Element ids of every control that changes the room (disabled for read-only)."""
 
+    def personal_ids(self) -> frozenset[str]:
+        """Element ids of buttons that act for the pressing browser only (e.g. downloads),
+        which a read-only browser may press."""
+
 
 def room_cycle(design: Design, samples: int = DEFAULT_SAMPLES) -> Cycle:
     """The cycle a room shows for `design`: the one place that decides which designs a room

@@ -112,9 +112,11 @@ def from_gui(name: str, value: Any) -> Any:
 def input_handles(handles: Any, buttons: bool = False) -> Iterator[viser.GuiInputHandle]:
     """Every input widget (and with `buttons`, every button) in a handle dataclass, its
     nested ones and dicts."""
-    if isinstance(handles, viser.GuiInputHandle):
-        if buttons or not isinstance(handles, viser.GuiButtonHandle):
+    if isinstance(handles, viser.GuiButtonHandle):
+        if buttons:
             yield handles
+    elif isinstance(handles, viser.GuiInputHandle):
+        yield handles
     elif isinstance(handles, dict):
         for value in handles.values():
             yield from input_handles(value, buttons)

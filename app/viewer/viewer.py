@@ -257,9 +257,16 @@ class Viewer:
 
     def control_ids(self) -> frozenset[str]:
         """Element ids of every control that changes the room: inputs and buttons, but not
-        the two link fields (a read-only browser may still select and copy them)."""
+        the two link fields (a read-only browser may still select and copy them) nor the
+        `personal_ids`."""
         links = {self.gui.share.link._impl.uuid, self.gui.share.invite._impl.uuid}
-        return frozenset(h._impl.uuid for h in input_handles(self.gui, buttons=True)) - links
+        every = frozenset(h._impl.uuid for h in input_handles(self.gui, buttons=True))
+        return every - links - self.personal_ids()
+
+    def personal_ids(self) -> frozenset[str]:
+        """Element ids of the buttons that act for the pressing browser only (downloads):
+        a read-only browser may press them."""
+        return frozenset(b._impl.uuid for b in self.gui.share.downloads.values())
 
     def gui_state(self, uuid: str) -> dict[str, Any] | None:
         """{"value": v} of the input widget with this element uuid (None for a button or an

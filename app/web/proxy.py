@@ -14,7 +14,8 @@ why, and closed with code 1013 and the same reason (viser's page then retries).
 
 Review rooms (`app.web.review`): a socket without the room's editor cookie (or bearer token)
 is read-only. Its browser's messages pass only if `viser_wire.allowed_read_only` says so
-(camera and replies); a dropped GUI update is answered, to that browser only, with the
+(camera and replies) or presses a button that acts for that browser only
+(`Face.personal_ids`: its downloads); a dropped GUI update is answered, to that browser only, with the
 current state of the element (`Face.gui_state`) and a notification that says why, and the
 app's refusal listeners run. Each browser of a review room sees the shared GUI through its
 own `GuiRewrite`: the room's controls arrive disabled for a read-only browser, and the notice
@@ -268,7 +269,7 @@ async def _admit(data: bytes | str, conn: Conn) -> bool:
     """Whether a read-only browser's frame may pass; if not, snap its widget back, say why
     (at most every few seconds) and tell the refusal listeners."""
     decoded = read_client_message(data)
-    if allowed_read_only(decoded):
+    if allowed_read_only(decoded) or _personal_press(decoded, conn):
         return True
     refusal = Refusal(decoded.type if decoded else "undecodable",
                       decoded.uuid if decoded else None, decoded.updates if decoded else {})
@@ -288,6 +289,14 @@ async def _admit(data: bytes | str, conn: Conn) -> bool:
     if listeners:
         await asyncio.to_thread(_tell, listeners, conn.room.id, refusal)
     return False
+
+
+def _personal_press(decoded, conn: Conn) -> bool:
+    """A press of a button that acts for this browser only (a download): exactly
+    {"value": true}, so that no other property of the shared element can change."""
+    face = conn.room.face
+    return (decoded is not None and face is not None and decoded.type == "GuiUpdateMessage"
+            and decoded.updates == {"value": True} and decoded.uuid in face.personal_ids())
 
 
 def _state_of(face, uuid: str) -> dict | None:

@@ -1,7 +1,9 @@
-"""Fixtures for the real-browser tests: Debian's Chromium through Playwright, and a viewer.
+"""Fixtures for the real-browser tests: Debian's Chromium through Playwright, and a lab.
 
 The browser is required: a missing /usr/bin/chromium fails these tests, it never skips them.
 Rendering is software WebGL (SwiftShader, about 9 fps at 1280x800), so pages are small.
+Pages open the lab as a person would, through the one public port (the viewers' own servers
+take no other connection).
 """
 
 from __future__ import annotations
@@ -11,9 +13,10 @@ import tempfile
 from collections.abc import Iterator
 
 import pytest
+from browser_helpers import open_lab
+from web_helpers import Lab, running_lab
 
-from app.state import SharedDesign
-from app.viewer import Viewer, start_viewer
+from app.viewer import Viewer
 
 CHROMIUM = os.environ.get("FLAPLAB_CHROMIUM", "/usr/bin/chromium")
 CHROMIUM_ARGS = [
@@ -48,30 +51,63 @@ def browser_context_dir() -> Iterator[str]:
 
 
 @pytest.fixture(scope="session")
-def chromium(browser_context_dir: str):
-    """A persistent Chromium context (fresh user-data dir) for the whole session."""
+def playwright_session():
     if not os.path.exists(CHROMIUM):
         pytest.fail(f"Chromium not found at {CHROMIUM}: install it (apt-get install chromium)")
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as pw:
-        context = pw.chromium.launch_persistent_context(
-            browser_context_dir, executable_path=CHROMIUM, args=CHROMIUM_ARGS,
-            headless=True, viewport=VIEWPORT)
-        try:
-            yield context
-        finally:
-            context.close()
+        yield pw
+
+
+@pytest.fixture(scope="session")
+def chromium(playwright_session, browser_context_dir: str):
+    """A persistent Chromium context (fresh user-data dir) for the whole session."""
+    context = playwright_session.chromium.launch_persistent_context(
+        browser_context_dir, executable_path=CHROMIUM, args=CHROMIUM_ARGS,
+        headless=True, viewport=VIEWPORT)
+    try:
+        yield context
+    finally:
+        context.close()
+
+
+@pytest.fixture(scope="session")
+def browser(playwright_session):
+    """A Chromium browser for tests that need separate contexts (separate people)."""
+    launched = playwright_session.chromium.launch(executable_path=CHROMIUM,
+                                                  args=CHROMIUM_ARGS, headless=True)
+    try:
+        yield launched
+    finally:
+        launched.close()
 
 
 @pytest.fixture
-def viewer() -> Iterator[Viewer]:
-    """A viewer of a fresh paper-prototype design on a free loopback port."""
-    v = start_viewer(SharedDesign(), host="127.0.0.1", port=0)
-    try:
-        yield v
-    finally:
-        v.stop()
+def new_context(browser):
+    """new_context() -> a fresh browser context (no shared cookies), closed after the test."""
+    contexts = []
+
+    def _new():
+        contexts.append(browser.new_context(viewport=VIEWPORT))
+        return contexts[-1]
+
+    yield _new
+    for context in contexts:
+        context.close()
+
+
+@pytest.fixture
+def lab() -> Iterator[Lab]:
+    """The whole lab on a free loopback port (a real viewer per room)."""
+    with running_lab() as site:
+        yield site
+
+
+@pytest.fixture
+def viewer(lab: Lab) -> Viewer:
+    """The viewer of a fresh room on the paper prototype."""
+    return lab.rooms.create().face
 
 
 @pytest.fixture
@@ -81,19 +117,14 @@ def page_errors():
 
 
 @pytest.fixture
-def open_page(chromium, viewer: Viewer, page_errors: list[str]):
-    """open_page() -> a Playwright page showing `viewer`, with the GUI loaded."""
+def open_page(chromium, lab: Lab, viewer: Viewer, page_errors: list[str]):
+    """open_page() -> a Playwright page in `viewer`'s room, with the GUI loaded."""
     pages = []
 
     def _open():
-        page = chromium.new_page()
-        page.on("console", lambda m: page_errors.append(m.text) if m.type == "error" else None)
-        page.on("pageerror", lambda e: page_errors.append(str(e)))
-        page.goto(f"http://127.0.0.1:{viewer.port}/", wait_until="domcontentloaded")
-        page.wait_for_selector(f'[id="{_dom_id(viewer.gui.params["crank_radius_mm"])}"]',
-                               state="attached", timeout=30_000)
-        pages.append(page)
-        return page
+        pages.append(open_lab(chromium, lab.room_url(viewer.shared), page_errors,
+                              _dom_id(viewer.gui.params["crank_radius_mm"])))
+        return pages[-1]
 
     yield _open
     for page in pages:

@@ -13,12 +13,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from browser_helpers import open_lab
 from PIL import Image
-from web_helpers import wait_for
+from web_helpers import running_lab, wait_for
 
 from app.export.report import cycle_csv
-from app.state import SharedDesign
-from app.viewer import start_viewer
 
 pytestmark = pytest.mark.browser
 
@@ -27,20 +26,16 @@ WAIT_S = 20.0
 
 @pytest.fixture(scope="module")
 def shown(chromium):
-    """(viewer, page, console errors): one viewer and one page for this module."""
-    viewer = start_viewer(SharedDesign(), host="127.0.0.1", port=0)
+    """(viewer, page, console errors): one room's viewer and one page for this module."""
     errors: list[str] = []
-    page = chromium.new_page()
-    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
-    page.on("pageerror", lambda e: errors.append(str(e)))
-    try:
-        page.goto(f"http://127.0.0.1:{viewer.port}/", wait_until="domcontentloaded")
+    with running_lab() as lab:
+        viewer = lab.rooms.create().face
         radius = viewer.gui.params["crank_radius_mm"]._impl.uuid
-        page.wait_for_selector(f'[id="{radius}"]', state="attached", timeout=30_000)
-        yield viewer, page, errors
-    finally:
-        page.close()
-        viewer.stop()
+        page = open_lab(chromium, lab.room_url(viewer.shared), errors, radius)
+        try:
+            yield viewer, page, errors
+        finally:
+            page.close()
 
 
 def test_compute_map_shows_progress_and_a_map(shown, dom_id):

@@ -1,0 +1,48 @@
+"""Helpers for the browser tests: open the lab in a page, find its room, read and move its
+sliders."""
+
+from __future__ import annotations
+
+from urllib.parse import urlsplit
+
+WAIT_MS = 30_000
+KEY_GAP_MS = 120      # > 50 ms: viser's page sends at most one GUI update per 50 ms
+
+
+def open_lab(context, url: str, errors: list[str] | None = None,
+             ready_id: str | None = None):
+    """A new page of `context` at `url`, once the lab's GUI is there (the element `ready_id`,
+    or any slider)."""
+    page = context.new_page()
+    if errors is not None:
+        page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+        page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(url, wait_until="domcontentloaded")
+    selector = f'[id="{ready_id}"]' if ready_id else '[role="slider"]'
+    page.wait_for_selector(selector, state="attached", timeout=WAIT_MS)
+    return page
+
+
+def room_id_of(page) -> str:
+    """The id of the room a page shows (its address is /r/<id>/)."""
+    parts = urlsplit(page.url).path.strip("/").split("/")
+    assert parts[0] == "r" and len(parts) == 2, page.url
+    return parts[1]
+
+
+def slider(page, handle):
+    """The slider thumb of a GUI handle in a page."""
+    return page.locator(f'[id="{handle._impl.uuid}"] [role="slider"]')
+
+
+def press(page, locator, key: str, times: int) -> None:
+    """Focus `locator` and press `key` `times` times, slower than viser's throttle."""
+    locator.focus()
+    for _ in range(times):
+        page.keyboard.press(key)
+        page.wait_for_timeout(KEY_GAP_MS)
+
+
+def text_value(page, handle) -> str:
+    """The value of a GUI text field in a page."""
+    return page.locator(f'[id="{handle._impl.uuid}"]').input_value()
