@@ -43,6 +43,12 @@ def press(page, locator, key: str, times: int) -> None:
         page.wait_for_timeout(KEY_GAP_MS)
 
 
-def text_value(page, handle) -> str:
-    """The value of a GUI text field in a page."""
-    return page.locator(f'[id="{handle._impl.uuid}"]').input_value()
+def link_field(page, label: str) -> str:
+    """The value of a link field of the "Share and export" folder (opened if closed), by
+    its label (viser gives text inputs no id of their own)."""
+    name = page.get_by_text(label, exact=True)
+    if name.count() == 0:
+        page.get_by_text("Share and export", exact=True).click()
+        name.wait_for(state="attached", timeout=WAIT_MS)
+    field = name.locator("xpath=ancestor::div[.//input][1]//input").first
+    return field.input_value()
