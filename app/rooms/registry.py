@@ -46,10 +46,10 @@ class RoomsFull(Exception):
     """No room can be opened: the limit is reached and every room has browsers."""
 
     def __init__(self, max_rooms: int):
+        rooms = "1 room" if max_rooms == 1 else f"{max_rooms} rooms"
         super().__init__(
-            f"FlapLab already has {max_rooms} rooms open, each with someone in it, which is "
-            "its limit. Try again when a room has emptied (an empty room closes after a "
-            "while).")
+            f"FlapLab already has {rooms} open, each with someone in it, which is its "
+            "limit. Try again when a room has emptied (an empty room closes after a while).")
         self.max_rooms = max_rooms
 
 
