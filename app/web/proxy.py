@@ -7,16 +7,19 @@ being), opens a socket to the room's viser server through its door (`app.guarded
 offering the same `viser-v<version>` subprotocol, and copies frames both ways until either
 side closes. `ws://<host>/viewer` (pages opened before rooms existed) joins the default room.
 
-Before anything is opened, the `Doors` middleware has checked Host and Origin. Then caps:
-at most `max_per_room` sockets in a room and `max_total` in all; past either, and when no
-room can be opened (`RoomsFull`), the socket is accepted, shown a notification that says
-why, and closed with code 1013 and the same reason (viser's page then retries).
+Before anything is opened, the `Doors` middleware has checked Host and Origin. Then the
+bounds: new sockets are admitted at `ADMISSIONS_PER_S` on average (a burst of
+`ADMISSION_BURST`; beyond, 429 `busy` at the handshake, the cheapest answer to a flood), and
+`OPENING_AT_ONCE` are set up at a time; at most `max_per_room` sockets are in a room and
+`max_total` in all: past either, and when no room can be opened (`RoomsFull`), the socket is
+accepted, shown a notification that says why, and closed with code 1013 and the same reason
+(viser's page then retries).
 
 Review rooms (`app.web.review`): a socket without the room's editor cookie (or bearer token)
 is read-only. Its browser's messages pass only if `viser_wire.allowed_read_only` says so
-(camera and replies) or presses a button that acts for that browser only
-(`Face.personal_ids`: its downloads); a dropped GUI update is answered, to that browser only, with the
-current state of the element (`Face.gui_state`) and a notification that says why, and the
+(camera and replies) or they press a button that acts for that browser only
+(`Face.personal_ids`: its downloads); a dropped GUI update is answered, to that browser
+only, with the current state of the element (`Face.gui_state`) and a notification that says why, and the
 app's refusal listeners run. Each browser of a review room sees the shared GUI through its
 own `GuiRewrite`: the room's controls arrive disabled for a read-only browser, and the notice
 line says "view only, following the presenter", or to the editor, "presenting, N following".
@@ -32,6 +35,7 @@ from dataclasses import dataclass, field
 
 import websockets
 from fastapi import APIRouter, WebSocket, WebSocketDisconnect
+from fastapi.responses import JSONResponse
 from websockets.asyncio.client import ClientConnection
 
 from .. import guarded_viser
@@ -43,6 +47,7 @@ from ..rooms import (
     RoomsFull,
     valid_room_id,
 )
+from .errors import error_body
 from .review import Refusal, is_editor
 from .viser_frames import GuiRewrite, markdown_props, notification_frame
 from .viser_wire import allowed_read_only, gui_update_frame, read_client_message
@@ -50,6 +55,12 @@ from .viser_wire import allowed_read_only, gui_update_frame, read_client_message
 ROOM_SOCKET_PATH = "/r/{room_id}"
 LEGACY_SOCKET_PATH = "/viewer"
 TRY_AGAIN = 1013                 # websocket close code: try again later
+#: New viewer sockets: at most this many per second on average, in bursts of at most
+#: ADMISSION_BURST (a class opening the presenter's link at once), and OPENING_AT_ONCE being
+#: set up (room opened, viewer connected) at a time; beyond the rate, 429 at the handshake.
+ADMISSIONS_PER_S = 20.0
+ADMISSION_BURST = 40
+OPENING_AT_ONCE = 4
 REFUSAL_NOTE_EVERY_S = 4.0       # at most one "view only" notification per browser per 4 s
 FOLLOWER_NOTICE = ("**View only**, following the presenter: the design and the playback "
                    "are the presenter's, so these controls are disabled.")
@@ -89,15 +100,30 @@ class SocketBook:
     """
 
     def __init__(self, max_per_room: int = DEFAULT_MAX_BROWSERS_PER_ROOM,
-                 max_total: int = DEFAULT_MAX_BROWSERS):
+                 max_total: int = DEFAULT_MAX_BROWSERS, rate: float = ADMISSIONS_PER_S,
+                 burst: int = ADMISSION_BURST, clock=time.monotonic):
         self.max_per_room = max_per_room
         self.max_total = max_total
         self.total = 0
+        self.rate, self.burst, self._clock = rate, burst, clock
+        self._tokens, self._stamp = float(burst), clock()
+        self.opening = asyncio.Semaphore(OPENING_AT_ONCE)
         self._counts: dict[str, int] = {}
         self._conns: dict[str, dict[Conn, None]] = {}
 
     def count(self, room_id: str) -> int:
         return self._counts.get(room_id, 0)
+
+    def admit(self) -> bool:
+        """Whether a new socket may be looked at now (a token bucket of `rate` per second,
+        `burst` deep)."""
+        now = self._clock()
+        self._tokens = min(self.burst, self._tokens + (now - self._stamp) * self.rate)
+        self._stamp = now
+        if self._tokens < 1.0:
+            return False
+        self._tokens -= 1.0
+        return True
 
     def refusal(self, room_id: str) -> str | None:
         """Why another socket for `room_id` may not open now (None: it may)."""
@@ -145,20 +171,33 @@ async def legacy_socket(ws: WebSocket) -> None:
     await _serve(ws, rooms.default.id)
 
 
+class _TurnedAway(Exception):
+    """A socket that cannot go on: closed with `code` after a notification of `reason`."""
+
+    def __init__(self, code: int, reason: str):
+        super().__init__(reason)
+        self.code, self.reason = code, reason
+
+
 async def _serve(ws: WebSocket, room_id: str) -> None:
     book: SocketBook = ws.app.state.sockets
-    if not valid_room_id(room_id):
-        await _turn_away(ws, 1008, "This is not the address of a FlapLab room.")
+    if not book.admit():
+        await _deny(ws, 429, "busy", "Many viewer pages are opening at once; this page "
+                    "connects again in a moment.")
         return
-    reason = book.refusal(room_id) or _review_refusal(ws, room_id)
-    if reason:
-        await _turn_away(ws, TRY_AGAIN, reason)
-        return
-    book.reserve(room_id)
     try:
-        await _enter(ws, room_id)
-    finally:
-        book.release(room_id)
+        if not valid_room_id(room_id):
+            raise _TurnedAway(1008, "This is not the address of a FlapLab room.")
+        reason = book.refusal(room_id) or _review_refusal(ws, room_id)
+        if reason:
+            raise _TurnedAway(TRY_AGAIN, reason)
+        book.reserve(room_id)
+        try:
+            await _enter(ws, room_id)
+        finally:
+            book.release(room_id)
+    except _TurnedAway as away:
+        await _turn_away(ws, away.code, away.reason)
 
 
 def _review_refusal(ws: WebSocket, room_id: str) -> str | None:
@@ -170,50 +209,59 @@ def _review_refusal(ws: WebSocket, room_id: str) -> str | None:
 
 
 async def _enter(ws: WebSocket, room_id: str) -> None:
-    """Join (or open) the room, connect to its viewer, and pump until either side closes."""
+    """Join (or open) the room and connect to its viewer, a few sockets at a time; then
+    pump until either side closes."""
+    book: SocketBook = ws.app.state.sockets
     rooms: RoomRegistry = ws.app.state.rooms
+    async with contextlib.AsyncExitStack() as stack:
+        async with book.opening:
+            room, reopened = await _join(rooms, room_id)
+            stack.callback(rooms.leave, room)
+            upstream = await stack.enter_async_context(await _upstream(room, ws))
+            await ws.accept(subprotocol=upstream.subprotocol)
+        await _run(ws, room, upstream, reopened)
+
+
+async def _join(rooms: RoomRegistry, room_id: str) -> tuple[Room, bool]:
+    """(room, reopened): the browser is counted in the room, which is opened if needed."""
     room = rooms.join_existing(room_id)
-    reopened = False
-    if room is None:
-        try:
-            room, _, reopened = await asyncio.to_thread(rooms.join, room_id)
-        except RoomsFull as err:
-            await _turn_away(ws, TRY_AGAIN, str(err))
-            return
+    if room is not None:
+        return room, False
     try:
-        await _connect(ws, room, reopened)
-    finally:
-        rooms.leave(room)
+        room, _, reopened = await asyncio.to_thread(rooms.join, room_id)
+    except RoomsFull as err:
+        raise _TurnedAway(TRY_AGAIN, str(err)) from None
+    return room, reopened
 
 
-async def _connect(ws: WebSocket, room: Room, reopened: bool) -> None:
-    offered = _viser_subprotocols(ws)
+async def _upstream(room: Room, ws: WebSocket) -> ClientConnection:
+    """A websocket to the room's viser server, through its door."""
     face = room.face
     if face is None:
-        await _turn_away(ws, 1011, "The viewer of this room is not available.")
-        return
+        raise _TurnedAway(1011, "The viewer of this room is not available.")
     try:
-        upstream = await guarded_viser.connect(face.address, offered)
+        return await guarded_viser.connect(face.address, _viser_subprotocols(ws))
     except (OSError, asyncio.TimeoutError, websockets.WebSocketException) as err:
         log.warning("viewer of room %s unreachable: %s", room.id, err)
-        await _turn_away(ws, 1011, "The viewer of this room is not available.")
-        return
+        raise _TurnedAway(1011, "The viewer of this room is not available.") from None
+
+
+async def _run(ws: WebSocket, room: Room, upstream: ClientConnection, reopened: bool) -> None:
+    """The accepted socket: banners, the reopened note, then frames both ways."""
     conn = Conn(ws, room, is_editor(room, ws.cookies, ws.headers))
-    if room.review:
-        conn.rewrite = _review_rewrite(conn, face)
+    if room.review and room.face is not None:
+        conn.rewrite = _review_rewrite(conn, room.face)
     book: SocketBook = ws.app.state.sockets
-    async with upstream:
-        await ws.accept(subprotocol=upstream.subprotocol)
-        book.add(conn)
-        try:
+    book.add(conn)
+    try:
+        await _refresh_banners(book, room)
+        if reopened:
+            await conn.send(notification_frame("A new room", REOPENED_NOTE, "blue"))
+        await _pump_both(conn, upstream)
+    finally:
+        book.discard(conn)
+        with contextlib.suppress(Exception):
             await _refresh_banners(book, room)
-            if reopened:
-                await conn.send(notification_frame("A new room", REOPENED_NOTE, "blue"))
-            await _pump_both(conn, upstream)
-        finally:
-            book.discard(conn)
-            with contextlib.suppress(Exception):
-                await _refresh_banners(book, room)
 
 
 def _review_rewrite(conn: Conn, face) -> GuiRewrite:
@@ -333,6 +381,15 @@ async def _turn_away(ws: WebSocket, code: int, reason: str) -> None:
         await ws.accept(subprotocol=offered[0] if offered else None)
         await ws.send_bytes(notification_frame("FlapLab", reason, "red", None))
         await ws.close(code=code, reason=_close_reason(reason))
+
+
+async def _deny(ws: WebSocket, status: int, reason: str, message: str) -> None:
+    """Refuse at the handshake, without a websocket (the cheapest answer to a flood)."""
+    with contextlib.suppress(Exception):
+        if "websocket.http.response" in ws.scope.get("extensions", {}):
+            await ws.send_denial_response(JSONResponse(error_body(reason, message), status))
+        else:
+            await ws.close(code=TRY_AGAIN, reason=_close_reason(message))
 
 
 def _close_reason(text: str) -> str:
