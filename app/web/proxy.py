@@ -19,10 +19,11 @@ Review rooms (`app.web.review`): a socket without the room's editor cookie (or b
 is read-only. Its browser's messages pass only if `viser_wire.allowed_read_only` says so
 (camera and replies) or they press a button that acts for that browser only
 (`Face.personal_ids`: its downloads); a dropped GUI update is answered, to that browser
-only, with the current state of the element (`Face.gui_state`) and a notification that says why, and the
-app's refusal listeners run. Each browser of a review room sees the shared GUI through its
-own `GuiRewrite`: the room's controls arrive disabled for a read-only browser, and the notice
-line says "view only, following the presenter", or to the editor, "presenting, N following".
+only, with the current state of the element (`Face.gui_state`) and a notification that
+says why, and the app's refusal listeners run. Each browser of a review room sees the
+shared GUI through its own `GuiRewrite`: the room's controls arrive disabled for a read-only
+browser, and the notice line says "view only, following the presenter", or to the editor,
+"presenting, N following".
 """
 
 from __future__ import annotations
