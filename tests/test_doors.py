@@ -38,6 +38,7 @@ from app.kinematics import PRESETS
 from app.rooms import RoomRegistry, new_room_id
 from app.web import create_app, pages
 from app.web.doors import allowed_hosts, link_base, normal_host, same_origin
+from app.web.proxy import SocketBook
 
 PROTOTYPE = PRESETS["paper-prototype"]
 EVIL = "rebind.evil.example"
@@ -385,3 +386,33 @@ def test_a_burst_of_sockets_never_passes_the_caps(capped):
     codes = asyncio.run(burst())
     assert codes.count(0) == 2 and codes.count(1013) == 10, codes
     time.sleep(0.1)
+
+
+def test_new_sockets_are_admitted_at_a_bounded_rate():
+    now = [0.0]
+    book = SocketBook(rate=2.0, burst=3, clock=lambda: now[0])
+    assert [book.admit() for _ in range(4)] == [True, True, True, False]
+    now[0] += 0.5                                   # one token back
+    assert book.admit() and not book.admit()
+    now[0] += 100.0                                 # never more than the burst
+    assert sum(book.admit() for _ in range(10)) == 3
+
+
+def test_a_flood_of_sockets_is_refused_at_the_handshake_with_429(capped_face):
+    server, notice = capped_face
+    rooms = RoomRegistry(PROTOTYPE, lambda room: BareFace(server, notice))
+    app = create_app(rooms)
+    app.state.sockets = SocketBook(rate=0.001, burst=2)
+    with serving(app) as host:
+        room_id = new_room_id()
+        held = [viewer_socket(host, room_id) for _ in range(2)]
+        try:
+            with pytest.raises(InvalidStatus) as info:
+                connect(f"ws://{host}/r/{room_id}", subprotocols=[SUBPROTOCOL],
+                        open_timeout=10)
+            assert info.value.response.status_code == 429
+            assert b'"busy"' in info.value.response.body
+            assert rooms.browsers(rooms.get(room_id)) == 2
+        finally:
+            for ws in held:
+                ws.close()
