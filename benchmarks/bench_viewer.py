@@ -23,8 +23,9 @@ import time
 
 import numpy as np
 import viser
-from websockets.sync.client import connect
+from websockets.sync.client import unix_connect
 
+from app.guarded_viser import door_header
 from app.state import SharedDesign
 from app.viewer import start_viewer
 
@@ -34,12 +35,13 @@ QUIET_S = 0.03          # no byte for this long: the update is complete
 class Page:
     """A raw websocket client that records (time, bytes) of every message it receives."""
 
-    def __init__(self, port: int):
+    def __init__(self, address: str):
         self.log: list[tuple[float, int]] = []
         self._lock = threading.Lock()
         self._stop = threading.Event()
-        self._ws = connect(f"ws://127.0.0.1:{port}",
-                           subprotocols=[f"viser-v{viser.__version__}"], max_size=None)
+        self._ws = unix_connect(address, uri="ws://flaplab.internal/",
+                                additional_headers=door_header(),
+                                subprotocols=[f"viser-v{viser.__version__}"], max_size=None)
         self._thread = threading.Thread(target=self._run, daemon=True)
         self._thread.start()
 
@@ -137,10 +139,10 @@ def main() -> None:
     args = parser.parse_args()
     viewer = start_viewer(SharedDesign())
     viewer.gui.playing.value = False        # only our updates on the wire
-    pages = [Page(viewer.port)]
+    pages = [Page(viewer.address)]
     try:
         settle(pages, quiet=0.5)
-        print(f"viewer on 127.0.0.1:{viewer.port}, 1 page connected, "
+        print(f"viewer on {viewer.address}, 1 page connected, "
               f"{viewer.shared.samples} samples per cycle")
         radii = [1.5 + 0.05 * (i % 10 + 1) for i in range(args.repeats)]
         hz = [20.0 + (i % 10) for i in range(args.repeats)]
@@ -156,7 +158,7 @@ def main() -> None:
         print(f"\nanimation frame (3 body poses, atomic + flush), ms  {stats(frame)}")
         for count in (1, 5):
             while len(pages) < count:
-                pages.append(Page(viewer.port))
+                pages.append(Page(viewer.address))
             settle(pages, quiet=0.5)
             burst = burst_rate(viewer, pages)
             delivered = {fps: paced_delivery(viewer, pages, fps) for fps in (30, 60, 120, 240)}

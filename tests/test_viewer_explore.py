@@ -50,7 +50,7 @@ def click(button, client=None):
 
 @pytest.fixture
 def viewer():
-    v = start_viewer(SharedDesign(), port=0, public_url="http://127.0.0.1:8000/")
+    v = start_viewer(SharedDesign(), public_url="http://127.0.0.1:8000/")
     try:
         yield v
     finally:
@@ -75,7 +75,7 @@ def test_share_link_is_put_back_after_an_edit(viewer):
 
 
 def test_share_link_without_public_url_is_the_path():
-    v = start_viewer(SharedDesign(), port=0)
+    v = start_viewer(SharedDesign())
     try:
         assert v.gui.share.link.value == share_path(BASE)
     finally:
@@ -335,5 +335,5 @@ def test_gui_state_gives_every_input_its_value(viewer):
 def test_read_only_notice_update_targets_the_hidden_notice(viewer):
     uuid, props = viewer.read_only_notice_update()
     assert uuid == viewer.gui.notice._impl.uuid
-    assert props["visible"] and "Review mode" in props["content"]
+    assert props["visible"] and "Review mode" in props["_markdown"]
     assert not viewer.gui.notice.visible

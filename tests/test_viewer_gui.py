@@ -1,16 +1,20 @@
 """Headless GUI wiring: assign widget values in Python, check what the viewer then shows.
 
-Each test starts a viewer on a free loopback port; no browser is involved (see tests/browser).
+Each test starts a viewer (its own private viser server); no browser is involved (see
+tests/browser).
 """
 
 from __future__ import annotations
 
+import os
 import socket
+import stat
 import threading
 import time
 
 import numpy as np
 import pytest
+from web_helpers import visiting
 
 from app.kinematics import PRESETS, solve
 from app.meshes import part_meshes
@@ -23,7 +27,7 @@ from app.viewer.text import LESSONS
 
 @pytest.fixture
 def viewer():
-    v = start_viewer(SharedDesign(), port=0)
+    v = start_viewer(SharedDesign())
     try:
         yield v
     finally:
@@ -38,10 +42,10 @@ def _plot(viewer, key):
     return viewer.gui.plots[key].data
 
 
-def test_listens_on_loopback_at_the_reported_port(viewer):
-    assert viewer.port == viewer.server.get_port()
-    with socket.create_connection(("127.0.0.1", viewer.port), timeout=2):
-        pass
+def test_listens_on_a_private_unix_socket_only(viewer):
+    assert stat.S_ISSOCK(os.stat(viewer.address).st_mode)
+    with socket.socket(socket.AF_UNIX) as sock:
+        sock.connect(viewer.address)
 
 
 def test_start_shows_the_shared_design(viewer):
@@ -169,8 +173,10 @@ def test_animation_turns_the_crank_while_playing(viewer):
     viewer.gui.slowdown.value = 10.0          # 3.8 turns/s: a visible change within 0.2 s
     start = viewer.scene.bodies["crank"].wxyz.copy()
     deadline = time.monotonic() + 2.0
-    while time.monotonic() < deadline and np.allclose(viewer.scene.bodies["crank"].wxyz, start):
-        time.sleep(0.02)
+    with visiting(viewer):                    # without a browser the room does no work
+        while time.monotonic() < deadline and np.allclose(viewer.scene.bodies["crank"].wxyz,
+                                                          start):
+            time.sleep(0.02)
     assert not np.allclose(viewer.scene.bodies["crank"].wxyz, start)
     assert "**10×** slower: 3.8 turns/s" in viewer.gui.speed_note.content
 

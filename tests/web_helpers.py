@@ -23,7 +23,7 @@ from fastapi import FastAPI
 from viser import _messages
 
 from app.export.files import TurnRecorder
-from app.guarded_viser import InternalServer, start_server
+from app.guarded_viser import InternalServer, door_header, start_server
 from app.kinematics import PRESETS
 from app.rooms import Room, RoomRegistry
 from app.server import bind_socket, public_url, viewer_factory
@@ -113,6 +113,21 @@ class BareFace:
     def personal_ids(self) -> frozenset[str]:
         return frozenset(u for u, c in self.controls.items()
                          if isinstance(c, viser.GuiButtonHandle))
+
+
+@contextlib.contextmanager
+def visiting(viewer) -> Iterator[Any]:
+    """A headless browser in a viewer's room (through the door, as the proxy connects): it
+    sends viser's first camera message, so the room counts it and animates."""
+    from websockets.sync.client import unix_connect
+
+    with unix_connect(viewer.address, uri="ws://flaplab.internal/",
+                      additional_headers=door_header(), subprotocols=[SUBPROTOCOL],
+                      max_size=None) as ws:
+        ws.recv(timeout=DEADLINE_S)
+        ws.send(camera_message())
+        wait_for(lambda: viewer.server.get_clients(), "the viewer to count the browser")
+        yield ws
 
 
 def bare_server() -> InternalServer:

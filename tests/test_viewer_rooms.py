@@ -1,0 +1,81 @@
+"""A room's viewer: its lifecycle (no work without browsers, stopping lets go of the room and
+its socket), its two links, and which controls a read-only browser gets disabled."""
+
+from __future__ import annotations
+
+import os
+import time
+
+import pytest
+from web_helpers import visiting, wait_for
+
+from app.kinematics import PRESETS
+from app.rooms import Room
+from app.viewer import start_viewer
+
+INVITE = "http://127.0.0.1:8000/r/abcdefghijklmnop/"
+
+
+@pytest.fixture
+def viewer():
+    v = start_viewer(Room(), public_url="http://127.0.0.1:8000/", invite_link=INVITE)
+    try:
+        yield v
+    finally:
+        v.stop()
+
+
+def test_without_browsers_the_animation_does_no_work(viewer):
+    assert viewer.gui.playing.value
+    start = viewer._phase
+    time.sleep(0.4)                                   # 12 frames at 30 fps, if it worked
+    assert viewer._phase == start and not viewer.server.get_clients()
+
+
+def test_a_browser_starts_the_animation_and_leaving_stops_it(viewer):
+    start = viewer._phase
+    with visiting(viewer):
+        time.sleep(0.5)
+    assert viewer._phase != start
+    wait_for(lambda: not viewer.server.get_clients(), "the browser to leave")
+    time.sleep(0.1)
+    stopped = viewer._phase
+    time.sleep(0.3)
+    assert viewer._phase == stopped
+
+
+def test_stop_lets_go_of_the_room_and_removes_the_socket():
+    room = Room()
+    v = start_viewer(room)
+    v.stop()
+    assert not os.path.exists(v.address) and not v._thread.is_alive()
+    room.propose(crank_radius_mm=2.0)                 # a stopped viewer is not told
+    assert v.generation == 0
+
+
+def test_the_two_links_are_the_room_and_a_copy_of_its_design(viewer):
+    share = viewer.gui.share
+    assert share.invite.label == "Invite to this room" and share.invite.value == INVITE
+    assert share.link.label == "Share this design (a copy)"
+    assert share.link.value.startswith("http://127.0.0.1:8000/share?preset=paper-prototype")
+    share.invite.value = "edited"
+    assert share.invite.value == INVITE               # put back
+    viewer.shared.propose(PRESETS["figure-eight"])
+    assert share.invite.value == INVITE and "figure-eight" in share.link.value
+
+
+def test_read_only_browsers_get_every_control_disabled_but_links_and_downloads(viewer):
+    g = viewer.gui
+    controls, personal = viewer.control_ids(), viewer.personal_ids()
+    for handle in (*g.params.values(), g.preset, g.reset, g.playing, g.slowdown,
+                   g.compare.pin, g.synthesis.apply, g.map.compute):
+        assert handle._impl.uuid in controls
+    for handle in (g.share.link, g.share.invite, *g.share.downloads.values()):
+        assert handle._impl.uuid not in controls
+    assert personal == {b._impl.uuid for b in g.share.downloads.values()}
+    assert viewer.notice_id == g.notice._impl.uuid and viewer.notice_id not in controls
+
+
+def test_the_notice_update_is_what_viser_sends_for_markdown(viewer):
+    uuid, props = viewer.read_only_notice_update("hello")
+    assert uuid == viewer.notice_id and props == {"_markdown": "hello", "visible": True}
