@@ -14,6 +14,7 @@ else, who follow but cannot change anything (see `app.web.review`).
 from __future__ import annotations
 
 import contextlib
+import gc
 import socket
 import sys
 from collections.abc import Iterable
@@ -152,6 +153,9 @@ def serve(rooms: RoomRegistry, sock: socket.socket, url: str, recorder: TurnReco
                             timeout_graceful_shutdown=GRACEFUL_SHUTDOWN_S,
                             ws_max_size=16 * 1024 * 1024)
     server = uvicorn.Server(config)
+    gc.collect()
+    gc.freeze()     # what exists now (modules, the default room) lives as long as the process:
+    #                 full collections under load then scan only what came later (~0.1 s less)
     # uvicorn re-raises the Ctrl-C it handled once its graceful shutdown is done.
     with contextlib.suppress(KeyboardInterrupt):
         server.run(sockets=[sock])

@@ -5,7 +5,7 @@ from fastapi.testclient import TestClient
 from hypothesis import HealthCheck, settings
 
 from app.kinematics import PRESETS
-from app.rooms import Room
+from app.rooms import Room, RoomRegistry
 from app.web import create_app
 
 settings.register_profile(
@@ -21,6 +21,19 @@ BASE_URL = "http://127.0.0.1"
 def shared() -> Room:
     """A fresh default room on the paper prototype."""
     return Room(PRESETS["paper-prototype"])
+
+
+@pytest.fixture
+def rooms() -> RoomRegistry:
+    """Rooms without viewers, at most 4 (the default room included)."""
+    return RoomRegistry(PRESETS["paper-prototype"], max_rooms=4)
+
+
+@pytest.fixture
+def lab_client(rooms):
+    """The web app over `rooms` (its default room opened), without viewers."""
+    with TestClient(create_app(rooms), base_url=BASE_URL) as c:
+        yield c
 
 
 @pytest.fixture

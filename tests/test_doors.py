@@ -19,8 +19,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 from web_helpers import (
     SUBPROTOCOL,
-    BareFace,
     assert_reason,
+    bare_lab,
     bare_server,
     frame_messages,
     listening_addresses,
@@ -309,9 +309,7 @@ def capped_face():
 @pytest.fixture
 def capped(capped_face):
     """At most 2 sockets per room and 3 in all; yields (host, rooms)."""
-    server, notice = capped_face
-    rooms = RoomRegistry(PROTOTYPE, lambda room: BareFace(server, notice))
-    with serving(create_app(rooms, max_viewers=3, max_viewers_per_room=2)) as host:
+    with bare_lab(*capped_face, max_viewers=3, max_viewers_per_room=2) as (host, rooms, _):
         yield host, rooms
 
 
@@ -399,11 +397,8 @@ def test_new_sockets_are_admitted_at_a_bounded_rate():
 
 
 def test_a_flood_of_sockets_is_refused_at_the_handshake_with_429(capped_face):
-    server, notice = capped_face
-    rooms = RoomRegistry(PROTOTYPE, lambda room: BareFace(server, notice))
-    app = create_app(rooms)
-    app.state.sockets = SocketBook(rate=0.001, burst=2)
-    with serving(app) as host:
+    with bare_lab(*capped_face) as (host, rooms, app):
+        app.state.sockets = SocketBook(rate=0.001, burst=2)
         room_id = new_room_id()
         held = [viewer_socket(host, room_id) for _ in range(2)]
         try:

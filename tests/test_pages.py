@@ -8,27 +8,14 @@ import re
 
 import pytest
 import viser
-from fastapi.testclient import TestClient
-from web_helpers import assert_reason
+from web_helpers import assert_page, assert_reason
 
 from app.kinematics import PRESETS
-from app.rooms import RoomRegistry, new_room_id
-from app.web import create_app, share_query
-from app.web.html import REASON_HEADER
+from app.rooms import new_room_id
+from app.web import share_query
 
 PROTOTYPE = PRESETS["paper-prototype"]
 BASE = "http://127.0.0.1"
-
-
-@pytest.fixture
-def rooms() -> RoomRegistry:
-    return RoomRegistry(PROTOTYPE, max_rooms=3)
-
-
-@pytest.fixture
-def client(rooms):
-    with TestClient(create_app(rooms), base_url=BASE) as c:
-        yield c
 
 
 def room_of(rooms, response):
@@ -38,69 +25,61 @@ def room_of(rooms, response):
     return rooms.get(match.group(1))
 
 
-def assert_page(response, status: int, reason: str, *words: str) -> None:
-    assert response.status_code == status, response.text
-    assert response.headers["content-type"].startswith("text/html")
-    assert response.headers[REASON_HEADER] == reason
-    for word in words:
-        assert word in response.text, word
-
-
-def test_the_entrance_leads_each_visit_to_a_fresh_room_and_makes_none(client, rooms):
+def test_the_entrance_leads_each_visit_to_a_fresh_room_and_makes_none(lab_client, rooms):
     before = len(rooms)
-    first = client.get("/", follow_redirects=False)
-    second = client.get("/", follow_redirects=False)
+    first = lab_client.get("/", follow_redirects=False)
+    second = lab_client.get("/", follow_redirects=False)
     paths = {first.headers["location"], second.headers["location"]}
     assert first.status_code == second.status_code == 303 and len(paths) == 2
     assert all(re.fullmatch(r"/r/[\w-]{16}/", p) for p in paths)
     assert first.headers["cache-control"] == "no-store" and len(rooms) == before
 
 
-def test_a_room_page_is_viser_client_and_makes_nothing(client, rooms):
+def test_a_room_page_is_viser_client_and_makes_nothing(lab_client, rooms):
     before = len(rooms)
-    page = client.get(f"/r/{new_room_id()}/")
+    page = lab_client.get(f"/r/{new_room_id()}/")
     assert page.status_code == 200 and "<title>Viser</title>" in page.text
     assert len(page.content) > 100_000 and viser.__version__ == "1.1.1"
     assert page.headers["cache-control"] == "no-cache" and len(rooms) == before
 
 
-def test_a_room_page_ignores_viser_websocket_parameter(client, rooms):
-    assert client.get(f"/r/{new_room_id()}/?websocket=ws://x/r/y").status_code == 200
+def test_a_room_page_ignores_viser_websocket_parameter(lab_client, rooms):
+    assert lab_client.get(f"/r/{new_room_id()}/?websocket=ws://x/r/y").status_code == 200
     assert rooms.default.snapshot.generation == 0
 
 
 @pytest.mark.parametrize("room_id", ["short", "bad.id.here", "x" * 41])
-def test_a_page_for_an_impossible_room_id_says_so(client, room_id):
-    assert_page(client.get(f"/r/{room_id}/"), 404, "not-found", "not the address",
+def test_a_page_for_an_impossible_room_id_says_so(lab_client, room_id):
+    assert_page(lab_client.get(f"/r/{room_id}/"), 404, "not-found", "not the address",
                 'href="/"')
 
 
-def test_a_full_lab_says_so_on_the_page(client, rooms):
-    held = [rooms.join(new_room_id())[0] for _ in range(2)]   # + the default room = 3
-    assert_page(client.get(f"/r/{new_room_id()}/"), 503, "lab-full", "3 rooms", "limit")
-    assert client.get(f"/r/{held[0].id}/").status_code == 200   # an open room still opens
+def test_a_full_lab_says_so_on_the_page(lab_client, rooms):
+    held = [rooms.join(new_room_id())[0] for _ in range(3)]   # + the default room = 4
+    assert_page(lab_client.get(f"/r/{new_room_id()}/"), 503, "lab-full", "4 rooms", "limit")
+    assert lab_client.get(f"/r/{held[0].id}/").status_code == 200   # an open room still opens
 
 
-def test_old_viewer_links_still_open(client, rooms):
-    response = client.get("/viewer/", follow_redirects=False)
+def test_old_viewer_links_still_open(lab_client, rooms):
+    response = lab_client.get("/viewer/", follow_redirects=False)
     assert response.status_code == 303 and response.headers["location"].startswith("/r/")
-    response = client.get("/viewer", follow_redirects=False)
+    response = lab_client.get("/viewer", follow_redirects=False)
     assert response.headers["location"].endswith("/viewer/")
-    response = client.get("/viewer/?preset=paper-prototype&crank_radius_mm=2",
+    response = lab_client.get("/viewer/?preset=paper-prototype&crank_radius_mm=2",
                           follow_redirects=False)
     assert response.status_code == 303
     assert response.headers["location"] == "/share?preset=paper-prototype&crank_radius_mm=2"
 
 
-def test_a_room_page_with_a_design_query_goes_through_share(client):
-    response = client.get(f"/r/{new_room_id()}/?preset=figure-eight", follow_redirects=False)
+def test_a_room_page_with_a_design_query_goes_through_share(lab_client):
+    response = lab_client.get(f"/r/{new_room_id()}/?preset=figure-eight", follow_redirects=False)
     assert response.headers["location"] == "/share?preset=figure-eight"
 
 
-def test_a_share_link_is_a_page_that_posts_it_and_changes_nothing(client, rooms):
+def test_a_share_link_is_a_page_that_posts_it_and_changes_nothing(lab_client, rooms):
     design = PRESETS["figure-eight"].replace(wing_span_mm=50.0, branch=-1)
     before = len(rooms)
-    page = client.get("/share?" + share_query(design) + "&websocket=ws://x")
+    page = lab_client.get("/share?" + share_query(design) + "&websocket=ws://x")
     assert page.status_code == 200 and page.headers["content-type"].startswith("text/html")
     action = f'action="/share?{share_query(design)}"'.replace("&", "&amp;")
     assert 'method="post"' in page.text and action in page.text
@@ -108,11 +87,11 @@ def test_a_share_link_is_a_page_that_posts_it_and_changes_nothing(client, rooms)
     assert len(rooms) == before and rooms.default.snapshot.generation == 0
 
 
-def test_posting_a_share_link_opens_a_copy_in_a_new_room(client, rooms):
+def test_posting_a_share_link_opens_a_copy_in_a_new_room(lab_client, rooms):
     design = PRESETS["figure-eight"].replace(wing_span_mm=50.0, branch=-1)
-    first = room_of(rooms, client.post("/share?" + share_query(design),
+    first = room_of(rooms, lab_client.post("/share?" + share_query(design),
                                        follow_redirects=False))
-    second = room_of(rooms, client.post("/share?" + share_query(design),
+    second = room_of(rooms, lab_client.post("/share?" + share_query(design),
                                         follow_redirects=False))
     assert first is not second and first.design == second.design == design
     assert rooms.default.design == PROTOTYPE
@@ -120,10 +99,10 @@ def test_posting_a_share_link_opens_a_copy_in_a_new_room(client, rooms):
     assert second.design == design
 
 
-def test_posting_a_share_link_to_a_full_lab_says_so(client, rooms):
-    for _ in range(2):
+def test_posting_a_share_link_to_a_full_lab_says_so(lab_client, rooms):
+    for _ in range(3):
         rooms.join(new_room_id())
-    assert_page(client.post("/share?preset=figure-eight"), 503, "lab-full", "limit")
+    assert_page(lab_client.post("/share?preset=figure-eight"), 503, "lab-full", "limit")
 
 
 @pytest.mark.parametrize("query, reason, words", [
@@ -133,33 +112,33 @@ def test_posting_a_share_link_to_a_full_lab_says_so(client, rooms):
     ("crank_radius_mm=1&crank_radius_mm=2", "invalid-parameter", "twice"),
     ("colour=red", "invalid-parameter", "colour"),
 ])
-def test_a_bad_share_link_is_a_page_that_says_why_and_changes_nothing(client, rooms, query,
+def test_a_bad_share_link_is_a_page_that_says_why_and_changes_nothing(lab_client, rooms, query,
                                                                        reason, words):
     before = len(rooms)
-    for response in (client.get("/share?" + query), client.post("/share?" + query)):
+    for response in (lab_client.get("/share?" + query), lab_client.post("/share?" + query)):
         assert_page(response, 422, reason, "cannot open", words)
         assert "{" not in response.text.split("<main>")[1]          # words, not JSON
     assert len(rooms) == before and rooms.default.snapshot.generation == 0
 
 
-def test_the_about_page_has_the_landing_text_and_links(client):
-    page = client.get("/about")
+def test_the_about_page_has_the_landing_text_and_links(lab_client):
+    page = lab_client.get("/about")
     assert page.status_code == 200 and "text/html" in page.headers["content-type"]
     assert 'href="/"' in page.text and 'href="/docs"' in page.text
     for text in ("--review", "/api/sweep", "/api/sweeps", "/api/synthesize", "/api/jacobian",
                  "/api/session", "/api/rooms", "Bearer", "Invite to this room",
                  "Share this design", "view only"):
         assert text in page.text, text
-    assert client.get("/static/style.css").status_code == 200
-    routes = set(client.get("/openapi.json").json()["paths"])
+    assert lab_client.get("/static/style.css").status_code == 200
+    routes = set(lab_client.get("/openapi.json").json()["paths"])
     assert {"/api/sweep", "/api/sweeps", "/api/sweeps/{job_id}", "/api/synthesize",
             "/api/jacobian", "/api/session", "/api/rooms", "/api/rooms/{room_id}",
             "/api/rooms/{room_id}/design"} <= routes
 
 
-def test_docs_page_has_swagger(client):
-    assert "swagger" in client.get("/docs").text.lower()
+def test_docs_page_has_swagger(lab_client):
+    assert "swagger" in lab_client.get("/docs").text.lower()
 
 
-def test_unknown_api_route_is_still_json(client):
-    assert_reason(client.get("/api/nothing"), 404, "not-found")
+def test_unknown_api_route_is_still_json(lab_client):
+    assert_reason(lab_client.get("/api/nothing"), 404, "not-found")

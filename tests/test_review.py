@@ -19,22 +19,21 @@ from viser import _messages
 from web_helpers import (
     EDITOR_TOKEN,
     SUBPROTOCOL,
-    BareFace,
+    assert_page,
+    bare_lab,
     bare_server,
     camera_message,
     decoded,
     frame_messages,
     gui_update_message,
-    serving,
     wait_for,
 )
 from websockets.sync.client import connect
 
 from app.guarded_viser import InternalServer
 from app.kinematics import PRESETS
-from app.rooms import Room, RoomRegistry
+from app.rooms import Room
 from app.web import create_app, share_query
-from app.web.html import REASON_HEADER
 from app.web.review import Refusal, editor_cookie
 from app.web.viser_frames import (
     GuiRewrite,
@@ -72,15 +71,6 @@ def client(shared):
 def assert_read_only(response) -> None:
     assert response.status_code == 403, response.text
     assert response.json()["reason"] == "read-only" and response.json()["message"]
-
-
-def assert_page(response, status: int, reason: str, *words: str) -> None:
-    """An HTML page (for browsers) with this status, reason and words."""
-    assert response.status_code == status, response.text
-    assert response.headers["content-type"].startswith("text/html")
-    assert response.headers[REASON_HEADER] == reason
-    for word in words:
-        assert word in response.text, word
 
 
 def bearer(token: str = TOKEN) -> dict:
@@ -362,13 +352,11 @@ def proxy_over(slider_server, review: bool):
     internal, notice, slider = slider_server
     slider.value = 1.0
     refusals: list[Refusal] = []
-    rooms = RoomRegistry(PROTOTYPE, lambda room: BareFace(
-        internal, notice, [slider, slider_server.download]))
-    room = rooms.open_default(editor_token=TOKEN if review else None)
-    app = create_app(rooms, review_mode=review)
-    app.state.refusal_listeners.append(lambda room_id, r: refusals.append(r))
-    with serving(app) as host:
-        yield host, room, refusals
+    with bare_lab(internal, notice, [slider, slider_server.download],
+                  editor_token=TOKEN if review else None, review_mode=review) as (
+                      host, rooms, app):
+        app.state.refusal_listeners.append(lambda room_id, r: refusals.append(r))
+        yield host, rooms.default, refusals
     assert wait_for(lambda: not internal.viser.get_clients())
 
 

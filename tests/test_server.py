@@ -18,6 +18,7 @@ from web_helpers import (
     DEADLINE_S,
     SUBPROTOCOL,
     BareFace,
+    bare_lab,
     bare_server,
     camera_message,
     decoded,
@@ -52,8 +53,7 @@ def bare():
 def proxied(bare):
     """The app, every room's face the bare server; yields (host, rooms)."""
     internal, notice = bare
-    rooms = RoomRegistry(PROTOTYPE, lambda room: BareFace(internal, notice))
-    with serving(create_app(rooms)) as host:
+    with bare_lab(internal, notice) as (host, rooms, _):
         yield host, rooms
     assert wait_for(lambda: not internal.viser.get_clients())
 

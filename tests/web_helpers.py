@@ -135,6 +135,20 @@ def bare_server() -> InternalServer:
     return start_server()
 
 
+@contextlib.contextmanager
+def bare_lab(internal: InternalServer, notice: Any, controls: Iterable[Any] = (),
+             editor_token: str | None = None, **options: Any
+             ) -> Iterator[tuple[str, RoomRegistry, FastAPI]]:
+    """The app served on loopback, every room's face a `BareFace` over `internal`; with
+    `editor_token` the default room is a review room. Yields (host:port, rooms, app)."""
+    rooms = RoomRegistry(PRESETS["paper-prototype"],
+                         lambda room: BareFace(internal, notice, controls))
+    rooms.open_default(editor_token=editor_token)
+    app = create_app(rooms, **options)
+    with serving(app) as host:
+        yield host, rooms, app
+
+
 def camera_message(position=(0.0, 0.0, 1.0)) -> bytes:
     """What viser's page sends first: its camera (viser counts a client from then on)."""
     message = _messages.ViewerCameraMessage(
@@ -171,6 +185,17 @@ def wait_for(condition, what: str | None = None, timeout: float = 20.0):
     if not value and what is not None:
         raise AssertionError(f"timed out waiting for {what}")
     return value
+
+
+def assert_page(response, status: int, reason: str, *words: str) -> None:
+    """An HTML page (for browsers) with this status, reason code and words."""
+    from app.web.html import REASON_HEADER
+
+    assert response.status_code == status, response.text
+    assert response.headers["content-type"].startswith("text/html")
+    assert response.headers[REASON_HEADER] == reason
+    for word in words:
+        assert word in response.text, word
 
 
 def assert_reason(response, status: int, reason: str, parameter: str | None = None) -> dict:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import gc
 import logging
 from collections.abc import AsyncIterator, Iterable
 from contextlib import asynccontextmanager
@@ -83,9 +82,6 @@ def create_app(rooms: RoomRegistry | Room, static_dir: Path = STATIC_DIR,
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-        gc.collect()
-        gc.freeze()     # what exists at start (modules, the default room) is never garbage:
-        #                 full collections under load then scan only what came later
         reaper = asyncio.create_task(_expire_rooms(registry))
         yield
         reaper.cancel()
