@@ -54,7 +54,9 @@ def run(host: str = LOOPBACK, port: int = 8000, preset: str = "paper-prototype",
         review: review mode: one presenter room, which only the holder of the printed editor
             link may change.
         max_rooms: at most this many rooms at once.
-        allowed: more Host names to answer (besides the bound address and loopback).
+        allowed: more Host names to answer (besides the bound address and loopback); on
+            a wildcard address the first one is the name in the printed URL and the links
+            (what other machines use to reach this one).
         idle_minutes: a room nobody has been in for this long closes.
         max_viewers, max_viewers_per_room: caps on connected viewer pages.
     """
@@ -64,7 +66,8 @@ def run(host: str = LOOPBACK, port: int = 8000, preset: str = "paper-prototype",
         print(f"FlapLab: cannot listen on {host}:{port}: {err.strerror or err}",
               file=sys.stderr)
         return 1
-    url = public_url(*sock.getsockname()[:2])
+    allowed = list(allowed)
+    url = lab_url(*sock.getsockname()[:2], allowed)
     recorder = TurnRecorder()   # one private recorder for the viewers' and the API's HTML
     rooms = RoomRegistry(PRESETS[preset], open_face=viewer_factory(url, recorder),
                          max_rooms=max_rooms, idle_s=idle_minutes * 60.0)
@@ -114,9 +117,15 @@ def bind_socket(host: str, port: int) -> socket.socket:
     return sock
 
 
+def lab_url(bound: str, port: int, allowed: list[str]) -> str:
+    """The URL printed and written in links: on a wildcard address, the first allowed name
+    (what other machines use to reach this one) if there is one."""
+    return public_url(allowed[0] if bound in WILDCARDS and allowed else bound, port)
+
+
 def public_url(host: str, port: int) -> str:
     """The URL to open: the host as given, or localhost for a wildcard address."""
-    shown = "localhost" if host in WILDCARDS else host
+    shown = "localhost" if host in WILDCARDS else host.strip("[]")
     if ":" in shown:
         shown = f"[{shown}]"
     return f"http://{shown}:{port}/"

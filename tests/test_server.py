@@ -33,7 +33,7 @@ from websockets.sync.client import connect
 
 from app.kinematics import PRESETS
 from app.rooms import RoomRegistry, new_room_id
-from app.server import bind_socket, public_url, run
+from app.server import bind_socket, lab_url, public_url, run
 from app.web import create_app
 
 PROTOTYPE = PRESETS["paper-prototype"]
@@ -213,6 +213,13 @@ def test_public_url():
     assert public_url("127.0.0.1", 8000) == "http://127.0.0.1:8000/"
     assert public_url("0.0.0.0", 80) == "http://localhost:80/"
     assert public_url("::1", 8000) == "http://[::1]:8000/"
+    assert public_url("[fe80::1]", 8000) == "http://[fe80::1]:8000/"
+
+
+def test_on_a_wildcard_address_the_first_allowed_name_is_the_labs_address():
+    assert lab_url("0.0.0.0", 8000, ["lab.example", "10.1.2.3"]) == "http://lab.example:8000/"
+    assert lab_url("0.0.0.0", 8000, []) == "http://localhost:8000/"
+    assert lab_url("127.0.0.1", 8000, ["lab.example"]) == "http://127.0.0.1:8000/"
 
 
 def test_run_defaults_to_loopback_and_32_rooms():
