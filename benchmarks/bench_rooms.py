@@ -251,8 +251,8 @@ def describe(times: list[float]) -> str:
             f"max {1e3 * max(times):6.1f} ms (n={len(times)})")
 
 
-def bench_health(seconds: float) -> None:
-    with served_lab() as (_, url):
+def bench_health(seconds: float, *options: str) -> None:
+    with served_lab(*options) as (proc, url):
         ids = new_ids(url, 8)
         base = poll_health(url, seconds)
         print(f"/api/health, idle server:                   {describe(base)}")
@@ -265,11 +265,14 @@ def bench_health(seconds: float) -> None:
             child.start()
             ready.wait(30)
             time.sleep(3.0)                 # the sockets are open (or turned away)
+            cpu, start = cpu_seconds(proc.pid), time.monotonic()
             times = poll_health(url, seconds)
+            cpu = (cpu_seconds(proc.pid) - cpu) / (time.monotonic() - start)
             child.join(seconds + 60)
             ratio = statistics.quantiles(times, n=100)[94] / \
                 statistics.quantiles(base, n=100)[94]
-            print(f"/api/health, {label + ':':34s}{describe(times)}, p95 x{ratio:.1f}")
+            print(f"/api/health, {label + ':':34s}{describe(times)}, p95 x{ratio:.1f}; "
+                  f"server CPU {100 * cpu:.0f} %")
             time.sleep(2.0)
 
 
@@ -278,12 +281,15 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="shorter windows")
     parser.add_argument("--only", choices=("memory", "cpu", "first-frame", "health"),
                         help="run one part")
+    parser.add_argument("--server", nargs=argparse.REMAINDER, default=[],
+                        help="options for `python -m app` in the health part, e.g. "
+                             "--max-viewers 40")
     args = parser.parse_args()
     window = 5.0 if args.quick else 10.0
     parts = {"memory": lambda: bench_memory([1, 8] if args.quick else [1, 8, 32]),
              "cpu": lambda: bench_cpu(window),
              "first-frame": lambda: bench_first_frame(5 if args.quick else 10),
-             "health": lambda: bench_health(window)}
+             "health": lambda: bench_health(window, *args.server)}
     for name, run in parts.items():
         if args.only in (None, name):
             run()
