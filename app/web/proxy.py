@@ -87,6 +87,7 @@ class Conn:
     rewrite: GuiRewrite | None = None
     lock: asyncio.Lock = field(default_factory=asyncio.Lock)   # pumps and notes both send
     noted_at: float = -1e9
+    replayed: bool = False          # the browser has the GUI (viser's first frame holds it)
 
     async def send(self, frame: bytes) -> None:
         async with self.lock:
@@ -281,9 +282,10 @@ async def _refresh_banners(book: SocketBook, room: Room) -> None:
     props = markdown_props(presenter_notice(sum(not c.editor for c in conns)))
     for conn in conns:
         if conn.editor and conn.rewrite is not None:
-            conn.rewrite.override(room.face.notice_id, props)
-            with contextlib.suppress(Exception):
-                await conn.send(gui_update_frame(room.face.notice_id, props))
+            conn.rewrite.override(room.face.notice_id, props)   # for the replay, if to come
+            if conn.replayed:
+                with contextlib.suppress(Exception):
+                    await conn.send(gui_update_frame(room.face.notice_id, props))
 
 
 async def _pump_both(conn: Conn, upstream: ClientConnection) -> None:
@@ -373,6 +375,7 @@ async def _viser_to_browser(upstream: ClientConnection, conn: Conn) -> None:
                     await ws.send_bytes(rewrite(data) if rewrite is not None else data)
                 else:
                     await ws.send_text(data)
+                conn.replayed = True
 
 
 async def _turn_away(ws: WebSocket, code: int, reason: str) -> None:
