@@ -10,7 +10,15 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from app.kinematics import PRESETS, DesignError
-from app.rooms import Room, RoomRegistry, RoomsFull, new_room_id, new_token, valid_room_id
+from app.rooms import (
+    Room,
+    RoomRegistry,
+    RoomsBusy,
+    RoomsFull,
+    new_room_id,
+    new_token,
+    valid_room_id,
+)
 
 PROTOTYPE = PRESETS["paper-prototype"]
 
@@ -269,3 +277,25 @@ def test_a_room_id_cannot_be_opened_twice(rooms):
     room = rooms.create()
     with pytest.raises(ValueError):
         rooms.create(room_id=room.id)
+
+
+def test_opening_waits_its_turn_and_gives_up_with_busy(clock, monkeypatch):
+    import app.rooms.registry as registry
+
+    gate, started = threading.Event(), threading.Event()
+
+    def slow_face(room):
+        started.set()
+        gate.wait(10)
+        return FakeFace(room)
+
+    monkeypatch.setattr(registry, "CREATE_WAIT_S", 0.2)
+    rooms = RoomRegistry(PROTOTYPE, slow_face, clock=clock)
+    builder = threading.Thread(target=rooms.create)
+    builder.start()
+    started.wait(10)
+    with pytest.raises(RoomsBusy):
+        rooms.create()
+    gate.set()
+    builder.join(10)
+    assert len(rooms) == 1

@@ -13,6 +13,7 @@ from .registry import (
     DEFAULT_MAX_BROWSERS_PER_ROOM,
     DEFAULT_MAX_ROOMS,
     RoomRegistry,
+    RoomsBusy,
     RoomsFull,
 )
 from .room import (
@@ -28,4 +29,5 @@ from .room import (
 
 __all__ = ["DEFAULT_IDLE_S", "DEFAULT_MAX_BROWSERS", "DEFAULT_MAX_BROWSERS_PER_ROOM",
            "DEFAULT_MAX_ROOMS", "DEFAULT_SAMPLES", "Face", "Listener", "Room",
-           "RoomRegistry", "RoomsFull", "Snapshot", "new_room_id", "new_token", "valid_room_id"]
+           "RoomRegistry", "RoomsBusy", "RoomsFull", "Snapshot", "new_room_id", "new_token",
+           "valid_room_id"]

@@ -19,11 +19,12 @@ remembered (a bounded number) so that a browser coming back to one can be told.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import threading
 import time
 from collections import OrderedDict
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 from ..kinematics import Design
@@ -37,9 +38,17 @@ DEFAULT_IDLE_S = 15 * 60.0
 DEFAULT_MAX_BROWSERS_PER_ROOM = 40
 DEFAULT_MAX_BROWSERS = 80
 REMEMBERED_CLOSED = 4096
+CREATE_WAIT_S = 5.0          # a room takes about 0.1 s to build; past this wait, RoomsBusy
 log = logging.getLogger(__name__)
 
 FaceFactory = Callable[[Room], Face]
+
+
+class RoomsBusy(Exception):
+    """Rooms are being opened faster than they can be built: try again in a moment."""
+
+    def __init__(self) -> None:
+        super().__init__("FlapLab is opening many rooms at once; try again in a moment.")
 
 
 class RoomsFull(Exception):
@@ -161,10 +170,11 @@ class RoomRegistry:
 
         Raises:
             RoomsFull: at the limit with no empty room to reclaim.
+            RoomsBusy: other rooms are being opened and this one could not start in time.
             DesignError: `design` is rejected.
             ValueError: `room_id` is already open.
         """
-        with self._create_lock:
+        with self._creating():
             return self._create(design, editor_token, room_id or new_room_id(), pinned)
 
     def join(self, room_id: str) -> tuple[Room, bool, bool]:
@@ -176,11 +186,12 @@ class RoomRegistry:
 
         Raises:
             RoomsFull: the room is not open and none can be.
+            RoomsBusy: as for `create`.
         """
         room = self._enter(room_id)
         if room is not None:
             return room, False, False
-        with self._create_lock:
+        with self._creating():
             room = self._enter(room_id)        # someone opened it while we waited
             if room is not None:
                 return room, False, False
@@ -241,6 +252,16 @@ class RoomRegistry:
             _stop_face(room)
 
     # ------------------------------------------------------------------ internals
+
+    @contextlib.contextmanager
+    def _creating(self) -> Iterator[None]:
+        """Hold the creation lock, waiting at most `CREATE_WAIT_S` (else `RoomsBusy`)."""
+        if not self._create_lock.acquire(timeout=CREATE_WAIT_S):
+            raise RoomsBusy()
+        try:
+            yield
+        finally:
+            self._create_lock.release()
 
     def _enter(self, room_id: str) -> Room | None:
         with self._lock:
@@ -303,6 +324,6 @@ def _stop_face(room: Room) -> None:
         log.exception("rooms: stopping the viewer of room %s failed", room.id)
 
 
-__all__ = ["DEFAULT_IDLE_S", "DEFAULT_MAX_BROWSERS", "DEFAULT_MAX_BROWSERS_PER_ROOM",
-           "DEFAULT_MAX_ROOMS", "FaceFactory", "RoomRegistry", "RoomsFull",
-           "new_room_id"]
+__all__ = ["CREATE_WAIT_S", "DEFAULT_IDLE_S", "DEFAULT_MAX_BROWSERS",
+           "DEFAULT_MAX_BROWSERS_PER_ROOM", "DEFAULT_MAX_ROOMS", "FaceFactory", "RoomRegistry",
+           "RoomsBusy", "RoomsFull", "new_room_id"]

@@ -22,6 +22,7 @@ In review mode a share link is the presenter's only; anyone else gets a page tha
 
 from __future__ import annotations
 
+import asyncio
 import functools
 from pathlib import Path
 
@@ -31,7 +32,7 @@ from fastapi.openapi.docs import get_swagger_ui_html
 from fastapi.responses import FileResponse, HTMLResponse, RedirectResponse, Response
 
 from ..kinematics import Design, DesignError
-from ..rooms import RoomRegistry, RoomsFull, new_room_id, valid_room_id
+from ..rooms import RoomRegistry, RoomsBusy, RoomsFull, new_room_id, valid_room_id
 from .html import notice_page, post_page
 from .proxy import SocketBook
 from .review import EDITOR_QUERY, editor_cookie, is_editor
@@ -145,16 +146,21 @@ def share_page(request: Request) -> Response:
         action=f"{SHARE_PATH}?{share_query(design)}", button="Open my copy")
 
 
-def share_open(request: Request) -> Response:
-    """POST /share: a new room with the link's design, then its page (303)."""
+async def share_open(request: Request) -> Response:
+    """POST /share: a new room with the link's design, then its page (303). The room is
+    built off the request workers (it takes about 0.1 s)."""
     design = _shared_design(request)
     if not isinstance(design, Design):
         return design
     try:
-        opened = rooms_of(request).create(design)
+        opened = await asyncio.to_thread(rooms_of(request).create, design)
     except RoomsFull as err:
         return notice_page("The lab is full", [str(err)], 503, reason="lab-full",
                            headers={"Retry-After": "30"})
+    except RoomsBusy as err:
+        return notice_page("The lab is busy", [str(err)], 429, reason="busy",
+                           links=[("Try again", f"{SHARE_PATH}?{share_query(design)}")],
+                           headers={"Retry-After": "5"})
     return RedirectResponse(room_path(opened.id), status_code=303)
 
 

@@ -45,6 +45,7 @@ from ..rooms import (
     DEFAULT_MAX_BROWSERS_PER_ROOM,
     Room,
     RoomRegistry,
+    RoomsBusy,
     RoomsFull,
     valid_room_id,
 )
@@ -231,7 +232,7 @@ async def _join(rooms: RoomRegistry, room_id: str) -> tuple[Room, bool]:
         return room, False
     try:
         room, _, reopened = await asyncio.to_thread(rooms.join, room_id)
-    except RoomsFull as err:
+    except (RoomsFull, RoomsBusy) as err:
         raise _TurnedAway(TRY_AGAIN, str(err)) from None
     return room, reopened
 

@@ -10,6 +10,7 @@ idle time, like any other. In review mode only the presenter may open rooms.
 the handler's signature, which is built inside `build_router`.)
 """
 
+import asyncio
 import functools
 from typing import Annotated
 
@@ -17,7 +18,7 @@ from fastapi import APIRouter, Body, Depends, HTTPException, Request
 from pydantic import BaseModel, Field, create_model
 
 from ...kinematics import DesignError
-from ...rooms import Room, RoomsFull, new_token
+from ...rooms import Room, RoomsBusy, RoomsFull, new_token
 from ..errors import design_rejected, error_body
 from ..pages import room_path
 from ..review import EDITOR_QUERY, is_editor, require_editor
@@ -53,20 +54,25 @@ def get_room_summary(request: Request, room: Annotated[Room, Depends(get_room)])
 def build_router() -> APIRouter:
     request_model = room_request_model()
 
-    def create_room(request: Request,
-                    body: Annotated[request_model, Body()]) -> dict:  # type: ignore[valid-type]
+    async def create_room(request: Request,
+                          body: Annotated[request_model, Body()]) -> dict:  # type: ignore[valid-type]
         """Open a new room (201): `id`, `url` (this resource), `invite_url` (the room's page,
         to open or pass on), its design, and for a review room `editor_token` and
-        `editor_url` (once). 503 `lab-full` when no room can be opened."""
+        `editor_url` (once). 503 `lab-full` when no room can be opened, 429 `busy` when
+        rooms are being opened faster than they can be built."""
         design = body_design(body, get_rooms(request).default)
         token = new_token() if body.review else None
         try:
-            room = get_rooms(request).create(design, editor_token=token)
+            room = await asyncio.to_thread(get_rooms(request).create, design,
+                                           editor_token=token)
         except DesignError as err:
             raise design_rejected(err) from None
         except RoomsFull as err:
             raise HTTPException(503, detail=error_body("lab-full", str(err)),
                                 headers={"Retry-After": "30"}) from None
+        except RoomsBusy as err:
+            raise HTTPException(429, detail=error_body("busy", str(err)),
+                                headers={"Retry-After": "5"}) from None
         out = room_dict(request, room)
         if token is not None:
             out["editor"] = True
