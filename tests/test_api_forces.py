@@ -61,8 +61,8 @@ def test_rejections_are_those_of_solve(client, payload):
 
 @pytest.fixture(scope="module")
 def fuzz_client():
-    with TestClient(create_app(SharedDesign(PROTOTYPE, samples=32), viewer_port=1),
-                    raise_server_exceptions=False) as c:
+    with TestClient(create_app(SharedDesign(PROTOTYPE, samples=32)),
+                    raise_server_exceptions=False, base_url="http://127.0.0.1") as c:
         yield c
 
 
@@ -144,7 +144,7 @@ def test_exports_carry_the_forces(client, shared):
 
 
 def test_landing_page_names_the_force_routes(client):
-    page = client.get("/").text
+    page = client.get("/about").text
     for text in ("/api/forces", "/api/forces/synthesize", '"forces": true'):
         assert text in page
     paths = client.get("/openapi.json").json()["paths"]

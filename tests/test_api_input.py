@@ -9,7 +9,7 @@ import math
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
-from web_helpers import assert_reason
+from web_helpers import assert_page, assert_reason
 
 from app.kinematics import PRESETS, DesignError, parameter_range
 from app.kinematics.analysis import jacobian_at
@@ -94,7 +94,7 @@ def test_queries_refuse_unknown_and_repeated_names(client, path, own):
 
 
 def test_share_link_takes_exact_choice_names(client, shared):
-    assert_reason(client.get("/share?reading=%20open"), 422, "invalid-parameter", "reading")
+    assert_page(client.get("/share?reading=%20open"), 422, "invalid-parameter", "reading")
     assert shared.snapshot.generation == 0
 
 

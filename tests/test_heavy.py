@@ -49,7 +49,7 @@ class Gate:
 @pytest.fixture
 def served():
     """The app under uvicorn; yields (base URL, app)."""
-    app = create_app(SharedDesign(PRESETS["paper-prototype"], samples=32), viewer_port=1)
+    app = create_app(SharedDesign(PRESETS["paper-prototype"], samples=32))
     with serving(app) as host:
         yield f"http://{host}", app
 
@@ -190,11 +190,25 @@ def test_json_pieces_hold_at_most_chunk_values_numbers():
     assert len(b"".join(pieces)) > 20 * max(len(p) for p in pieces)
 
 
+def _start_large_solve(base: str) -> socket.socket:
+    """A raw client that asks for a 20,000-sample solve and reads almost nothing (a small
+    receive buffer, so the server cannot finish the answer into the socket buffers)."""
+    host, port = base.removeprefix("http://").split(":")
+    body = b'{"samples": 20000}'
+    sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+    sock.settimeout(HANG_GUARD_S)
+    sock.connect((host, int(port)))
+    sock.sendall(b"POST /api/solve HTTP/1.1\r\nHost: 127.0.0.1\r\n"
+                 b"content-type: application/json\r\ncontent-length: "
+                 + str(len(body)).encode() + b"\r\n\r\n" + body)
+    return sock
+
+
 def test_a_client_that_leaves_mid_stream_gives_its_place_back(served):
     base, app = served
-    with httpx.stream("POST", f"{base}/api/solve", json={"samples": 20_000},
-                      timeout=HANG_GUARD_S) as response:
-        next(response.iter_bytes())
+    with contextlib.closing(_start_large_solve(base)) as sock:
+        assert sock.recv(4096).startswith(b"HTTP/1.1 200")
         assert app.state.heavy.admitted == 1       # held while the answer is sent
     assert wait_for(lambda: app.state.heavy.admitted == 0, "place given back")
 
@@ -202,12 +216,7 @@ def test_a_client_that_leaves_mid_stream_gives_its_place_back(served):
 def test_a_client_that_stops_reading_is_cut_off(served, monkeypatch):
     base, app = served
     monkeypatch.setattr(heavy, "SEND_TIMEOUT_S", 0.5)
-    host, port = base.removeprefix("http://").split(":")
-    body = b'{"samples": 20000}'
-    with socket.create_connection((host, int(port)), timeout=HANG_GUARD_S) as sock:
-        sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
-        sock.sendall(b"POST /api/solve HTTP/1.1\r\nHost: x\r\ncontent-type: application/json"
-                     b"\r\ncontent-length: " + str(len(body)).encode() + b"\r\n\r\n" + body)
+    with contextlib.closing(_start_large_solve(base)):
         assert wait_for(lambda: app.state.heavy.admitted == 1)
         assert wait_for(lambda: app.state.heavy.admitted == 0, "a stalled reader cut off")
 

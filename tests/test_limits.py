@@ -16,6 +16,9 @@ import pytest
 import uvicorn
 from web_helpers import serving
 
+from app.export.files import TurnRecorder
+from app.kinematics import PRESETS
+from app.rooms import RoomRegistry
 from app.server import bind_socket, serve
 from app.state import SharedDesign
 from app.web import create_app
@@ -33,7 +36,7 @@ GUARD_S = 15        # a connection the server never closes would hang the test; 
 
 @pytest.fixture(scope="module")
 def host():
-    with serving(create_app(SharedDesign(), viewer_port=1), header_timeout_s=SHORT_S) as h:
+    with serving(create_app(SharedDesign()), header_timeout_s=SHORT_S) as h:
         yield h
 
 
@@ -56,7 +59,7 @@ def answer(data: bytes) -> tuple[int, dict]:
 
 
 def test_the_public_server_config_has_the_timeouts():
-    config = uvicorn_config(create_app(SharedDesign(), viewer_port=1))
+    config = uvicorn_config(create_app(SharedDesign()))
     assert config.header_timeout_s == HEADER_TIMEOUT_S and config.timeout_keep_alive > 0
     assert config.ws_ping_interval and config.ws_ping_timeout
     assert 0 < HEADER_TIMEOUT_S <= 30 and 0 < BODY_TIMEOUT_S <= 30
@@ -71,13 +74,13 @@ def test_a_connection_that_sends_nothing_is_closed(host):
 
 def test_a_request_head_that_stops_halfway_is_408(host):
     with connect(host) as sock:
-        sock.sendall(b"GET /api/health HTTP/1.1\r\nHost: x\r\n")
+        sock.sendall(b"GET /api/health HTTP/1.1\r\nHost: 127.0.0.1\r\n")
         status, body = answer(read_all(sock))
     assert status == 408 and body["reason"] == "request-timeout" and body["message"]
 
 
 def test_a_slow_loris_is_closed_however_steadily_it_trickles(host):
-    request = b"GET /api/health HTTP/1.1\r\nHost: x\r\nX-Padding: " + b"a" * 100
+    request = b"GET /api/health HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Padding: " + b"a" * 100
     with connect(host) as sock:
         sent, closed = 0, False
         for byte in request:                          # one byte every 50 ms: 5 s in all
@@ -95,7 +98,7 @@ def test_a_slow_loris_is_closed_however_steadily_it_trickles(host):
 
 def test_a_kept_alive_connection_times_its_next_head_too(host):
     with connect(host) as sock:
-        sock.sendall(b"GET /api/health HTTP/1.1\r\nHost: x\r\n\r\n")
+        sock.sendall(b"GET /api/health HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n")
         first = sock.recv(65536)
         assert first.startswith(b"HTTP/1.1 200")
         sock.sendall(b"GET /api/health HTTP/1.1\r\n")
@@ -106,7 +109,7 @@ def test_a_kept_alive_connection_times_its_next_head_too(host):
 def test_a_prompt_request_is_answered_as_usual(host):
     with connect(host) as sock:
         time.sleep(SHORT_S / 2)
-        sock.sendall(b"GET /api/health HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
+        sock.sendall(b"GET /api/health HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n")
         data = read_all(sock)
     assert data.startswith(b"HTTP/1.1 200") and b'"status":"ok"' in data
 
@@ -133,14 +136,14 @@ def test_a_body_that_stops_halfway_is_408(body_host):
 
 def test_a_whole_body_reaches_the_app(body_host):
     with connect(body_host) as sock:
-        sock.sendall(b"POST / HTTP/1.1\r\nHost: x\r\nConnection: close\r\n"
+        sock.sendall(b"POST / HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n"
                      b"content-length: 5\r\n\r\nhello")
         assert read_all(sock).endswith(b"\r\n5\r\nhello\r\n0\r\n\r\n")   # chunked
 
 
 def test_a_body_over_the_limit_is_413_unread(body_host):
     with connect(body_host) as sock:
-        sock.sendall(b"POST / HTTP/1.1\r\nHost: x\r\ncontent-length: 10000000\r\n\r\n")
+        sock.sendall(b"POST / HTTP/1.1\r\nHost: 127.0.0.1\r\ncontent-length: 10000000\r\n\r\n")
         status, body = answer(read_all(sock))
     assert status == 413 and body["reason"] == "body-too-large"
 
@@ -156,7 +159,8 @@ def test_serve_uses_the_public_config_and_freezes_the_startup_heap(monkeypatch):
     sock = bind_socket("127.0.0.1", 0)
     try:
         with contextlib.redirect_stdout(io.StringIO()):
-            serve(SharedDesign(), viewer_port=1, sock=sock)
+            serve(RoomRegistry(PRESETS["paper-prototype"]), sock, "http://127.0.0.1:1/",
+                  TurnRecorder(), frozenset({"127.0.0.1"}))
     finally:
         sock.close()
         gc.unfreeze()

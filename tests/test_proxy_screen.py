@@ -3,21 +3,25 @@ viser's handlers raise on them and log a traceback."""
 
 from __future__ import annotations
 
-import contextlib
 import gc
 import logging
 import time
 
 import msgspec
 import pytest
-import viser
 from viser import _messages
-from web_helpers import SUBPROTOCOL, camera_message, gui_update_message, serving, wait_for
-from websockets.sync.client import connect
+from web_helpers import (
+    SUBPROTOCOL,
+    bare_lab,
+    bare_server,
+    camera_message,
+    gui_update_message,
+    wait_for,
+)
+from websockets.sync.client import connect, unix_connect
 
-from app.state import SharedDesign
-from app.web import create_app, viser_wire
-from app.web.review import ReviewGate
+from app.guarded_viser import door_header
+from app.web import viser_wire
 from app.web.viser_wire import CLIENT_MESSAGES, _message_class, screen_client_message
 
 
@@ -40,10 +44,10 @@ def fresh_drop_log(monkeypatch):
 
 @pytest.fixture(scope="module")
 def widgets():
-    """A bare viser server with one widget of each kind; each callback checks its value's
-    type (a wrong one would raise in viser's thread pool and print a traceback)."""
-    with contextlib.redirect_stdout(None):
-        server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    """A bare guarded viser server with one widget of each kind; each callback checks its
+    value's type (a wrong one would raise in viser's thread pool and print a traceback)."""
+    internal = bare_server()
+    server = internal.viser
     gui = server.gui
     handles = {
         "slider": gui.add_slider("s", min=0.0, max=5.0, step=0.1, initial_value=1.0),
@@ -62,8 +66,9 @@ def widgets():
             assert type(value) is kinds[name], (name, value)
             seen.append((name, value))
         handle.on_update(check)
-    yield server, handles, seen
-    server.stop()
+    notice = gui.add_markdown("", visible=False)
+    yield internal, handles, seen, notice
+    internal.stop()
 
 
 def uuid_of(handles, name: str) -> str:
@@ -108,11 +113,10 @@ def valid(handles) -> list[bytes]:
             for n, (sent, _) in VALID.items()]
 
 
-def gate_for(handles) -> ReviewGate:
-    gate = ReviewGate()      # not review mode: every message that is well formed passes
+def state_of(handles):
+    """The server's state of a widget by uuid, as a room's face gives it to the screen."""
     by_uuid = {h._impl.uuid: h for h in handles.values()}
-    gate.gui_state = lambda uuid: {"value": by_uuid[uuid].value} if uuid in by_uuid else None
-    return gate
+    return lambda uuid: {"value": by_uuid[uuid].value} if uuid in by_uuid else None
 
 
 def tracebacks(caplog, capfd) -> list[str]:
@@ -132,8 +136,8 @@ def test_every_client_message_type_is_a_viser_message_msgspec_can_read():
 
 
 def test_messages_encoded_by_viser_pass(widgets):
-    _, handles, _ = widgets
-    state = gate_for(handles).state_of
+    _, handles, _, _ = widgets
+    state = state_of(handles)
     assert screen_client_message(camera_message(), state)
     assert all(screen_client_message(frame, state) for frame in valid(handles))
     hold = _messages.GuiButtonHoldMessage("b", 10.0)
@@ -141,8 +145,8 @@ def test_messages_encoded_by_viser_pass(widgets):
 
 
 def test_malformed_frames_are_dropped_with_one_line_each(widgets, caplog):
-    _, handles, _ = widgets
-    state = gate_for(handles).state_of
+    _, handles, _, _ = widgets
+    state = state_of(handles)
     frames = malformed(handles)
     with caplog.at_level(logging.WARNING, logger="app.web.viser_wire"):
         assert not any(screen_client_message(frame, state) for frame in frames)
@@ -174,11 +178,12 @@ def test_without_a_widget_lookup_values_pass_as_they_are():
 
 
 def test_malformed_messages_through_the_proxy_log_no_traceback(widgets, caplog, capfd):
-    server, handles, seen = widgets
+    internal, handles, seen, notice = widgets
+    server = internal.viser
     caplog.set_level(logging.WARNING)
-    with serving(create_app(SharedDesign(), server.get_port(), review=gate_for(handles))) \
-            as host, connect(f"ws://{host}/viewer", subprotocols=[SUBPROTOCOL],
-                             open_timeout=10) as ws:
+    with bare_lab(internal, notice, handles.values()) as (host, rooms, _), \
+            connect(f"ws://{host}/r/{rooms.default.id}", subprotocols=[SUBPROTOCOL],
+                    origin=f"http://{host}", open_timeout=10) as ws:
         ws.send(camera_message())
         assert wait_for(lambda: len(server.get_clients()) == 1)
         for frame in malformed(handles):
@@ -195,12 +200,13 @@ def test_malformed_messages_through_the_proxy_log_no_traceback(widgets, caplog, 
 
 def test_the_same_messages_straight_to_viser_do_log_tracebacks(widgets, caplog, capfd):
     """The check above can fail: without the proxy's screen, viser logs tracebacks."""
-    server, handles, _ = widgets
+    internal, handles, _, _ = widgets
     caplog.set_level(logging.WARNING)
     capfd.readouterr()
     slider = uuid_of(handles, "slider")
-    with connect(f"ws://127.0.0.1:{server.get_port()}", subprotocols=[SUBPROTOCOL],
-                 open_timeout=10) as ws:
+    with unix_connect(internal.address, uri="ws://flaplab.internal/",
+                      additional_headers=door_header(), subprotocols=[SUBPROTOCOL],
+                      open_timeout=10) as ws:
         ws.send(camera_message())
         ws.send(gui_update(slider, {"value": "abc"}))
         ws.send(gui_update(slider, {"label": "hacked"}))

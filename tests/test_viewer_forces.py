@@ -22,7 +22,7 @@ BASE = PRESETS["paper-prototype"]
 
 @pytest.fixture
 def viewer():
-    v = start_viewer(SharedDesign(), port=0)
+    v = start_viewer(SharedDesign())
     try:
         yield v
     finally:

@@ -123,14 +123,16 @@ def test_the_venv_imports_the_installed_package_not_the_checkout(wheel_env):
     assert Path(where).is_relative_to(env_dir) and not Path(where).is_relative_to(ROOT)
 
 
-def test_installed_flaplab_serves_the_landing_page_viewer_docs_and_api(lab):
+def test_installed_flaplab_serves_the_about_page_lab_docs_and_api(lab):
     with httpx.Client(base_url=lab, timeout=30) as http:
-        landing = http.get("/")
-        assert landing.status_code == 200
-        assert landing.content == (STATIC / "index.html").read_bytes()
+        about = http.get("/about")
+        assert about.status_code == 200
+        assert about.content == (STATIC / "about.html").read_bytes()
         assert http.get("/static/style.css").content == (STATIC / "style.css").read_bytes()
-        viewer = http.get("/viewer/")
-        assert viewer.status_code == 200 and "<title>Viser</title>" in viewer.text
+        for entrance in ("/", "/viewer/"):          # both lead to a room of the lab's own
+            viewer = http.get(entrance, follow_redirects=True)
+            assert viewer.status_code == 200 and "/r/" in str(viewer.url)
+            assert "viser" in viewer.text.lower() and len(viewer.content) > 100_000
         for page, asset in (("/docs", "swagger-ui-bundle.js"), ("/redoc", "redoc.standalone.js")):
             docs = http.get(page)
             assert docs.status_code == 200 and f"{ASSETS_URL}/{asset}" in docs.text

@@ -1,29 +1,46 @@
-"""Helpers for tests that serve the app for real: uvicorn in a thread, viser's wire format."""
+"""Helpers for tests that serve the app for real: uvicorn in a thread, a whole lab with its
+rooms' viewers, rooms over bare viser servers, and viser's wire format."""
 
 from __future__ import annotations
 
 import contextlib
+import os
+import re
+import socket
+import subprocess
+import sys
 import threading
 import time
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass
+from typing import Any
 
 import msgspec
 import uvicorn
 import viser
 import zstandard
+from fastapi import FastAPI
 from viser import _messages
 
-from app.server import bind_socket
+from app.export.files import TurnRecorder
+from app.guarded_viser import InternalServer, door_header, start_server
+from app.kinematics import PRESETS
+from app.rooms import Room, RoomRegistry
+from app.server import bind_socket, public_url, viewer_factory
+from app.web import create_app
 from app.web.limits import uvicorn_config
 
 SUBPROTOCOL = f"viser-v{viser.__version__}"
 DEADLINE_S = 30
+EDITOR_TOKEN = "test-editor-token-0123456789abcdef"
 
 
 @contextlib.contextmanager
-def serving(app, **config):
-    """`app` under uvicorn on a free loopback port, in a thread, with the public server's
-    settings (`app.web.limits.uvicorn_config(app, **config)`); yields host:port."""
-    sock = bind_socket("127.0.0.1", 0)
+def serving(app, sock: socket.socket | None = None, **config):
+    """`app` under uvicorn on `sock` (default: a free loopback port), in a thread, with the
+    public server's settings (`app.web.limits.uvicorn_config(app, **config)`); yields
+    host:port."""
+    sock = sock or bind_socket("127.0.0.1", 0)
     server = uvicorn.Server(uvicorn_config(app, **config))
     thread = threading.Thread(target=server.run, kwargs={"sockets": [sock]}, daemon=True)
     thread.start()
@@ -37,6 +54,101 @@ def serving(app, **config):
         server.should_exit = True
         thread.join(DEADLINE_S)
         sock.close()
+
+
+@dataclass
+class Lab:
+    """A whole lab served on loopback: base URL (no trailing slash), rooms, the app."""
+
+    url: str
+    rooms: RoomRegistry
+    app: FastAPI
+
+    @property
+    def host(self) -> str:
+        return self.url.removeprefix("http://")
+
+    def room_url(self, room: Room) -> str:
+        return f"{self.url}/r/{room.id}/"
+
+
+@contextlib.contextmanager
+def running_lab(review: bool = False, preset: str = "paper-prototype", max_rooms: int = 32,
+                **options: Any) -> Iterator[Lab]:
+    """The app as `python -m app` runs it (real viewers, one per room), in a thread. With
+    `review`, the default room is the presenter's, with editor token `EDITOR_TOKEN`."""
+    sock = bind_socket("127.0.0.1", 0)
+    url = public_url(*sock.getsockname()[:2])
+    recorder = TurnRecorder()
+    rooms = RoomRegistry(PRESETS[preset], viewer_factory(url, recorder), max_rooms=max_rooms)
+    try:
+        rooms.open_default(editor_token=EDITOR_TOKEN if review else None)
+        app = create_app(rooms, recorder=recorder, public_url=url, review_mode=review,
+                         **options)
+        with serving(app, sock) as host:
+            yield Lab(f"http://{host}", rooms, app)
+    finally:
+        rooms.close_all()
+        recorder.close()
+
+
+class BareFace:
+    """A room's face over a bare guarded viser server (no FlapLab viewer): a hidden notice,
+    and the given controls (their `gui_state` is their value)."""
+
+    def __init__(self, internal: InternalServer, notice: Any, controls: Iterable[Any] = ()):
+        self.internal, self.address = internal, internal.address
+        self.notice_id = notice._impl.uuid
+        self.controls = {c._impl.uuid: c for c in controls}
+        self.stopped = False
+
+    def stop(self) -> None:
+        self.stopped = True      # the server belongs to the test fixture
+
+    def gui_state(self, uuid: str) -> dict | None:
+        control = self.controls.get(uuid)
+        return None if control is None else {"value": control.value}
+
+    def control_ids(self) -> frozenset[str]:
+        return frozenset(self.controls) - self.personal_ids()
+
+    def personal_ids(self) -> frozenset[str]:
+        return frozenset(u for u, c in self.controls.items()
+                         if isinstance(c, viser.GuiButtonHandle))
+
+
+@contextlib.contextmanager
+def visiting(viewer) -> Iterator[Any]:
+    """A headless browser in a viewer's room (through the door, as the proxy connects): it
+    sends viser's first camera message, so the room counts it and animates."""
+    from websockets.sync.client import unix_connect
+
+    with unix_connect(viewer.address, uri="ws://flaplab.internal/",
+                      additional_headers=door_header(), subprotocols=[SUBPROTOCOL],
+                      max_size=None) as ws:
+        ws.recv(timeout=DEADLINE_S)
+        ws.send(camera_message())
+        wait_for(lambda: viewer.server.get_clients(), "the viewer to count the browser")
+        yield ws
+
+
+def bare_server() -> InternalServer:
+    """A guarded viser server with nothing in it (stop it yourself)."""
+    return start_server()
+
+
+@contextlib.contextmanager
+def bare_lab(internal: InternalServer, notice: Any, controls: Iterable[Any] = (),
+             editor_token: str | None = None, **options: Any
+             ) -> Iterator[tuple[str, RoomRegistry, FastAPI]]:
+    """The app served on loopback, every room's face a `BareFace` over `internal`; with
+    `editor_token` the default room is a review room. Yields (host:port, rooms, app)."""
+    rooms = RoomRegistry(PRESETS["paper-prototype"],
+                         lambda room: BareFace(internal, notice, controls))
+    rooms.open_default(editor_token=editor_token)
+    app = create_app(rooms, **options)
+    with serving(app) as host:
+        yield host, rooms, app
 
 
 def camera_message(position=(0.0, 0.0, 1.0)) -> bytes:
@@ -77,6 +189,17 @@ def wait_for(condition, what: str | None = None, timeout: float = 20.0):
     return value
 
 
+def assert_page(response, status: int, reason: str, *words: str) -> None:
+    """An HTML page (for browsers) with this status, reason code and words."""
+    from app.web.html import REASON_HEADER
+
+    assert response.status_code == status, response.text
+    assert response.headers["content-type"].startswith("text/html")
+    assert response.headers[REASON_HEADER] == reason
+    for word in words:
+        assert word in response.text, word
+
+
 def assert_reason(response, status: int, reason: str, parameter: str | None = None) -> dict:
     """The response has this status and an error body with this reason (and parameter)."""
     assert response.status_code == status, response.text
@@ -85,3 +208,57 @@ def assert_reason(response, status: int, reason: str, parameter: str | None = No
     if parameter is not None:
         assert body["parameter"] == parameter, body
     return body
+
+
+# ---------------------------------------------------------------- a served process
+
+
+def socket_inodes(pid: int) -> set[str]:
+    inodes = set()
+    for fd in os.listdir(f"/proc/{pid}/fd"):
+        with contextlib.suppress(OSError):
+            target = os.readlink(f"/proc/{pid}/fd/{fd}")
+            if target.startswith("socket:["):
+                inodes.add(target[8:-1])
+    return inodes
+
+
+def listening_addresses(pid: int) -> list[tuple[str, int]]:
+    """(address hex, port) of every TCP socket process `pid` listens on (Linux /proc)."""
+    inodes, found = socket_inodes(pid), []
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        with open(table) as f:
+            for line in f.readlines()[1:]:
+                cols = line.split()
+                local, state, inode = cols[1], cols[3], cols[9]
+                if state == "0A" and inode in inodes:
+                    address, port = local.split(":")
+                    found.append((address, int(port, 16)))
+    return found
+
+
+def listening_unix_paths(pid: int) -> list[str]:
+    """Paths of every Unix socket process `pid` listens on (Linux /proc/net/unix)."""
+    inodes, found = socket_inodes(pid), []
+    with open("/proc/net/unix") as f:
+        for line in f.readlines()[1:]:
+            cols = line.split()
+            flags, inode = cols[3], cols[6]
+            if inode in inodes and int(flags, 16) & 0x10000 and len(cols) > 7:   # listening
+                found.append(cols[7])
+    return found
+
+
+def start_app(*options: str):
+    """`python -m app --port 0 <options>` in a subprocess; yields (process, base URL)."""
+    proc = subprocess.Popen([sys.executable, "-m", "app", "--port", "0", *options],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        line = proc.stdout.readline()   # blocks until the first line; the process flushes it
+        match = re.search(r"open (http://\S+)/", line)
+        assert match, line + proc.stderr.read()
+        yield proc, match.group(1)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(DEADLINE_S)

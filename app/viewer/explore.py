@@ -19,7 +19,7 @@ from ..kinematics import Design, DesignError
 from ..kinematics.analysis import SYNTHESIS_PARAMETERS, Proposal, jacobian_at, synthesize
 from ..kinematics.design import numeric_names, parameter_range
 from ..kinematics.sweep import SweepMap, sweep
-from ..state import SharedDesign
+from ..rooms import Room
 from .analysis import jacobian_markdown, proposal_markdown
 from .jobs import LatestJob
 from .mapview import QUANTITIES, map_html, png_uri
@@ -43,7 +43,7 @@ class MapRequest:
 class MapPanel:
     """The sweep-map tab: reads its widgets, computes in the background, draws the figure."""
 
-    def __init__(self, handles: MapHandles, shared: SharedDesign,
+    def __init__(self, handles: MapHandles, shared: Room,
                  label_of: Callable[[str], str]):
         self.h, self._shared, self._label_of = handles, shared, label_of
         self._names = {label_of(n): n for n in numeric_names()}
@@ -151,7 +151,7 @@ def _values(axis: MapAxisHandles, name: str) -> np.ndarray:
 class SynthesisPanel:
     """Propose the rod length or crank radius for a target amplitude; apply on request."""
 
-    def __init__(self, handles: SynthesisHandles, shared: SharedDesign,
+    def __init__(self, handles: SynthesisHandles, shared: Room,
                  label_of: Callable[[str], str]):
         self.h, self._shared = handles, shared
         self._names = {label_of(n): n for n in SYNTHESIS_PARAMETERS}

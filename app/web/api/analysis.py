@@ -10,14 +10,14 @@ from pydantic import BaseModel
 
 from ...kinematics import Design, DesignError
 from ...kinematics.analysis import jacobian_at, synthesize
-from ...state import SharedDesign
+from ...rooms import Room
 from ..errors import design_rejected
 from ..query import query_dependency, query_parameters
 from ..review import read_only, request_is_editor
 from ..schemas import ErrorBody, jacobian_request_model, synthesis_request_model
 from .deps import body_design, get_shared, query_design
 
-Shared = Annotated[SharedDesign, Depends(get_shared)]
+Shared = Annotated[Room, Depends(get_shared)]
 
 
 def jacobian_dict(report) -> dict:

@@ -19,7 +19,7 @@ from ...export.files import TurnRecorder, mechanism_glb, mechanism_stl
 from ...export.report import cycle_csv_chunks, cycle_json_chunks
 from ...forces import forces_of
 from ...kinematics import Design, DesignError, solve
-from ...state import SharedDesign
+from ...rooms import Room
 from ..errors import design_rejected
 from ..heavy import HeavyStream, heavy
 from ..query import export_query_model, query_dependency, query_parameters
@@ -32,7 +32,7 @@ DESIGN_NOTE = (" Add `preset` and design parameters to the query (as in a share 
 CycleQuery = export_query_model("samples")
 PoseQuery = export_query_model("crank_deg")
 TurnQuery = export_query_model("seconds")
-Shared = Annotated[SharedDesign, Depends(get_shared)]
+Shared = Annotated[Room, Depends(get_shared)]
 CycleArgs = Annotated[BaseModel, Depends(query_dependency(CycleQuery))]
 PoseArgs = Annotated[BaseModel, Depends(query_dependency(PoseQuery))]
 TurnArgs = Annotated[BaseModel, Depends(query_dependency(TurnQuery))]
@@ -84,7 +84,7 @@ def export_glb(query: PoseArgs, shared: Shared) -> Response:
 
 
 def _mechanism(build: Callable[[Design, float], bytes], query: BaseModel,
-               shared: SharedDesign, media_type: str, ext: str) -> Response:
+               shared: Room, media_type: str, ext: str) -> Response:
     """The mechanism file from `build(design, crank_deg)`, or 422 if the design is rejected."""
     data = _rejected(lambda: build(query_design(query, shared), query.crank_deg))
     return _attachment(data, media_type, f"flaplab-{query.crank_deg:05.1f}deg.{ext}")

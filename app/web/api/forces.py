@@ -10,13 +10,13 @@ from ...export.report import forces_to_dict, json_chunks
 from ...forces import solve_forces
 from ...forces.synthesis import synthesize_lift
 from ...kinematics import DesignError
-from ...state import SharedDesign
+from ...rooms import Room
 from ..errors import design_rejected
 from ..heavy import HeavyStream, heavy
 from ..schemas import ErrorBody, lift_synthesis_request_model, solve_request_model
 from .deps import body_design, get_shared
 
-Shared = Annotated[SharedDesign, Depends(get_shared)]
+Shared = Annotated[Room, Depends(get_shared)]
 
 
 def build_router() -> APIRouter:

@@ -17,7 +17,7 @@ from ...forces.sweep import force_sweep
 from ...kinematics import Design, DesignError
 from ...kinematics.design import parameter_range
 from ...kinematics.sweep import SweepMap, sweep
-from ...state import SharedDesign
+from ...rooms import Room
 from ..errors import bad_parameter, design_rejected, error_body
 from ..heavy import CAPACITY, WORKERS, heavy
 from ..jobs import MAX_ACTIVE, MAX_JOBS, SweepService
@@ -30,7 +30,7 @@ from ..schemas import (
 )
 from .deps import body_design, get_shared, get_sweeps
 
-Shared = Annotated[SharedDesign, Depends(get_shared)]
+Shared = Annotated[Room, Depends(get_shared)]
 Sweeps = Annotated[SweepService, Depends(get_sweeps)]
 
 
@@ -86,7 +86,7 @@ class Plan:
                      progress)
 
 
-def plan(body: BaseModel, shared: SharedDesign) -> Plan:
+def plan(body: BaseModel, shared: Room) -> Plan:
     """The base design and both axes of a sweep request, checked against the bounds (a
     request that passes cannot fail later as a job).
 
