@@ -1,20 +1,25 @@
 """Trimesh solids of every part, in the ground frame at the reference assembly (crank angle 0).
 
-Each builder is a small `design -> Solid` function (bare vertex and face arrays) sized from the
-`Design` and placed on the axis lines of `reference_geometry(design)`; lengths in mm.
-`part_meshes` names them; `PartMesh.mesh` is the part as a `trimesh.Trimesh`, made on first
-use (the live viewer sends the bare arrays and never needs one). Because every pose in
+Each builder is a small `design -> Solid` function sized from the `Design` and placed on the
+axis lines of `reference_geometry(design)`; lengths in mm. A `Solid` is a few `Piece`s: a
+unit `Shape` (cylinder, bar, tube, ball; built once and shared by every design) and its
+placement (rotation, per-axis scale, position), so what a design changes is only where the
+pieces go and how long they are. The live viewer sends the shapes once and then only moves
+and scales them; exports join the pieces' vertices. `part_meshes` names the parts;
+`PartMesh.mesh` is the part as a `trimesh.Trimesh`, made on first use. Because every pose in
 `Cycle.poses[body]` is world-from-body relative to the reference (identity at sample 0), a part
 built here moves by applying its body's pose, and ground parts never move.
 
-The primitives are built with numpy and `process=False` (about 20 us each, against about
-0.4 ms for `trimesh.creation.cylinder`), so a geometry slider can rebuild every part well
-inside one frame. Every part is a closed, consistently wound solid (`is_volume`).
+The primitives are numpy arrays with `process=False` (placing all 21 pieces of a design takes
+about 0.2 ms; `trimesh.creation.cylinder` alone takes about 0.4 ms), so a geometry slider can
+re-place every part well inside one frame. Every part is a closed, consistently wound solid
+(`is_volume`).
 """
 
 from __future__ import annotations
 
 import functools
+import hashlib
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -102,20 +107,70 @@ class Layout:
 # ----------------------------------------------------------------------------- primitives
 
 
-@dataclass(frozen=True)
-class Solid:
-    """A closed, outward-wound solid as bare arrays (cheaper than a Trimesh until joined).
+@dataclass(frozen=True, eq=False)
+class Shape:
+    """A primitive at unit size, built once and shared (its arrays are read-only).
+
+    A part's size and place live in its `Piece`s, so a viewer sends each shape once and
+    afterwards only moves and scales it.
 
     Attributes:
-        vertices: (V, 3) mm.
+        key: names the shape, e.g. "cylinder-32" or "tube-0.36-0.62-32".
+        vertices: (V, 3), in the shape's own frame (a prism runs from z = 0 to z = 1).
         faces: (F, 3) vertex indices, counter-clockwise seen from outside.
     """
 
+    key: str
     vertices: np.ndarray
     faces: np.ndarray
 
+
+@dataclass(frozen=True, eq=False)
+class Piece:
+    """A shape placed in the ground frame: point = position + rotation @ (scale * shape point).
+
+    Attributes:
+        shape: the unit shape.
+        rotation: (3, 3) proper rotation; its columns are the shape's x, y, z in the ground frame.
+        scale: (3,) stretch along the shape's own x, y, z (for a prism: across, across, length).
+        position: (3,) mm, where the shape's origin goes.
+    """
+
+    shape: Shape
+    rotation: np.ndarray
+    scale: np.ndarray
+    position: np.ndarray
+
+    @property
+    def vertices(self) -> np.ndarray:
+        """(V, 3) mm in the ground frame."""
+        return self.position + (self.shape.vertices * self.scale) @ self.rotation.T
+
+
+@dataclass(frozen=True, eq=False)
+class Solid:
+    """A closed, outward-wound solid: one or more placed primitives, each closed itself.
+
+    Attributes:
+        pieces: the placed primitives, in order (their vertices and faces follow that order).
+    """
+
+    pieces: tuple[Piece, ...]
+
+    @functools.cached_property
+    def vertices(self) -> np.ndarray:
+        """(V, 3) mm, every piece's vertices in order."""
+        return np.concatenate([p.vertices for p in self.pieces])
+
+    @functools.cached_property
+    def faces(self) -> np.ndarray:
+        """(F, 3) vertex indices into `vertices`."""
+        sizes = [len(p.shape.vertices) for p in self.pieces]
+        offsets = np.cumsum([0, *sizes[:-1]])
+        return np.concatenate([p.shape.faces + o for p, o in zip(self.pieces, offsets)])
+
     def mesh(self) -> trimesh.Trimesh:
-        """A Trimesh of its own copies (faces may be shared, read-only cached arrays)."""
+        """A Trimesh of its own copies of the arrays."""
         return trimesh.Trimesh(self.vertices.copy(), self.faces.copy(), process=False)
 
 
@@ -134,23 +189,20 @@ def prism(profile: np.ndarray, start: np.ndarray, end: np.ndarray,
     profile = np.asarray(profile, dtype=float)
     if profile.ndim != 2 or profile.shape[1] != 2 or len(profile) < 3:
         raise ValueError(f"profile must be (K, 2) with K >= 3, got {profile.shape}")
-    e1, e2, _ = _basis(np.asarray(end, float) - np.asarray(start, float), across)
-    ring = profile[:, :1] * e1 + profile[:, 1:] * e2
-    vertices = np.concatenate([start + ring, end + ring, [start, end]])
-    return Solid(vertices, _prism_faces(len(profile)))
+    key = "prism-" + hashlib.sha1(profile.tobytes()).hexdigest()[:12]
+    return Solid((_along(_prism_shape(key, profile), start, end, across, 1.0, 1.0),))
 
 
 def cylinder(radius: float, start: np.ndarray, end: np.ndarray,
              sections: int = SECTIONS) -> Solid:
     """A solid round bar of `radius` mm from `start` to `end` (3,) mm."""
-    return prism(_circle(radius, sections), start, end)
+    return Solid((_along(_unit_cylinder(sections), start, end, None, radius, radius),))
 
 
 def bar(width: float, height: float, start: np.ndarray, end: np.ndarray,
         across: np.ndarray) -> Solid:
     """A rectangular bar, `width` mm along `across` and `height` mm across both."""
-    w, h = width / 2.0, height / 2.0
-    return prism(np.array([[-w, -h], [w, -h], [w, h], [-w, h]]), start, end, across)
+    return Solid((_along(_unit_bar(), start, end, across, width, height),))
 
 
 def tube(inner: float, outer: float, start: np.ndarray, end: np.ndarray,
@@ -162,28 +214,67 @@ def tube(inner: float, outer: float, start: np.ndarray, end: np.ndarray,
     """
     if not 0.0 < inner < outer:
         raise ValueError(f"tube needs 0 < inner < outer, got {inner}, {outer}")
-    e1, e2, _ = _basis(np.asarray(end, float) - np.asarray(start, float))
-    unit = _circle(1.0, sections)
-    ring = unit[:, :1] * e1 + unit[:, 1:] * e2
-    vertices = np.concatenate([start + outer * ring, end + outer * ring,
-                               start + inner * ring, end + inner * ring])
-    return Solid(vertices, _tube_faces(sections))
+    return Solid((_along(_tube_shape(float(inner), float(outer), sections), start, end,
+                         None, 1.0, 1.0),))
 
 
 def sphere(radius: float, centre: np.ndarray) -> Solid:
     """A ball of `radius` mm at `centre` (3,) mm."""
-    vertices, faces = _unit_sphere()
-    return Solid(vertices * radius + centre, faces)
+    return Solid((Piece(_unit_sphere(), np.eye(3), np.full(3, float(radius)),
+                        np.asarray(centre, dtype=float)),))
 
 
 def join(solids: list[Solid]) -> Solid:
     """Several closed solids as one (each stays closed, so the whole is a volume)."""
-    if len(solids) == 1:
-        return solids[0]
-    offsets = np.cumsum([0] + [len(s.vertices) for s in solids[:-1]])
-    vertices = np.concatenate([s.vertices for s in solids])
-    faces = np.concatenate([s.faces + o for s, o in zip(solids, offsets)])
-    return Solid(vertices, faces)
+    return Solid(tuple(p for s in solids for p in s.pieces))
+
+
+def _along(shape: Shape, start, end, across, sx: float, sy: float) -> Piece:
+    """`shape` (a unit prism, z from 0 to 1) stretched from `start` to `end`, sx by sy across."""
+    start = np.asarray(start, dtype=float)
+    rotation, length = _frame(np.asarray(end, dtype=float) - start, across)
+    return Piece(shape, rotation, np.array([sx, sy, length]), start)
+
+
+def _shape(key: str, vertices: np.ndarray, faces: np.ndarray) -> Shape:
+    vertices = np.ascontiguousarray(vertices, dtype=float)
+    vertices.setflags(write=False)
+    faces.setflags(write=False)
+    return Shape(key, vertices, faces)
+
+
+def _prism_shape(key: str, profile: np.ndarray) -> Shape:
+    """A prism of `profile` (K, 2) from z = 0 to 1: rings at 0 and 1, then the caps' centres."""
+    k = len(profile)
+    ring = np.column_stack([profile, np.zeros(k)])
+    top = ring + [0.0, 0.0, 1.0]
+    return _shape(key, np.concatenate([ring, top, [[0.0, 0.0, 0.0], [0.0, 0.0, 1.0]]]),
+                  _prism_faces(k))
+
+
+@functools.cache
+def _unit_cylinder(sections: int) -> Shape:
+    return _prism_shape(f"cylinder-{sections}", _circle(1.0, sections))
+
+
+@functools.cache
+def _unit_bar() -> Shape:
+    return _prism_shape("bar", np.array([[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]]))
+
+
+@functools.cache
+def _tube_shape(inner: float, outer: float, sections: int) -> Shape:
+    """A tube from z = 0 to 1: outer rings (start, end), then inner rings (start, end)."""
+    unit = np.column_stack([_circle(1.0, sections), np.zeros(sections)])
+    up = np.array([0.0, 0.0, 1.0])
+    vertices = np.concatenate([outer * unit, outer * unit + up, inner * unit, inner * unit + up])
+    return _shape(f"tube-{inner!r}-{outer!r}-{sections}", vertices, _tube_faces(sections))
+
+
+@functools.cache
+def _unit_sphere() -> Shape:
+    ball = trimesh.creation.icosphere(subdivisions=2)
+    return _shape("sphere", np.asarray(ball.vertices), np.array(ball.faces))
 
 
 @functools.cache
@@ -443,30 +534,34 @@ def _closest_points(p: np.ndarray, u: np.ndarray, q: np.ndarray,
     return p + s * u, q + t * v
 
 
-def _basis(axis_vec: np.ndarray, across: np.ndarray | None = None):
-    """Right-handed unit vectors (e1, e2, axis) with e1 as close to `across` as possible."""
-    length = float(np.linalg.norm(axis_vec))
+def _frame(axis_vec, across=None) -> tuple[np.ndarray, float]:
+    """(rotation (3, 3), length): columns e1, e2, axis, right-handed, with axis along
+    `axis_vec` and e1 as close to `across` as possible; `length` = |axis_vec|.
+
+    Plain floats: numpy costs several times more on vectors this small (21 pieces a build).
+    """
+    x, y, z = (float(c) for c in axis_vec)
+    length = math.sqrt(x * x + y * y + z * z)
     if length < 1e-9:
         raise ValueError("start and end of a part coincide")
-    axis = axis_vec / length
+    x, y, z = x / length, y / length, z / length
     if across is None:
-        across = EZ if abs(axis[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
-    e1 = across - axis * float(axis @ across)
-    if e1 @ e1 < 1e-12:
-        e1 = _cross(axis, [1.0, 0.0, 0.0] if abs(axis[0]) < 0.9 else [0.0, 1.0, 0.0])
-    e1 = e1 / np.linalg.norm(e1)
-    return e1, _cross(axis, e1), axis
+        across = (0.0, 0.0, 1.0) if abs(z) < 0.9 else (1.0, 0.0, 0.0)
+    a, b, c = (float(v) for v in across)
+    d = x * a + y * b + z * c
+    a, b, c = a - x * d, b - y * d, c - z * d
+    if a * a + b * b + c * c < 1e-12:       # across is along the axis: any perpendicular
+        a, b, c = (0.0, z, -y) if abs(x) < 0.9 else (-z, 0.0, x)
+    n = math.sqrt(a * a + b * b + c * c)
+    a, b, c = a / n, b / n, c / n
+    return np.array([[a, y * c - z * b, x],
+                     [b, z * a - x * c, y],
+                     [c, x * b - y * a, z]]), length
 
 
 def _circle(radius: float, sections: int) -> np.ndarray:
     t = 2.0 * math.pi * np.arange(sections) / sections
     return radius * np.column_stack([np.cos(t), np.sin(t)])
-
-
-@functools.cache
-def _unit_sphere() -> tuple[np.ndarray, np.ndarray]:
-    ball = trimesh.creation.icosphere(subdivisions=2)
-    return np.asarray(ball.vertices), np.asarray(ball.faces)
 
 
 def _cross(a: np.ndarray, b) -> np.ndarray:

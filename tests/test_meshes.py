@@ -133,3 +133,34 @@ def test_primitives_check_their_input():
 
 def test_default_design_builds():
     assert part_meshes(Design())["frame"].body == "frame"
+
+
+def test_parts_are_shared_unit_shapes_moved_and_scaled():
+    """Each piece is a unit shape (shared by every design) and a placement; what changes with
+    the design is only the placement, so a viewer can send the shapes once."""
+    a = part_meshes(PROTOTYPE)
+    b = part_meshes(PROTOTYPE.replace(crank_radius_mm=2.5, wing_span_mm=40.0))
+    for name in a:
+        for pa, pb in zip(a[name].solid.pieces, b[name].solid.pieces):
+            assert pa.shape is pb.shape, name
+            assert not pa.shape.vertices.flags.writeable
+            R = pa.rotation
+            assert np.allclose(R.T @ R, np.eye(3), atol=1e-12)
+            assert np.linalg.det(R) == pytest.approx(1.0)
+            assert (pa.scale > 0).all()
+        offsets = np.cumsum([0] + [len(p.shape.vertices) for p in a[name].solid.pieces])
+        for p, o in zip(a[name].solid.pieces, offsets):
+            assert np.array_equal(a[name].vertices[o:o + len(p.shape.vertices)], p.vertices)
+
+
+def test_a_cylinder_is_the_unit_cylinder_scaled_to_radius_and_length():
+    start, end = np.array([1.0, 2.0, 3.0]), np.array([4.0, 6.0, 3.0])     # 5 mm long
+    (piece,) = meshes.cylinder(0.7, start, end).pieces
+    assert np.allclose(piece.scale, [0.7, 0.7, 5.0])
+    assert np.allclose(piece.position, start)
+    assert np.allclose(piece.rotation[:, 2], (end - start) / 5.0)
+    v = piece.vertices
+    axis = (end - start) / 5.0
+    radial = np.linalg.norm((v - start) - np.outer((v - start) @ axis, axis), axis=1)
+    assert np.allclose(radial[:-2], 0.7) and np.allclose(radial[-2:], 0.0)
+    assert np.allclose(sorted(set(np.round((v - start) @ axis, 9))), [0.0, 5.0])

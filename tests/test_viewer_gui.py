@@ -17,7 +17,7 @@ from app.meshes import part_meshes
 from app.state import SharedDesign
 from app.viewer import start_viewer
 from app.viewer.plots import PLOTS
-from app.viewer.scene import pose_table, trail_segments
+from app.viewer.scene import pose_table, trail_samples, trail_segments
 from app.viewer.text import LESSONS
 
 
@@ -52,7 +52,8 @@ def test_start_shows_the_shared_design(viewer):
 
 
 def test_geometry_slider_updates_plots_trail_readouts_and_meshes(viewer):
-    before = viewer.scene.meshes["crank"].vertices.copy()
+    disc = viewer.scene.meshes[("crank", "cylinder-48")]
+    before = disc.batched_scales.copy()
     viewer.gui.params["crank_radius_mm"].value = 2.0
     expected = _expected(viewer, crank_radius_mm=2.0)
     assert viewer.shared.design.crank_radius_mm == 2.0
@@ -60,29 +61,33 @@ def test_geometry_slider_updates_plots_trail_readouts_and_meshes(viewer):
     for key, spec in PLOTS.items():
         for got, want in zip(_plot(viewer, key), spec.data(expected)):
             assert np.allclose(got, want), key
-    assert np.allclose(viewer.scene.trails["wing"].points, trail_segments(expected.wing_tip_mm),
-                       atol=1e-4)
+    every = trail_samples(expected.samples)
+    assert np.allclose(viewer.scene.trails["wing"].points,
+                       trail_segments(expected.wing_tip_mm[every]), atol=1e-4)
     assert np.allclose(viewer.scene.trails["lever"].points,
-                       trail_segments(expected.lever_tip_mm), atol=1e-4)
+                       trail_segments(expected.lever_tip_mm[every]), atol=1e-4)
     s = expected.summary
     text = viewer.gui.readouts.content
     assert f"{s.flap_pp_deg:.2f}°" in text and f"{s.wing_tip_speed_max_m_s:.3f} m/s" in text
     assert s.flap_pp_deg > 20.0      # 2 asin(2 / 9.6177): the swing really grew
-    new = part_meshes(expected.design)["crank"].mesh.vertices
-    assert np.allclose(viewer.scene.meshes["crank"].vertices, new, atol=1e-5)
-    assert not np.allclose(before, new)
+    disc_piece = part_meshes(expected.design)["crank"].solid.pieces[0]     # the crank disc
+    assert np.allclose(disc.batched_scales[0], disc_piece.scale, atol=1e-6)
+    assert disc.batched_scales[0, 0] == pytest.approx(2.0 + 1.0) != before[0, 0]
 
 
 def test_frequency_slider_rescales_time_but_keeps_the_meshes(viewer):
-    meshes = {name: h.vertices.copy() for name, h in viewer.scene.meshes.items()}
+    placed = {key: (h.batched_positions.copy(), h.batched_wxyzs.copy(), h.batched_scales.copy())
+              for key, h in viewer.scene.meshes.items()}
     viewer.gui.params["crank_hz"].value = 19.0
     expected = _expected(viewer, crank_hz=19.0)
     time_ms, speed = _plot(viewer, "tip_speed")[:2]
     assert time_ms[-1] == pytest.approx(1e3 * expected.time_s[-1])
     assert speed.max() == pytest.approx(expected.summary.wing_tip_speed_max_m_s)
     assert "19 Hz" in viewer.gui.speed_note.content
-    for name, vertices in meshes.items():
-        assert np.array_equal(viewer.scene.meshes[name].vertices, vertices), name
+    for key, arrays in placed.items():
+        h = viewer.scene.meshes[key]
+        for got, want in zip((h.batched_positions, h.batched_wxyzs, h.batched_scales), arrays):
+            assert np.array_equal(got, want), key
 
 
 def test_rejected_value_shows_the_reason_and_keeps_the_last_valid_design(viewer):

@@ -1,7 +1,10 @@
 """The 3D scene: every node added once; per frame only the three moving bodies get a pose.
 
 Scene tree (mm, z up = the crank axis):
-    /mechanism/<body>/<part>       meshes, built at the reference assembly (`app.meshes`)
+    /mechanism/<body>/<part>/<shape>  the part's primitives of one unit shape (`app.meshes`),
+                                   one batched mesh per (part, shape), one instance per piece,
+                                   placed at the reference assembly. A geometry change moves
+                                   and scales the instances; the shapes are sent once.
     /mechanism/<body>/axis_<joint> joint axis lines and labels, riding on the body they move with
     /mechanism/frame/<tip>_marker  a ball at each tip (the frame carries it along the trail)
     /trails/<tip>                  tip paths over one cycle, coloured by speed
@@ -12,13 +15,14 @@ Scene tree (mm, z up = the crank axis):
 from __future__ import annotations
 
 import threading
+from typing import NamedTuple
 
 import numpy as np
 import viser
 import viser.transforms as tf
 
 from ..kinematics import BODIES, Cycle, Design
-from ..meshes import PartMesh, axis_segments, part_meshes
+from ..meshes import PartMesh, Shape, axis_segments, part_meshes
 from .text import speed_colors
 from .updates import assign_array
 
@@ -33,6 +37,7 @@ GHOST_COLOR = (150, 150, 160)
 GHOST_OPACITY = 0.35            # see-through, so the current trail shows inside it
 GHOST_RADIUS_MM = {"wing": 0.35, "lever": 0.25}
 GHOST_SIDES = 6
+TRAIL_SEGMENTS = 180          # at most this many segments per trail (see trail_samples)
 VIEW_DIRECTION = np.array([0.9, -1.0, 0.6])   # from the look-at point towards the camera
 VIEW_DISTANCE = 2.1   # bounding radii: fits the 3D area left between the two side panels
 
@@ -45,9 +50,46 @@ def pose_table(cycle: Cycle) -> dict[str, tuple[np.ndarray, np.ndarray]]:
             for i, body in enumerate(BODIES)}
 
 
+class Instances(NamedTuple):
+    """The pieces of one part that share one unit shape, as batched-mesh instances.
+
+    Attributes:
+        shape: the unit shape.
+        wxyzs: (N, 4) orientations; positions: (N, 3) mm; scales: (N, 3), per piece.
+    """
+
+    shape: Shape
+    wxyzs: np.ndarray
+    positions: np.ndarray
+    scales: np.ndarray
+
+
+def part_instances(parts: dict[str, PartMesh]) -> dict[tuple[str, str], Instances]:
+    """(part name, shape key) -> that part's pieces of that shape, in the part's order."""
+    pieces = [(name, piece) for name, part in parts.items() for piece in part.solid.pieces]
+    wxyz = tf.SO3.from_matrix(np.stack([p.rotation for _, p in pieces])).wxyz   # one call
+    groups: dict[tuple[str, str], list[int]] = {}
+    for i, (name, piece) in enumerate(pieces):
+        groups.setdefault((name, piece.shape.key), []).append(i)
+    return {key: Instances(pieces[idx[0]][1].shape, wxyz[idx],
+                           np.array([pieces[i][1].position for i in idx]),
+                           np.array([pieces[i][1].scale for i in idx]))
+            for key, idx in groups.items()}
+
+
 def trail_segments(points: np.ndarray) -> np.ndarray:
     """Closed polyline (N, 3) -> its N segments (N, 2, 3)."""
     return np.stack([points, np.roll(points, -1, axis=0)], axis=1)
+
+
+def trail_samples(samples: int) -> slice:
+    """The samples a trail passes through: every one up to TRAIL_SEGMENTS, else every k-th.
+
+    A trail is a drawing (the readouts and plots carry the numbers): 180 segments of a turn
+    deviate from the path by far less than a pixel, and each segment is 2 x 3 floats and
+    2 x 3 colour bytes on every update.
+    """
+    return slice(None, None, max(1, samples // TRAIL_SEGMENTS))
 
 
 def ghost_tube(points: np.ndarray, radius: float, sides: int = GHOST_SIDES
@@ -97,9 +139,11 @@ class MechanismScene:
         scene.set_up_direction("+z")
         self.bodies = {b: scene.add_frame(f"/mechanism/{b}", show_axes=False)
                        for b in ("ground", *BODIES)}
-        self.meshes = {name: self._add_mesh(name, part)
-                       for name, part in part_meshes(cycle.design).items()}
+        self.parts = part_meshes(cycle.design)
+        self.meshes: dict[tuple[str, str], viser.BatchedMeshHandle] = {
+            key: self._add_mesh(key, inst) for key, inst in part_instances(self.parts).items()}
         self.axes = self._add_axes(cycle.design)
+        self._axes_shown = False
         self.trails = {tip: scene.add_line_segments(
             f"/trails/{tip}", np.zeros((1, 2, 3)), (0, 0, 0), thickness=width,
             thickness_units="screen") for tip, (_, _, width, _) in TIPS.items()}
@@ -114,11 +158,14 @@ class MechanismScene:
         self.speed_top_m_s = 1.0
         self.set_cycle(cycle, rebuild=False)
 
-    def _add_mesh(self, name: str, part: PartMesh) -> viser.MeshHandle:
+    def _add_mesh(self, key: tuple[str, str], inst: Instances) -> viser.BatchedMeshHandle:
+        name, shape = key
+        part = self.parts[name]
         opaque = part.opacity >= 1.0
-        return self._server.scene.add_mesh_simple(
-            f"/mechanism/{part.body}/{name}", part.vertices, part.faces,
-            color=part.color, opacity=None if opaque else part.opacity, flat_shading=True,
+        return self._server.scene.add_batched_meshes_simple(
+            f"/mechanism/{part.body}/{name}/{shape}", inst.shape.vertices, inst.shape.faces,
+            inst.wxyzs, inst.positions, batched_scales=inst.scales, batched_colors=part.color,
+            lod="off", opacity=None if opaque else part.opacity, flat_shading=True,
             side="front" if opaque else "double")
 
     def _add_axes(self, design: Design) -> dict[str, tuple]:
@@ -134,23 +181,36 @@ class MechanismScene:
         return out
 
     def set_cycle(self, cycle: Cycle, rebuild: bool) -> None:
-        """Show a new cycle: trails and poses always, meshes and axes if `rebuild`."""
+        """Show a new cycle: trails and poses always; if `rebuild` (the geometry changed),
+        move and scale the parts' pieces and the axes."""
         poses = pose_table(cycle)
         with self._lock, self._server.atomic():
             if rebuild:
-                self._rebuild(cycle.design)
+                self._place(cycle.design)
             self._set_trails(cycle)
             self.cycle, self._poses = cycle, poses
 
-    def _rebuild(self, design: Design) -> None:
-        for name, part in part_meshes(design).items():
-            handle = self.meshes[name]
-            if handle.faces.shape == part.faces.shape:   # only what changed is sent
-                assign_array(handle, "vertices", part.vertices)
-                assign_array(handle, "faces", part.faces)
-            else:   # another topology: a new node, never vertices and faces out of step
-                handle.remove()
-                self.meshes[name] = self._add_mesh(name, part)
+    def _place(self, design: Design) -> None:
+        """Move and scale every piece to `design`; shapes are never sent again, except when
+        a part gains or loses pieces of a shape (a new node, never arrays out of step)."""
+        self.parts = part_meshes(design)
+        wanted = part_instances(self.parts)
+        for key, inst in wanted.items():
+            handle = self.meshes.get(key)
+            if handle is None or len(handle.batched_positions) != len(inst.positions):
+                if handle is not None:
+                    handle.remove()
+                self.meshes[key] = self._add_mesh(key, inst)
+                continue
+            assign_array(handle, "batched_wxyzs", inst.wxyzs)
+            assign_array(handle, "batched_positions", inst.positions)
+            assign_array(handle, "batched_scales", inst.scales)
+        for key in [k for k in self.meshes if k not in wanted]:   # a piece the part lost
+            self.meshes.pop(key).remove()
+        if self._axes_shown:
+            self._place_axes(design)
+
+    def _place_axes(self, design: Design) -> None:
         for joint, (start, end) in axis_segments(design).items():
             line, label = self.axes[joint]
             assign_array(line, "points", np.array([[start, end]]))
@@ -160,9 +220,10 @@ class MechanismScene:
         """Trails on one speed scale: 0 to the fastest wing-tip speed of the cycle."""
         self.speed_top_m_s = max(cycle.summary.wing_tip_speed_max_m_s,
                                  cycle.summary.lever_tip_speed_max_m_s, 1e-9)
+        every = trail_samples(cycle.samples)
         for tip, (points_field, velocity_field, _, _) in TIPS.items():
-            points = getattr(cycle, points_field)
-            speed = np.linalg.norm(getattr(cycle, velocity_field), axis=1)
+            points = getattr(cycle, points_field)[every]
+            speed = np.linalg.norm(getattr(cycle, velocity_field)[every], axis=1)
             assign_array(self.trails[tip], "points", trail_segments(points))
             assign_array(self.trails[tip], "colors",
                          trail_segments(speed_colors(speed, self.speed_top_m_s)))
@@ -178,7 +239,11 @@ class MechanismScene:
         self._server.flush()
 
     def show_axes(self, visible: bool) -> None:
-        with self._server.atomic():
+        """Show or hide the joint axes (hidden ones are not kept up to date)."""
+        with self._lock, self._server.atomic():
+            self._axes_shown = visible
+            if visible:
+                self._place_axes(self.cycle.design)
             for line, label in self.axes.values():
                 line.visible = visible
                 label.visible = visible

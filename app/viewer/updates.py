@@ -1,8 +1,12 @@
-"""Assign viser properties only when they change.
+"""Assign viser properties only when they change, and send arrays without viser's casts.
 
 viser skips sending an unchanged value, but only after casting it against the property's type
-hints (about 20 us per assignment, 40 us for a face array); an update of the whole viewer makes
-dozens of such assignments that change nothing. Comparing first costs a microsecond or two.
+hints (about 20 us per assignment, 40 us for a face array, 60 us for a chart's data); an
+update of the whole viewer makes dozens of assignments, many of which change nothing.
+Comparing first costs a microsecond or two. Arrays that did change are cast here to the
+precision the handle stores and queued directly (`handle._queue_update`, the one step of
+viser's setter that sends; viser 1.1 has no public way to skip the cast), which is what the
+setter would store and send, at a quarter of the cost.
 """
 
 from __future__ import annotations
@@ -10,6 +14,10 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+
+#: Chart data goes out as float32: 7 significant digits, more than a chart or its legend
+#: shows, at half the bytes of viser's float64.
+SERIES_DTYPE = np.float32
 
 
 def assign(handle: Any, **props: Any) -> None:
@@ -19,16 +27,36 @@ def assign(handle: Any, **props: Any) -> None:
             setattr(handle, name, value)
 
 
-def assign_array(handle: Any, name: str, value: np.ndarray) -> None:
-    """Set array property `name` unless it already holds `value` at its stored precision."""
+def assign_array(handle: Any, name: str, value: np.ndarray) -> bool:
+    """Set array property `name` unless it already holds `value` at its stored precision.
+
+    Returns:
+        True if the value changed (and was sent).
+    """
     stored = getattr(handle, name)
-    if stored.shape != value.shape or not np.array_equal(stored, value.astype(stored.dtype)):
-        setattr(handle, name, value)
+    cast = np.asarray(value, dtype=stored.dtype)
+    if stored.shape == cast.shape and np.array_equal(stored, cast):
+        return False
+    if name in handle._prop_hints:          # a plain property: store it, send a copy
+        setattr(handle._impl.props, name, cast.copy())
+        handle._queue_update(name, cast.copy())
+    else:                                   # a pose (position, wxyz): viser's own setter
+        setattr(handle, name, cast)
+    return True
 
 
-def assign_series(handle: Any, name: str, value: tuple[np.ndarray, ...]) -> None:
-    """Set a tuple-of-arrays property (uPlot data) unless every array is unchanged."""
+def assign_series(handle: Any, name: str, value: tuple[np.ndarray, ...]) -> bool:
+    """Set a tuple-of-arrays property (uPlot data) unless every array is unchanged; sent as
+    `SERIES_DTYPE`.
+
+    Returns:
+        True if the value changed (and was sent).
+    """
     stored = getattr(handle, name)
-    if len(stored) != len(value) or not all(
-            a.shape == b.shape and np.array_equal(a, b) for a, b in zip(stored, value)):
-        setattr(handle, name, value)
+    cast = tuple(np.asarray(a, dtype=SERIES_DTYPE) for a in value)
+    if len(stored) == len(cast) and all(
+            a.shape == b.shape and np.array_equal(a, b) for a, b in zip(stored, cast)):
+        return False
+    setattr(handle._impl.props, name, cast)
+    handle._queue_update(name, tuple(a.copy() for a in cast))
+    return True
