@@ -19,7 +19,7 @@ from app.kinematics.design import parameter_range
 from app.meshes import axis_segments, mechanism_scene, part_meshes
 from app.state import SharedDesign
 from app.viewer import start_viewer
-from app.viewer.scene import TRAIL_SEGMENTS, trail_samples, trail_segments
+from app.viewer.scene import TRAIL_SEGMENTS, instance_color, trail_samples, trail_segments
 
 BASE = PRESETS["paper-prototype"]
 TOL_MM = 1e-4          # viser stores placements as float32
@@ -204,3 +204,13 @@ def test_hidden_axes_catch_up_when_shown(viewer):
         assert np.allclose(line.points, [[start, end]], atol=1e-4)
     finally:
         viewer.gui.show_axes.value = False
+
+
+def test_instance_colours_are_sent_linear_so_parts_keep_their_srgb_colour():
+    assert instance_color((0, 0, 0)).tolist() == [0, 0, 0]
+    assert instance_color((255, 255, 255)).tolist() == [255, 255, 255]
+    assert instance_color((128, 10, 200)).tolist() == [55, 1, 147]   # sRGB -> linear, x 255
+    for c in range(256):      # shown again as sRGB: close to what was asked (bytes are coarse
+        lin = instance_color((c, c, c))[0] / 255.0           # in linear light near black)
+        shown = 12.92 * lin if lin <= 0.0031308 else 1.055 * lin ** (1 / 2.4) - 0.055
+        assert abs(255.0 * shown - c) <= (3.0 if c >= 30 else 6.0)

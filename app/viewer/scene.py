@@ -77,6 +77,19 @@ def part_instances(parts: dict[str, PartMesh]) -> dict[tuple[str, str], Instance
             for key, idx in groups.items()}
 
 
+def instance_color(color: tuple[int, int, int]) -> np.ndarray:
+    """The `batched_colors` (3,) uint8 that shows sRGB `color` like a plain mesh's colour.
+
+    viser's client (1.1.1) reads a batched mesh's colour bytes as linear RGB, but a plain
+    mesh's `color` as sRGB; sending the linear value of `color` makes the parts look as they
+    did as plain meshes (to within 3 levels in 255 above 30; a byte is coarse in linear light
+    near black).
+    """
+    c = np.asarray(color, dtype=float) / 255.0
+    linear = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    return np.round(255.0 * linear).astype(np.uint8)
+
+
 def trail_segments(points: np.ndarray) -> np.ndarray:
     """Closed polyline (N, 3) -> its N segments (N, 2, 3)."""
     return np.stack([points, np.roll(points, -1, axis=0)], axis=1)
@@ -164,7 +177,8 @@ class MechanismScene:
         opaque = part.opacity >= 1.0
         return self._server.scene.add_batched_meshes_simple(
             f"/mechanism/{part.body}/{name}/{shape}", inst.shape.vertices, inst.shape.faces,
-            inst.wxyzs, inst.positions, batched_scales=inst.scales, batched_colors=part.color,
+            inst.wxyzs, inst.positions, batched_scales=inst.scales,
+            batched_colors=instance_color(part.color),
             lod="off", opacity=None if opaque else part.opacity, flat_shading=True,
             side="front" if opaque else "double")
 
