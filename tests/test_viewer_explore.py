@@ -23,7 +23,8 @@ from app.viewer import start_viewer
 from app.viewer.analysis import jacobian_markdown, proposal_markdown
 from app.viewer.compare import compare_markdown, differences
 from app.viewer.gui import input_handles, label
-from app.viewer.mapview import map_html, map_rgb
+from app.viewer.mapview import map_html, map_rgb, marker_html
+from app.viewer.panels import MAP_DEFAULT
 from app.viewer.plots import PLOTS
 from app.viewer.scene import GHOST_RADIUS_MM, GHOST_SIDES
 from app.web import share_path
@@ -180,8 +181,11 @@ def test_compute_map_shows_the_sweep_of_the_shared_design(viewer):
     assert np.array_equal(got.reason, want.reason)
     assert viewer.gui.map.progress.value == 100.0
     assert viewer.gui.map.status.content.startswith(f"Done: {12 * 9} designs")
-    figure = viewer.gui.map.figure.content
-    assert figure == map_html(want, "flap_pp_deg", BASE, label)
+    m = viewer.gui.map
+    pick = m.pick._impl.uuid
+    grid = viewer.map_panel.request.grid
+    assert m.figure.content == map_html(want, "flap_pp_deg", label, grid, pick)
+    assert m.marker.content == marker_html(want, BASE, label, pick, live=True)
     assert np.array_equal(map_rgb(got, "flap_pp_deg"), map_rgb(want, "flap_pp_deg"))
 
 
@@ -199,10 +203,16 @@ def test_the_ring_follows_the_design_across_the_map(viewer):
     _set_map(viewer)
     click(viewer.gui.map.compute)
     assert viewer.map_panel.job.wait_idle(WAIT_S)
-    viewer.gui.params["crank_radius_mm"].value = 2.0
-    want = map_html(viewer.map_panel.map, "flap_pp_deg", viewer.shared.design, label)
-    assert viewer.gui.map.figure.content == want
+    figure = viewer.gui.map.figure.content
+    serial = viewer.map_panel.job.serial
+    viewer.gui.params["crank_radius_mm"].value = 2.0          # an axis of the map
+    m = viewer.gui.map
+    want = marker_html(viewer.map_panel.map, viewer.shared.design, label, m.pick._impl.uuid,
+                       live=True)
+    assert m.marker.content == want and "left:" in want
     assert "changed since" not in want
+    assert m.figure.content == figure                         # the map is not resent
+    assert viewer.map_panel.job.serial == serial              # nor recomputed
 
 
 def test_picking_a_parameter_resets_its_range(viewer):
@@ -325,7 +335,7 @@ def test_read_only_notice(viewer):
 
 def test_gui_state_gives_every_input_its_value(viewer):
     m = viewer.gui.map
-    assert viewer.gui_state(m.x.cells._impl.uuid) == {"value": 60}
+    assert viewer.gui_state(m.x.cells._impl.uuid) == {"value": MAP_DEFAULT[2]}
     radius = viewer.gui.params["crank_radius_mm"]
     assert viewer.gui_state(radius._impl.uuid) == {"value": BASE.crank_radius_mm}
     assert viewer.gui_state(m.compute._impl.uuid) is None          # a button

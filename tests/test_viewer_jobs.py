@@ -131,3 +131,60 @@ def test_serial_counts_requests(n):
         assert job.wait_idle(WAIT_S)
     finally:
         job.stop()
+
+
+def test_a_request_that_does_not_supersede_lets_the_running_one_finish():
+    """Requests arriving faster than they are computed (a dragged slider): each finished
+    computation is delivered, and of the requests that waited meanwhile only the newest
+    runs next."""
+    rec = Recorder()
+    release = threading.Event()
+
+    def compute(req, check):
+        rec.started.append(req)
+        if req == 1:
+            release.wait(WAIT_S)
+        for _ in range(20):
+            check()
+        return req * 10
+
+    job = LatestJob(compute, rec.deliver, name="t")
+    try:
+        job.submit(1, supersede=False)
+        deadline = time.perf_counter() + WAIT_S
+        while not rec.started and time.perf_counter() < deadline:
+            time.sleep(0.001)
+        for req in (2, 3, 4):
+            job.submit(req, supersede=False)
+        release.set()
+        assert job.wait_idle(WAIT_S)
+        assert rec.started == [1, 4]
+        assert rec.delivered == [(1, 10), (4, 40)]
+    finally:
+        job.stop()
+
+
+def test_a_superseding_request_still_abandons_a_running_one():
+    rec = Recorder()
+    release = threading.Event()
+
+    def compute(req, check):
+        rec.started.append(req)
+        if req == 1:
+            release.wait(WAIT_S)
+        check()
+        return req
+
+    job = LatestJob(compute, rec.deliver, name="t")
+    try:
+        job.submit(1, supersede=False)
+        deadline = time.perf_counter() + WAIT_S
+        while not rec.started and time.perf_counter() < deadline:
+            time.sleep(0.001)
+        job.submit(2, supersede=False)
+        job.submit(3)                     # e.g. "Compute map" with new axes
+        release.set()
+        assert job.wait_idle(WAIT_S)
+        assert rec.delivered == [(3, 3)]
+    finally:
+        job.stop()

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import base64
 import io
+import json
 import re
 
 import numpy as np
@@ -14,19 +16,26 @@ from app.kinematics.sweep import sweep
 from app.viewer.compare import chart_data, chart_series, differences, overlay
 from app.viewer.gui import label
 from app.viewer.mapview import (
+    PALETTE,
     REASON_COLORS,
-    VALUE_ANCHORS,
+    VALUE_COLORS,
+    VALUE_LEVELS,
     cell_fraction,
+    hide_pick_css,
+    hover_data,
     map_html,
+    map_indices,
     map_rgb,
+    marker_html,
+    parse_pick,
     png_bytes,
     png_uri,
     value_range,
 )
 from app.viewer.plots import PLOTS
-from app.viewer.text import ramp
 
 BASE = PRESETS["paper-prototype"]
+PICK = "pick-uuid"
 
 
 @pytest.fixture(scope="module")
@@ -35,15 +44,23 @@ def sweep_map():
                  "rod_length_mm", np.linspace(2.0, 14.0, 13))
 
 
-def test_png_decodes_to_the_same_pixels():
-    rgb = np.random.default_rng(0).integers(0, 256, (7, 11, 3), dtype=np.uint8)
-    back = np.asarray(Image.open(io.BytesIO(png_bytes(rgb))).convert("RGB"))
-    assert np.array_equal(back, rgb)
+def test_png_decodes_to_the_palette_colours_of_its_indices():
+    idx = np.random.default_rng(0).integers(0, len(PALETTE), (7, 11), dtype=np.uint8)
+    back = np.asarray(Image.open(io.BytesIO(png_bytes(idx))).convert("RGB"))
+    assert np.array_equal(back, PALETTE[idx])
 
 
 def test_png_refuses_other_shapes():
-    with pytest.raises(ValueError, match=r"\(H, W, 3\) uint8"):
-        png_bytes(np.zeros((4, 4), np.uint8))
+    with pytest.raises(ValueError, match=r"\(H, W\) uint8"):
+        png_bytes(np.zeros((4, 4, 3), np.uint8))
+
+
+def test_the_value_colours_are_viridis():
+    """The maintained colormap (`cmap`), not a hand-made ramp: its published end points."""
+    assert len(VALUE_COLORS) == VALUE_LEVELS and len(PALETTE) <= 256
+    assert tuple(VALUE_COLORS[0]) == (68, 1, 84)
+    assert tuple(VALUE_COLORS[-1]) == (253, 231, 37)
+    assert not {tuple(c) for c in VALUE_COLORS} & set(REASON_COLORS.values())
 
 
 def test_map_cells_are_coloured_by_value_and_by_reason(sweep_map):
@@ -52,10 +69,18 @@ def test_map_cells_are_coloured_by_value_and_by_reason(sweep_map):
     lo, hi = value_range(sweep_map, "flap_pp_deg")
     ok = sweep_map.reason == ""
     assert ok.any() and (~ok).any()                      # both kinds are on this map
-    want = ramp((sweep_map.flap_pp_deg[ok] - lo) / (hi - lo), VALUE_ANCHORS)
-    assert np.array_equal(rgb[ok], want)
+    level = np.round((sweep_map.flap_pp_deg[ok] - lo) / (hi - lo) * (VALUE_LEVELS - 1))
+    assert np.array_equal(rgb[ok], VALUE_COLORS[level.astype(int)])
     for reason in set(sweep_map.reason[~ok]):
         assert (rgb[sweep_map.reason == reason] == REASON_COLORS[reason]).all()
+
+
+def test_the_png_shows_the_map_cells(sweep_map):
+    uri = png_uri(sweep_map, "flap_pp_deg")
+    png = base64.b64decode(uri.split(",", 1)[1])
+    back = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))
+    assert np.array_equal(back, map_rgb(sweep_map, "flap_pp_deg"))
+    assert np.array_equal(PALETTE[map_indices(sweep_map, "flap_pp_deg")], back)
 
 
 def test_map_values_are_what_solve_gives(sweep_map):
@@ -72,7 +97,7 @@ def test_speed_map_uses_its_own_range(sweep_map):
     assert lo == np.nanmin(speeds) and hi == np.nanmax(speeds)
     rgb = map_rgb(sweep_map, "wing_tip_speed_max_m_s")[::-1]
     iy, ix = np.unravel_index(np.nanargmax(speeds), speeds.shape)
-    assert tuple(rgb[iy, ix]) == tuple(VALUE_ANCHORS[-1].astype(np.uint8))
+    assert tuple(rgb[iy, ix]) == tuple(VALUE_COLORS[-1])
 
 
 def test_cell_fraction_is_at_cell_centres():
@@ -83,25 +108,55 @@ def test_cell_fraction_is_at_cell_centres():
     assert cell_fraction(values, 2.5) is None
 
 
-def test_figure_has_the_image_ticks_legend_and_the_ring(sweep_map):
-    page = map_html(sweep_map, "flap_pp_deg", BASE, label)
+def test_figure_has_the_image_ticks_legend_handler_and_data(sweep_map):
+    page = map_html(sweep_map, "flap_pp_deg", label, 3, PICK)
     assert png_uri(sweep_map, "flap_pp_deg") in page
     assert "crank radius (mm)" in page and "rod length (mm)" in page
     assert ">0.5<" in page and ">5<" in page and ">14<" in page       # axis end ticks
-    ring = re.search(r'flaplab-map-marker.*?left:([\d.]+)%;top:([\d.]+)%', page)
+    for reason in set(sweep_map.reason[sweep_map.reason != ""]):
+        assert reason in page
+    for event in ("onmousemove", "onmouseleave", "onclick"):
+        assert f'{event}="' in page
+    data = re.search(r'class="flaplab-map-data">(.*?)</script>', page).group(1)
+    assert json.loads(data) == hover_data(sweep_map, label, 3, PICK)
+    assert "<script>" not in page                      # nothing that would (not) run
+
+
+def test_hover_data_cannot_end_its_script_early(sweep_map):
+    page = map_html(sweep_map, "flap_pp_deg", lambda n: f"{n} </script><b>x", 1, PICK)
+    data = page.split('class="flaplab-map-data">', 1)[1]
+    assert data.index("</script>") > data.index("<\\/script>")
+    assert json.loads(data.split("</script>", 1)[0])["xl"].endswith("</script><b>x")
+
+
+def test_the_ring_sits_on_the_current_design(sweep_map):
+    marker = marker_html(sweep_map, BASE, label, PICK, live=True)
+    ring = re.search(r"flaplab-map-marker\{display:block !important;left:([\d.]+)%;"
+                     r"top:([\d.]+)%", marker)
     fx = cell_fraction(sweep_map.x_values, BASE.crank_radius_mm)
     fy = cell_fraction(sweep_map.y_values, BASE.rod_length_mm)
     assert float(ring.group(1)) == pytest.approx(100 * fx, abs=0.01)
     assert float(ring.group(2)) == pytest.approx(100 * (1 - fy), abs=0.01)
-    for reason in set(sweep_map.reason[sweep_map.reason != ""]):
-        assert reason in page
+    assert hide_pick_css(PICK) in marker and "click it to make it the design" in marker
 
 
-def test_figure_says_when_the_design_is_off_the_map_or_changed(sweep_map):
-    off = map_html(sweep_map, "flap_pp_deg", BASE.replace(rod_length_mm=20.0), label)
-    assert "flaplab-map-marker" not in off and "outside this map" in off
-    changed = map_html(sweep_map, "flap_pp_deg", BASE.replace(hinge_offset_mm=1.0), label)
+def test_the_note_says_when_the_design_is_off_the_map_or_changed(sweep_map):
+    off = marker_html(sweep_map, BASE.replace(rod_length_mm=20.0), label, PICK, live=True)
+    assert "flaplab-map-marker{" not in off and "outside this map" in off
+    changed = marker_html(sweep_map, BASE.replace(hinge_offset_mm=1.0), label, PICK, False)
     assert "changed since this map was computed (hinge_offset_mm)" in changed
+    assert "tick Live" in changed
+    live = marker_html(sweep_map, BASE.replace(hinge_offset_mm=1.0), label, PICK, True)
+    assert "recomputing (Live)" in live
+    assert marker_html(None, BASE, label, PICK, True) == f"<style>{hide_pick_css(PICK)}</style>"
+
+
+@pytest.mark.parametrize("text, want", [
+    ("cell 3 4 5 1700000000000", (3, 4, 5)), (" cell 1 0 0 x ", (1, 0, 0)),
+    ("cell 3 4 5", None), ("cell -1 4 5 1", None), ("cell 3 4 5 1 2", None), ("", None),
+])
+def test_parse_pick(text, want):
+    assert parse_pick(text) == want
 
 
 def test_overlay_on_the_same_grid_appends_the_reference():

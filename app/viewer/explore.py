@@ -4,6 +4,11 @@ Each panel reads the shared design when asked and writes only its own widgets. T
 and the Jacobian run in a `LatestJob` (one computation at a time, the newest request wins),
 never in a GUI callback; a synthesis is quick enough (a closed form, or a bisection of a
 few ms) to run in the callback's own pool thread.
+
+A live map follows the design: when a parameter other than its two axes changes, the same
+grid is computed again around the new design, letting a running computation finish first
+(so a dragged slider repaints the map as it goes) and dropping requests that waited. A click
+on a cell comes back as the pick input's value and makes that cell the design.
 """
 
 from __future__ import annotations
@@ -21,35 +26,55 @@ from ..kinematics.sweep import SweepMap, sweep
 from ..state import SharedDesign
 from .analysis import jacobian_markdown, proposal_markdown
 from .jobs import LatestJob
-from .mapview import QUANTITIES, map_html, png_uri
+from .mapview import QUANTITIES, map_html, marker_html, parse_pick, png_uri
 from .panels import MapAxisHandles, MapHandles, SynthesisHandles
+from .updates import assign
 
 PROGRESS_EVERY_S = 0.05      # progress bar updates at most this often while a map runs
 
 
 @dataclass(frozen=True)
 class MapRequest:
-    """One map to compute: the base design and the two axes' values."""
+    """One map to compute: the base design, the two axes' values and the grid's number.
+
+    `grid` numbers the axes (parameters and values): a live recompute keeps it, so a click
+    on a map drawn a moment ago still names the same cell.
+    """
 
     base: Design
     x_param: str
     x_values: np.ndarray
     y_param: str
     y_values: np.ndarray
+    grid: int = 0
+    live: bool = False
+
+    def around(self, design: Design) -> MapRequest:
+        """The same grid around `design` (a live recompute)."""
+        return MapRequest(design, self.x_param, self.x_values, self.y_param, self.y_values,
+                          self.grid, live=True)
+
+    def off_axes(self, design: Design) -> Design:
+        """`design` with this map's two parameters set as in the base: what the map depends
+        on (two designs with the same `off_axes` have the same map)."""
+        return design.replace(**{n: getattr(self.base, n) for n in (self.x_param, self.y_param)})
 
 
 class MapPanel:
-    """The sweep-map tab: reads its widgets, computes in the background, draws the figure."""
+    """The sweep-map tab: reads its widgets, computes in the background, draws the figure,
+    follows the design when live, turns a click into a design."""
 
     def __init__(self, handles: MapHandles, shared: SharedDesign,
-                 label_of: Callable[[str], str]):
-        self.h, self._shared, self._label_of = handles, shared, label_of
+                 label_of: Callable[[str], str], flush: Callable[[], None] = lambda: None):
+        self.h, self._shared, self._label_of, self._flush = handles, shared, label_of, flush
         self._names = {label_of(n): n for n in numeric_names()}
         self.map: SweepMap | None = None
-        self.request: MapRequest | None = None
+        self.request: MapRequest | None = None      # what self.map was computed for
+        self._asked: MapRequest | None = None       # the newest request submitted
+        self._grids = 0
         self._uri: tuple[str, str] | None = None      # (quantity, PNG data URI) of self.map
         self._last_progress = 0.0
-        self._started = 0.0
+        self._computing_since = 0.0                    # worker thread only
         self.job = LatestJob(self._compute, self._deliver, name="flaplab-sweep-map")
 
     # widgets -> request
@@ -65,32 +90,71 @@ class MapPanel:
             handle.value = float(value)
 
     def compute(self) -> None:
-        """Queue a map of the widgets' grid around the shared design (replacing any older)."""
+        """Queue a map of the widgets' grid around the shared design (abandoning any older)."""
         try:
             request = self._request()
         except DesignError as err:
             self.h.status.content = f"**Cannot compute ({err.reason})**: {err.message}"
             return
-        self._started = time.perf_counter()
         self.h.progress.value = 0.0
         self.h.progress.animated = True
         self.h.status.content = (f"Computing {request.x_values.size} x "
                                  f"{request.y_values.size} designs...")
-        self.job.submit(request)
+        self._submit(request, supersede=True)
 
     def _request(self) -> MapRequest:
         x, y = self.h.x, self.h.y
         x_param, y_param = self._names[x.param.value], self._names[y.param.value]
         if x_param == y_param:
             raise DesignError("invalid-parameter", "Pick two different parameters.", y_param)
+        self._grids += 1
         return MapRequest(self._shared.design, x_param, _values(x, x_param), y_param,
-                          _values(y, y_param))
+                          _values(y, y_param), self._grids)
+
+    def _submit(self, request: MapRequest, supersede: bool) -> None:
+        self._asked = request
+        self.job.submit(request, supersede=supersede)
+
+    # the design changed
+    def on_design(self, design: Design) -> None:
+        """Move the ring to `design`; if live and the map depends on what changed, compute
+        the same grid around `design` (without abandoning a computation under way)."""
+        if self.map is None:
+            return
+        self._show_marker(design)
+        asked = self._asked
+        if (self.h.live.value and asked is not None
+                and asked.off_axes(design) != asked.off_axes(asked.base)):
+            self._submit(asked.around(design), supersede=False)
+
+    def set_live(self, live: bool) -> None:
+        """Live ticked: bring the map up to the design at once; unticked: just say so."""
+        if live:
+            self.on_design(self._shared.design)
+        elif self.map is not None:
+            self._show_marker(self._shared.design)
+
+    def pick(self, text: str) -> dict[str, float] | None:
+        """The design change a click on the map asks for ({x_param: x, y_param: y}), or None
+        when `text` is not a pick of the map's current grid (e.g. a click on a map that a
+        new Compute has since replaced)."""
+        found = parse_pick(text)
+        req = self.request
+        if found is None or req is None or self.map is None:
+            return None
+        grid, ix, iy = found
+        if grid != req.grid or not (0 <= ix < req.x_values.size and 0 <= iy < req.y_values.size):
+            return None
+        return {req.x_param: float(req.x_values[ix]), req.y_param: float(req.y_values[iy])}
 
     # background
     def _compute(self, req: MapRequest, check: Callable[[], None]) -> SweepMap:
+        self._computing_since = time.perf_counter()
+
         def progress(done: int, total: int) -> None:
             check()
-            self._show_progress(done, total)
+            if not req.live:
+                self._show_progress(done, total)
 
         return sweep(req.base, req.x_param, req.x_values, req.y_param, req.y_values,
                      progress=progress)
@@ -104,30 +168,39 @@ class MapPanel:
         self.h.status.content = f"Computing: {done} of {total} designs..."
 
     def _deliver(self, req: MapRequest, result: SweepMap | DesignError | ValueError) -> None:
-        self.h.progress.animated = False
+        assign(self.h.progress, animated=False)
         if not isinstance(result, SweepMap):
             self.h.progress.value = 0.0
             self.h.status.content = f"**Cannot compute**: {result}"
             return
-        seconds = time.perf_counter() - self._started
         self.map, self.request, self._uri = result, req, None
-        self.h.progress.value = 100.0
+        assign(self.h.progress, value=100.0)
+        self.redraw(self._shared.design)
+        seconds = time.perf_counter() - self._computing_since
         cells = result.reason.size
         rejected = int((result.reason != "").sum())
-        self.h.status.content = (f"Done: {cells} designs in {seconds:.2f} s; "
+        what = "Live" if req.live else "Done"
+        self.h.status.content = (f"{what}: {cells} designs in {seconds:.2f} s; "
                                  f"{100 * rejected / cells:.0f} % rejected.")
-        self.redraw(self._shared.design)
+        self._flush()          # now, not at the end of viser's send window
+        self.on_design(self._shared.design)    # the design moved on meanwhile: follow it
 
     # figure
     def redraw(self, current: Design) -> None:
-        """Draw the map (if any) in the chosen quantity, with the ring on `current`."""
+        """Draw the map (if any) in the chosen quantity, and the ring on `current`."""
         if self.map is None:
             return
         quantity = self.quantity()
         if self._uri is None or self._uri[0] != quantity:
             self._uri = (quantity, png_uri(self.map, quantity))
-        self.h.figure.content = map_html(self.map, quantity, current, self._label_of,
+        self.h.figure.content = map_html(self.map, quantity, self._label_of,
+                                         self.request.grid, self.h.pick._impl.uuid,
                                          self._uri[1])
+        self._show_marker(current)
+
+    def _show_marker(self, current: Design) -> None:
+        assign(self.h.marker, content=marker_html(self.map, current, self._label_of,
+                                                  self.h.pick._impl.uuid, self.h.live.value))
 
     def stop(self) -> None:
         self.job.stop()

@@ -3,7 +3,9 @@
 One worker thread per job, started on the first request: one computation at a time, never in
 a GUI callback. A request made while another runs supersedes it: the running one is abandoned
 at its next progress report (`check()`), queued ones are dropped, and only the newest result
-is delivered.
+is delivered. A request submitted with `supersede=False` (a map following a dragged slider)
+lets the running computation finish and be delivered first, so results keep arriving while
+requests come faster than they are computed; still only the newest waiting one runs next.
 
     job = LatestJob(compute=lambda req, check: heavy(req, check), deliver=show, name="map")
     job.submit(request)      # returns at once
@@ -49,17 +51,25 @@ class LatestJob:
         self._pending: Any = None
         self._has_pending = False
         self._serial = 0               # number of the newest request
+        self._cancel_below = 0         # requests numbered below this are abandoned
         self._stopped = False
         self._thread: threading.Thread | None = None
         self._idle = threading.Event()
         self._idle.set()
 
-    def submit(self, request: Any) -> int:
-        """Queue `request` (replacing any older one); returns its serial number."""
+    def submit(self, request: Any, supersede: bool = True) -> int:
+        """Queue `request` (replacing any older waiting one); returns its serial number.
+
+        Args:
+            supersede: abandon the running computation (True), or let it finish and be
+                delivered before this one runs (False).
+        """
         with self._cond:
             if self._stopped:
                 return self._serial
             self._serial += 1
+            if supersede:
+                self._cancel_below = self._serial
             self._pending, self._has_pending = request, True
             self._idle.clear()
             if self._thread is None:
@@ -105,7 +115,7 @@ class LatestJob:
 
     def _serve(self, request: Any, serial: int) -> None:
         def check() -> None:
-            if self._stopped or serial != self._serial:
+            if self._stopped or serial < self._cancel_below:
                 raise Superseded
 
         try:
@@ -115,7 +125,7 @@ class LatestJob:
         except (DesignError, ValueError) as err:   # delivered: the panel says why
             result = err
         with self._cond:
-            current = serial == self._serial and not self._stopped
+            current = serial >= self._cancel_below and not self._stopped
         if current:
             self._deliver(request, result)
 

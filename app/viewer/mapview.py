@@ -1,42 +1,87 @@
-"""A sweep map as a picture: cells coloured with numpy, shown as one HTML figure.
+"""A sweep map as a picture you can point at: colours, hover read-outs, click to pick a cell.
 
-The figure is a PNG of the cells (one pixel per cell, drawn enlarged without smoothing) with
-its axis ticks, a colour bar of the shown quantity, the rejection reasons present and a ring
-on the current design, all positioned in HTML so the text stays sharp. Pure functions of a
-`SweepMap`, so tests compare the pixels with `sweep` itself.
+The figure (`map_html`, one HTML element) is a palette PNG of the cells (one pixel per cell,
+drawn enlarged without smoothing; encoded by Pillow, coloured with viridis from `cmap`), its
+axis ticks, a colour bar and the rejection reasons present. Every cell's design and values
+ride along as JSON in a `<script type="application/json">` (data, never run), formatted here
+exactly as the panel prints them. viser's HTML element does not run `<script>`, but it does
+run inline event handlers: a small one (`MAP_SCRIPT`) shows the cell under the pointer and,
+on a click, writes the cell into the map's hidden "map pick" text input the way typing would,
+so the browser sends it to the server like any widget change (`parse_pick` reads it back).
+
+The ring on the current design and the note under the map are a second, small element
+(`marker_html`): following the design never resends the map. It also holds the one style
+rule that hides the pick input.
+
+Pure functions of a `SweepMap`, so tests compare pixels and read-outs with `sweep` itself.
 """
 
 from __future__ import annotations
 
 import base64
 import html
-import struct
-import zlib
+import io
+import json
+import re
 from collections.abc import Callable
 
 import numpy as np
+from cmap import Colormap
+from PIL import Image
 
 from ..kinematics import Design
 from ..kinematics.sweep import SweepMap
-from .text import ramp
 
-#: quantity -> (what it is, unit, number format)
+#: quantity (a `SweepMap` field) -> (what it is, unit, number format). Hover read-outs list
+#: them all in this order; the colour-by dropdown offers each.
 QUANTITIES = {
     "flap_pp_deg": ("flap peak-to-peak", "°", "{:.1f}"),
     "wing_tip_speed_max_m_s": ("max wing-tip speed", " m/s", "{:.2f}"),
 }
-#: Accepted cells: a perceptually even ramp (viridis anchors), low -> high.
-VALUE_ANCHORS = np.array([[68, 1, 84], [59, 82, 139], [33, 145, 140], [94, 201, 98],
-                          [253, 231, 37]], float)
-#: Rejected cells, by reason: greys and muted tints that the value ramp never uses.
+#: Accepted cells: viridis (perceptually even, readable in grey and by most colour-blind
+#: readers), low -> high, in this many levels (the rest of the 256-colour palette is reasons).
+VALUE_LEVELS = 240
+VALUE_COLORS = np.round(255 * Colormap("viridis").lut(VALUE_LEVELS)[:, :3]).astype(np.uint8)
+#: Rejected cells, by reason: greys and muted tints that viridis never uses.
 REASON_COLORS = {
     "invalid-parameter": (236, 236, 236), "not-assemblable": (165, 165, 165),
     "output-rotates": (205, 160, 110), "no-flapping": (185, 200, 222),
     "jams": (80, 80, 80), "stroke-exceeded": (240, 165, 180),
 }
 UNKNOWN_REASON = (255, 0, 255)
+REASON_INDEX = {r: VALUE_LEVELS + i for i, r in enumerate(REASON_COLORS)}
+UNKNOWN_INDEX = VALUE_LEVELS + len(REASON_COLORS)
+PALETTE = np.concatenate([VALUE_COLORS, np.array([*REASON_COLORS.values(), UNKNOWN_REASON],
+                                                 dtype=np.uint8)])
 TICKS = 5
 FIGURE_HEIGHT_PX = 250
+COLOUR_BAR_STOPS = 9
+PICK_PATTERN = re.compile(r"cell (\d+) (\d+) (\d+) \S+")
+
+#: The inline handler of the map area (mousemove, mouseleave, click): read-out under the
+#: pointer, and a click written into the pick input ("cell <grid> <ix> <iy> <nonce>").
+MAP_SCRIPT = (
+    "var el=this,d=el._flaplab;"
+    "if(!d){d=el._flaplab=JSON.parse(el.querySelector('.flaplab-map-data').textContent);"
+    "d.v=d.q.map(function(q){return q[2].split(';')})}"
+    "var tip=el.querySelector('.flaplab-map-tip'),"
+    "r=el.querySelector('img').getBoundingClientRect(),"
+    "fx=(event.clientX-r.left)/r.width,fy=(event.clientY-r.top)/r.height;"
+    "if(event.type=='mouseleave'||fx<0||fx>=1||fy<0||fy>=1){tip.style.display='none';return}"
+    "var ix=Math.floor(fx*d.nx),row=Math.floor(fy*d.ny),iy=d.ny-1-row,k=row*d.nx+ix;"
+    "if(event.type=='click'){var n=document.querySelector('label[for=\"'+d.pick+'\"]'),i=null;"
+    "while(n&&!(i=n.querySelector('input')))n=n.parentElement;if(!i)return;"
+    "Object.getOwnPropertyDescriptor(HTMLInputElement.prototype,'value').set.call(i,"
+    "'cell '+d.grid+' '+ix+' '+iy+' '+Date.now());"
+    "i.dispatchEvent(new Event('input',{bubbles:true}));return}"
+    "var t=[d.xl+' '+d.x[ix],d.yl+' '+d.y[iy]],why=d.rn[d.r.charCodeAt(k)-48];"
+    "if(why)t.push('rejected: '+why);"
+    "else d.q.forEach(function(q,j){t.push(q[0]+' '+d.v[j][k]+q[1])});"
+    "tip.textContent=t.join('\\n');tip.style.display='block';"
+    "var px=event.clientX-r.left,py=event.clientY-r.top;"
+    "tip.style.left=(px>r.width/2?px-tip.offsetWidth-12:px+12)+'px';"
+    "tip.style.top=Math.max(0,py-tip.offsetHeight-8)+'px'"
+)
 
 
 def value_range(m: SweepMap, quantity: str) -> tuple[float, float] | None:
@@ -46,32 +91,44 @@ def value_range(m: SweepMap, quantity: str) -> tuple[float, float] | None:
     return (float(finite.min()), float(finite.max())) if finite.size else None
 
 
-def map_rgb(m: SweepMap, quantity: str) -> np.ndarray:
-    """Cell colours (ny, nx, 3) uint8, top row = largest y: the value ramp where accepted,
-    the reason's colour where rejected."""
+def map_indices(m: SweepMap, quantity: str) -> np.ndarray:
+    """Palette index of every cell (ny, nx) uint8, top row = largest y: the value's level
+    where accepted, the reason's entry where rejected."""
     values = getattr(m, quantity)
     lo, hi = value_range(m, quantity) or (0.0, 1.0)
     t = (values - lo) / (hi - lo) if hi > lo else np.full(values.shape, 0.5)
-    rgb = ramp(np.nan_to_num(t), VALUE_ANCHORS)
+    idx = np.round(np.clip(np.nan_to_num(t), 0.0, 1.0) * (VALUE_LEVELS - 1)).astype(np.uint8)
     for reason in np.unique(m.reason[m.reason != ""]):
-        rgb[m.reason == reason] = REASON_COLORS.get(str(reason), UNKNOWN_REASON)
-    return rgb[::-1]
+        idx[m.reason == reason] = REASON_INDEX.get(str(reason), UNKNOWN_INDEX)
+    return idx[::-1]
 
 
-def png_bytes(rgb: np.ndarray) -> bytes:
-    """An (H, W, 3) uint8 image as PNG (8-bit RGB, no filter)."""
-    if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.dtype != np.uint8:
-        raise ValueError(f"expected an (H, W, 3) uint8 image, got {rgb.shape} {rgb.dtype}")
-    h, w, _ = rgb.shape
-    raw = np.concatenate([np.zeros((h, 1), np.uint8), rgb.reshape(h, 3 * w)], axis=1)
+def map_rgb(m: SweepMap, quantity: str) -> np.ndarray:
+    """Cell colours (ny, nx, 3) uint8, top row = largest y (what the PNG shows)."""
+    return PALETTE[map_indices(m, quantity)]
 
-    def chunk(kind: bytes, data: bytes) -> bytes:
-        body = kind + data
-        return struct.pack(">I", len(data)) + body + struct.pack(">I", zlib.crc32(body))
 
-    header = struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)
-    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header)
-            + chunk(b"IDAT", zlib.compress(raw.tobytes(), 6)) + chunk(b"IEND", b""))
+def png_bytes(indices: np.ndarray) -> bytes:
+    """An (H, W) uint8 image of `PALETTE` indices as an 8-bit palette PNG (Pillow).
+
+    A palette PNG is a third of an RGB one before compression; Pillow writes it faster and
+    smaller than a hand-written RGB encoder did (200 x 200 cells: 0.9 ms and 9 KB, against
+    2.4 ms and 17 KB; see benchmarks/bench_viewer.py).
+    """
+    if indices.ndim != 2 or indices.dtype != np.uint8:
+        raise ValueError(f"expected an (H, W) uint8 index image, got {indices.shape} "
+                         f"{indices.dtype}")
+    image = Image.fromarray(np.ascontiguousarray(indices), mode="P")
+    image.putpalette(PALETTE.tobytes())
+    out = io.BytesIO()
+    image.save(out, format="PNG")
+    return out.getvalue()
+
+
+def png_uri(m: SweepMap, quantity: str) -> str:
+    """The map's cells as a PNG data URI."""
+    return "data:image/png;base64," + base64.b64encode(png_bytes(map_indices(m, quantity))
+                                                       ).decode()
 
 
 def cell_fraction(values: np.ndarray, value: float) -> float | None:
@@ -85,37 +142,99 @@ def cell_fraction(values: np.ndarray, value: float) -> float | None:
     return (0.5 + f * (n - 1)) / n
 
 
-def png_uri(m: SweepMap, quantity: str) -> str:
-    """The map's cells as a PNG data URI."""
-    return "data:image/png;base64," + base64.b64encode(png_bytes(map_rgb(m, quantity))).decode()
+def hover_data(m: SweepMap, label_of: Callable[[str], str], grid: int, pick: str) -> dict:
+    """What the map's handler needs to read out and pick any cell.
+
+    Cells run row by row from the top row (largest y), as in the image. `q` holds, per
+    quantity, (name, unit, the cells' values formatted as the panel prints them, joined by
+    ';', empty where rejected); `r` one character per cell: chr(48 + i) for reason `rn[i]`
+    (`rn[0]` = '' = accepted).
+    """
+    names = ["", *sorted(set(m.reason[m.reason != ""].tolist()))]
+    code = {r: chr(48 + i) for i, r in enumerate(names)}
+    reasons = m.reason[::-1].ravel()
+    cells = []
+    for quantity, (name, unit, fmt) in QUANTITIES.items():
+        values = getattr(m, quantity)[::-1].ravel().tolist()
+        text = ";".join("" if r else fmt.format(v) for v, r in zip(values, reasons.tolist()))
+        cells.append([name, unit, text])
+    return {
+        "grid": grid, "pick": pick, "nx": int(m.x_values.size), "ny": int(m.y_values.size),
+        "xl": label_of(m.x_param), "yl": label_of(m.y_param),
+        "x": [f"{v:.4g}" for v in m.x_values], "y": [f"{v:.4g}" for v in m.y_values],
+        "q": cells, "rn": names, "r": "".join(code[r] for r in reasons.tolist()),
+    }
 
 
-def map_html(m: SweepMap, quantity: str, current: Design, label_of: Callable[[str], str],
-             uri: str | None = None) -> str:
-    """The whole figure (HTML): axes with ticks, the map, a ring on `current`, the legends.
+def map_html(m: SweepMap, quantity: str, label_of: Callable[[str], str], grid: int,
+             pick: str, uri: str | None = None) -> str:
+    """The whole figure (HTML): axes with ticks, the map with its read-out and pick handler,
+    the legends. The ring's place comes from `marker_html`.
 
     Args:
         label_of: `label_of(parameter)` gives an axis title, e.g. 'crank radius (mm)'.
-        uri: `png_uri(m, quantity)`, if already made (it is the costly part).
+        grid: the number of this map's grid (a pick names it, see `parse_pick`).
+        pick: the element id (uuid) of the pick text input.
+        uri: `png_uri(m, quantity)`, if already made.
     """
     uri = uri or png_uri(m, quantity)
-    marker = _marker(m, current)
+    data = json.dumps(hover_data(m, label_of, grid, pick), separators=(",", ":"))
+    data = data.replace("</", "<\\/")          # never ends its <script> early
+    handler = html.escape(MAP_SCRIPT, quote=True)
     return (
         '<div class="flaplab-map-figure" style="font-size:0.78em;padding:0 0.5em">'
         '<div style="display:flex">'
         f'<div style="writing-mode:vertical-rl;transform:rotate(180deg);text-align:center;'
         f'padding-left:2px">{html.escape(label_of(m.y_param))}</div>'
         f'<div style="position:relative;width:40px">{_y_ticks(m.y_values)}</div>'
-        '<div style="position:relative;flex:1">'
+        f'<div class="flaplab-map-area" style="position:relative;flex:1;cursor:crosshair" '
+        f'onmousemove="{handler}" onmouseleave="{handler}" onclick="{handler}">'
         f'<img class="flaplab-map" alt="sweep map" src="{uri}" style="display:block;width:100%;'
         f'height:{FIGURE_HEIGHT_PX}px;image-rendering:pixelated;outline:1px solid #888">'
-        f"{marker}</div></div>"
+        '<div class="flaplab-map-marker" style="position:absolute;display:none;width:10px;'
+        'height:10px;margin:-7px 0 0 -7px;border:2px solid #fff;border-radius:50%;'
+        'box-shadow:0 0 0 1.5px #000;pointer-events:none"></div>'
+        '<div class="flaplab-map-tip" style="position:absolute;display:none;z-index:5;'
+        'white-space:pre;pointer-events:none;background:rgba(255,255,255,0.95);color:#111;'
+        'border:1px solid #888;border-radius:3px;padding:2px 5px;line-height:1.35"></div>'
+        f'<script type="application/json" class="flaplab-map-data">{data}</script>'
+        "</div></div>"
         f'<div style="position:relative;height:1.3em;margin-left:58px">'
         f"{_x_ticks(m.x_values)}</div>"
         f'<div style="text-align:center;margin-left:58px">{html.escape(label_of(m.x_param))}'
         "</div>"
-        f"{_colour_bar(m, quantity)}{_reasons(m)}{_marker_note(m, current, marker, label_of)}"
-        "</div>")
+        f"{_colour_bar(m, quantity)}{_reasons(m)}</div>")
+
+
+def hide_pick_css(pick: str) -> str:
+    """The style rule that hides the pick input's row (viser has no hidden-but-present
+    widget: an invisible one is not in the page, and the map writes into it)."""
+    return (f'div:has(> div.mantine-Flex-root > div > p > label[for="{pick}"])'
+            "{display:none !important}")
+
+
+def marker_html(m: SweepMap | None, current: Design, label_of: Callable[[str], str],
+                pick: str, live: bool) -> str:
+    """The ring on `current` (a style rule placing the figure's marker) and the note on
+    where the current design is; before any map, only the rule hiding the pick input."""
+    rules = [hide_pick_css(pick)]
+    if m is None:
+        return f"<style>{''.join(rules)}</style>"
+    fx = cell_fraction(m.x_values, float(getattr(current, m.x_param)))
+    fy = cell_fraction(m.y_values, float(getattr(current, m.y_param)))
+    inside = fx is not None and fy is not None
+    if inside:
+        rules.append(f".flaplab-map-marker{{display:block !important;left:{100 * fx:.2f}%;"
+                     f"top:{100 * (1 - fy):.2f}%}}")
+    note = _marker_note(m, current, inside, label_of, live)
+    return (f"<style>{''.join(rules)}</style>"
+            f'<div style="font-size:0.78em;padding:0 0.5em">{html.escape(note)}</div>')
+
+
+def parse_pick(text: str) -> tuple[int, int, int] | None:
+    """(grid, ix, iy) of a pick written by the map's handler, or None if it is not one."""
+    found = PICK_PATTERN.fullmatch(text.strip())
+    return None if found is None else tuple(int(g) for g in found.groups())
 
 
 def _fmt(v: float) -> str:
@@ -138,29 +257,20 @@ def _y_ticks(values: np.ndarray) -> str:
                    f'transform:translateY(-50%)">{t}</span>' for p, t in _ticks(values))
 
 
-def _marker(m: SweepMap, current: Design) -> str:
-    fx = cell_fraction(m.x_values, float(getattr(current, m.x_param)))
-    fy = cell_fraction(m.y_values, float(getattr(current, m.y_param)))
-    if fx is None or fy is None:
-        return ""
-    return (f'<div class="flaplab-map-marker" title="current design" style="position:absolute;'
-            f'left:{100 * fx:.2f}%;top:{100 * (1 - fy):.2f}%;width:10px;height:10px;'
-            'margin:-7px 0 0 -7px;border:2px solid #fff;border-radius:50%;'
-            'box-shadow:0 0 0 1.5px #000"></div>')
-
-
-def _marker_note(m: SweepMap, current: Design, marker: str,
-                 label_of: Callable[[str], str]) -> str:
+def _marker_note(m: SweepMap, current: Design, inside: bool,
+                 label_of: Callable[[str], str], live: bool) -> str:
     others = [n for n, v in current.as_dict().items()
               if n not in (m.x_param, m.y_param) and v != m.base.as_dict()[n]]
     where = ", ".join(f"{label_of(n)} {_fmt(getattr(current, n))}"
                       for n in (m.x_param, m.y_param))
-    text = (f"Ring: the current design ({where})." if marker
+    text = (f"Ring: the current design ({where}). Point at a cell to read it; click it to "
+            "make it the design." if inside
             else f"The current design ({where}) is outside this map.")
     if others:
-        text += (" The design has changed since this map was computed "
-                 f"({', '.join(others)}): compute it again.")
-    return f'<div style="margin-top:0.3em">{html.escape(text)}</div>'
+        then = "recomputing (Live)." if live else "compute it again, or tick Live."
+        text += f" The design has changed since this map was computed ({', '.join(others)}): "
+        text += then
+    return text
 
 
 def _colour_bar(m: SweepMap, quantity: str) -> str:
@@ -169,7 +279,8 @@ def _colour_bar(m: SweepMap, quantity: str) -> str:
     if span is None:
         return f"<div>{html.escape(name)}: every design of this map is rejected.</div>"
     lo, hi = span
-    stops = ", ".join(f"rgb({r:.0f},{g:.0f},{b:.0f})" for r, g, b in VALUE_ANCHORS)
+    picks = np.round(np.linspace(0, VALUE_LEVELS - 1, COLOUR_BAR_STOPS)).astype(int)
+    stops = ", ".join(f"rgb({r},{g},{b})" for r, g, b in VALUE_COLORS[picks].tolist())
     return (f'<div style="margin-top:0.4em">{html.escape(name)} of accepted designs</div>'
             f'<div style="height:10px;border-radius:3px;background:linear-gradient(to right, '
             f'{stops})"></div><div style="display:flex;justify-content:space-between">'

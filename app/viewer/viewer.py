@@ -69,7 +69,7 @@ class Viewer:
         self.scene = MechanismScene(server, snap.cycle)
         self.gui: GuiHandles = make_gui(server, snap.design, slowdown, _preset_of(snap.design),
                                         self.share_link(snap.design))
-        self.map_panel = MapPanel(self.gui.map, shared, label)
+        self.map_panel = MapPanel(self.gui.map, shared, label, server.flush)
         self.synthesis = SynthesisPanel(self.gui.synthesis, shared, label)
         self.jacobian = JacobianPanel(self.gui.jacobian, server.flush)
         self._phase = 0.0              # crank turns shown, 0..1
@@ -128,6 +128,8 @@ class Viewer:
             axis.param.on_update(lambda e, a=axis: self.map_panel.reset_axis(a))
         m.quantity.on_update(lambda e: self.map_panel.redraw(self.scene.cycle.design))
         m.compute.on_click(lambda e: self.map_panel.compute())
+        m.live.on_update(lambda e: self.map_panel.set_live(e.target.value))
+        m.pick.on_update(lambda e: self.pick_cell(e.target.value, e.client))
         s.propose.on_click(lambda e: self.synthesis.propose())
         s.apply.on_click(lambda e: self.synthesis.apply())
 
@@ -146,6 +148,17 @@ class Viewer:
         _, err = self.shared.try_propose(source="viewer", **{name: value})
         reading = value if name == "reading" else self.shared.design.reading
         self._show_rejection(err, parameter_group(name), reading, client)
+        return err
+
+    def pick_cell(self, text: str, client: viser.ClientHandle | None = None
+                  ) -> DesignError | None:
+        """Make the map cell that a click named (the map's pick input) the shared design;
+        returns the rejection, if any."""
+        changes = self.map_panel.pick(text)
+        if changes is None:
+            return None
+        _, err = self.shared.try_propose(source="map", **changes)
+        self._show_rejection(err, None, self.shared.design.reading, client)
         return err
 
     def load_preset(self, name: str, client: viser.ClientHandle | None = None
@@ -278,7 +291,7 @@ class Viewer:
                 self._sync_inputs(cycle.design)
                 self._show_link()
                 self.synthesis.on_design(cycle.design)
-                self.map_panel.redraw(cycle.design)
+                self.map_panel.on_design(cycle.design)
                 if not g.playing.value:
                     self.scene.show_sample(self._sample())
             self.server.flush()
