@@ -1,33 +1,57 @@
-"""Benchmark of the viewer: update latency, bytes per update, frame cost, sustained frame rate.
+"""Benchmark of the viewer: update latency and bytes, mesh step, frames, live map, map image.
 
 Run: .venv/bin/python benchmarks/bench_viewer.py [--repeats 60]
 
 Pages are raw websocket clients (subprotocol viser-v<version>) in this process that count
 every byte viser sends them; no browser renders anything, so these are server-side numbers.
-Timings:
+Each figure is printed next to a baseline measured in the same run (the ratio carries across
+machines, the absolute time does not):
 - update, server: from assigning a slider's `.value` to the return of the call, which has
-  solved the cycle, rebuilt what changed, queued everything and flushed it.
+  solved the cycle, placed what changed, queued everything and flushed it. Baseline: `solve`
+  alone for the same designs (the floor), and the landed figures (below).
 - update, received: from the assignment until the last byte of the update reached a page,
   including the Jacobian panel, which is evaluated in the background after the update.
+- mesh step: moving and scaling the pieces (this code) against rebuilding every part's
+  vertices and resending them through viser's setters (the landed path, rebuilt here on the
+  same server in a hidden subtree).
 - frame: one `show_sample` (poses of the three moving bodies, atomic, flushed).
 - sustained fps: frames produced back to back (server bound), and the highest paced rate at
   which the slowest page still got at least 95 % of the frames as separate messages.
+- live map: from a design change to the repainted map flushed (default grid), the map's bytes,
+  and slider latency while the map follows a drag (one value every 50 ms).
+- map image: palette PNG by Pillow and viridis from `cmap` against the landed hand-written
+  RGB PNG writer and 5-anchor ramp (copied here as the baseline), and viser's own encoder.
 """
 
 from __future__ import annotations
 
 import argparse
+import io
 import statistics
+import struct
 import threading
 import time
+import zlib
 
 import numpy as np
 import viser
+import zstandard
+from PIL import Image
+from viser._image_encoding import cv2_imencode_with_fallback
 from websockets.sync.client import connect
 
+from app.kinematics import PRESETS, solve
+from app.kinematics.sweep import sweep
+from app.meshes import layout, part_meshes
 from app.state import SharedDesign
 from app.viewer import start_viewer
+from app.viewer.gui import label
+from app.viewer.mapview import VALUE_COLORS, map_indices, png_bytes
+from app.viewer.panels import MAP_DEFAULT
+from app.viewer.text import ramp
 
+#: Measured on the landed code (7f0b13a) with this script on this 2-core machine, 40 updates.
+LANDED = {"geometry": (10.65, 20.36, 84184), "drive": (6.04, 11.71, 24192)}
 QUIET_S = 0.03          # no byte for this long: the update is complete
 
 
@@ -128,7 +152,167 @@ def paced_delivery(viewer, pages: list[Page], fps: float, seconds: float = 1.0) 
 
 def stats(values: list[float]) -> str:
     a = np.asarray(values, dtype=float)
-    return f"p50 {np.median(a):7.2f}  p95 {np.percentile(a, 95):7.2f}  max {a.max():7.2f}"
+    missed = int(np.isnan(a).sum())
+    a = a[~np.isnan(a)]
+    text = f"p50 {np.median(a):7.2f}  p95 {np.percentile(a, 95):7.2f}  max {a.max():7.2f}"
+    return text + (f"  ({missed} not seen)" if missed else "")
+
+
+def p50_p95(values: list[float]) -> tuple[float, float]:
+    a = np.asarray(values, dtype=float)
+    return float(np.nanmedian(a)), float(np.nanpercentile(a, 95))
+
+
+def measure_solve(designs) -> list[float]:
+    """The floor: `solve` at the viewer's samples for each design, ms."""
+    out = []
+    for design in designs:
+        t0 = time.perf_counter()
+        solve(design, 360)
+        out.append(1e3 * (time.perf_counter() - t0))
+    return out
+
+
+def measure_mesh_steps(viewer, pages: list[Page], designs) -> dict:
+    """Per design: the scene's placement step, and the landed step (every part's vertices
+    rebuilt and set through viser's setters on plain meshes), each atomic and flushed."""
+    server, scene = viewer.server, viewer.scene
+    legacy = {name: server.scene.add_mesh_simple(f"/bench_legacy/{name}", part.vertices,
+                                                 part.faces, visible=False)
+              for name, part in part_meshes(designs[-1]).items()}
+    out = {"new": [], "legacy": [], "new_bytes": [], "legacy_bytes": []}
+    try:
+        for design in designs:
+            for kind in ("legacy", "new"):
+                settle(pages, quiet=QUIET_S)
+                layout.cache_clear()          # both pay for the design's reference geometry
+                t0 = time.perf_counter()
+                with server.atomic():
+                    if kind == "new":
+                        scene._place(design)
+                    else:
+                        for name, part in part_meshes(design).items():
+                            legacy[name].vertices = part.vertices
+                server.flush()
+                out[kind].append(1e3 * (time.perf_counter() - t0))
+                time.sleep(QUIET_S)
+                settle(pages, quiet=QUIET_S)
+                out[f"{kind}_bytes"].append(sum(n for _, n in pages[0].since(t0)))
+    finally:
+        for handle in legacy.values():
+            handle.remove()
+        scene._place(viewer.shared.design)
+    return out
+
+
+def measure_live_map(viewer, pages: list[Page], radii: list[float]) -> dict:
+    """A live map of the default grid (hinge angle x rod length, around the design): from a
+    design change to the repainted map flushed, and the bytes of that map update."""
+    m, panel = viewer.gui.map, viewer.map_panel
+    m.live.value = True
+    m.x.param.value, m.y.param.value = label("hinge_angle_deg"), label("rod_length_mm")
+    m.x.cells.value = m.y.cells.value = MAP_DEFAULT[2]
+    panel.compute()
+    assert panel.job.wait_idle(30.0)
+    out = {"repaint": [], "sweep": [], "bytes": [], "figure": []}
+    zstd = zstandard.ZstdCompressor(level=1)             # as viser compresses text
+    for radius in radii:
+        settle(pages, quiet=QUIET_S)
+        t0 = time.perf_counter()
+        viewer.shared.propose(viewer.shared.design.replace(crank_radius_mm=radius))
+        assert panel.job.wait_idle(30.0)
+        out["repaint"].append(1e3 * (time.perf_counter() - t0))
+        time.sleep(QUIET_S)
+        settle(pages, quiet=QUIET_S)
+        out["bytes"].append(sum(n for _, n in pages[0].since(t0)))
+        out["figure"].append(len(zstd.compress(m.figure.content.encode())))
+        req = panel.request
+        t0 = time.perf_counter()
+        sweep(req.base, req.x_param, req.x_values, req.y_param, req.y_values)
+        out["sweep"].append(1e3 * (time.perf_counter() - t0))
+    return out
+
+
+def measure_drag(viewer, name: str, values: list[float], interval_s: float = 0.05) -> list:
+    """Slider values every `interval_s` (a drag) without waiting for anything between them;
+    server time of each update, ms (the live map recomputes in the background meanwhile)."""
+    handle, out = viewer.gui.params[name], []
+    for value in values:
+        t0 = time.perf_counter()
+        handle.value = value
+        out.append(1e3 * (time.perf_counter() - t0))
+        time.sleep(max(0.0, interval_s - (time.perf_counter() - t0)))
+    viewer.map_panel.job.wait_idle(30.0)
+    return out
+
+
+def legacy_png(rgb: np.ndarray) -> bytes:
+    """The landed hand-written encoder (8-bit RGB, no filter, zlib level 6): the baseline."""
+    h, w, _ = rgb.shape
+    raw = np.concatenate([np.zeros((h, 1), np.uint8), rgb.reshape(h, 3 * w)], axis=1)
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        body = kind + data
+        return struct.pack(">I", len(data)) + body + struct.pack(">I", zlib.crc32(body))
+
+    header = struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header)
+            + chunk(b"IDAT", zlib.compress(raw.tobytes(), 6)) + chunk(b"IEND", b""))
+
+
+LEGACY_ANCHORS = np.array([[68, 1, 84], [59, 82, 139], [33, 145, 140], [94, 201, 98],
+                           [253, 231, 37]], float)
+
+
+def best_ms(fn, repeats: int = 20) -> tuple[float, object]:
+    fn()
+    times, out = [], None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(1e3 * (time.perf_counter() - t0))
+    return float(np.median(times)), out
+
+
+def map_image_rows(n: int) -> dict[str, tuple[float, object]]:
+    """name -> (median ms, output) of colouring and encoding an n x n map of the prototype."""
+    m = sweep(PRESETS["paper-prototype"], "crank_radius_mm", np.linspace(0.2, 5.0, n),
+              "rod_length_mm", np.linspace(2.0, 30.0, n))
+    values = m.flap_pp_deg
+    lo, hi = np.nanmin(values), np.nanmax(values)
+    t = np.nan_to_num((values - lo) / (hi - lo))
+
+    def lut():
+        return VALUE_COLORS[np.round(t * (len(VALUE_COLORS) - 1)).astype(int)]
+
+    rgb = lut()
+    rows = {
+        "ramp (landed, hand-written)": best_ms(lambda: ramp(t, LEGACY_ANCHORS)),
+        "viridis LUT (cmap)": best_ms(lut),
+        "RGB PNG (landed, hand-written)": best_ms(lambda: legacy_png(rgb)),
+        "RGB PNG (viser's encoder: imageio)": best_ms(
+            lambda: cv2_imencode_with_fallback("png", rgb, None, "rgb")),
+        "palette PNG (Pillow, this code)": best_ms(
+            lambda: png_bytes(map_indices(m, "flap_pp_deg"))),
+    }
+    decoded = Image.open(io.BytesIO(rows["palette PNG (Pillow, this code)"][1])).convert("RGB")
+    assert np.asarray(decoded).shape == (n, n, 3)            # a real PNG of the map
+    return rows
+
+
+def map_image_table() -> None:
+    """Colour + encode a map's cells: this code against the landed code and viser's encoder."""
+    print("\nmap image: colour the cells and encode the PNG, median ms (bytes)")
+    for n in (MAP_DEFAULT[2], 200):
+        rows = map_image_rows(n)
+        base_ms = rows["RGB PNG (landed, hand-written)"][0]
+        base_color = rows["ramp (landed, hand-written)"][0]
+        print(f"  {n} x {n} cells:")
+        for name, (ms, out) in rows.items():
+            png = isinstance(out, bytes)
+            size = f" ({len(out)} B)" if png else ""
+            ratio = ms / (base_ms if png else base_color)
+            print(f"    {name:38s} {ms:7.3f} ms{size}  x{ratio:.2f} of the landed one")
 
 
 def main() -> None:
@@ -142,16 +326,36 @@ def main() -> None:
         settle(pages, quiet=0.5)
         print(f"viewer on 127.0.0.1:{viewer.port}, 1 page connected, "
               f"{viewer.shared.samples} samples per cycle")
+        base = viewer.shared.design
         radii = [1.5 + 0.05 * (i % 10 + 1) for i in range(args.repeats)]
         hz = [20.0 + (i % 10) for i in range(args.repeats)]
-        for label, name, values in (("geometry (crank_radius_mm)", "crank_radius_mm", radii),
-                                    ("drive (crank_hz)", "crank_hz", hz)):
+        floor = measure_solve([base.replace(crank_radius_mm=r) for r in radii])
+        print(f"\nfloor: solve(360) of the same designs (ms)        {stats(floor)}")
+        for label_, name, values in (("geometry (crank_radius_mm)", "crank_radius_mm", radii),
+                                     ("drive (crank_hz)", "crank_hz", hz)):
             r = measure_updates(viewer, pages, name, values)
-            print(f"\nslider change, {label}, {len(values)} updates")
-            print(f"  server: set -> solved, rebuilt, sent (ms)   {stats(r['server'])}")
+            p50, p95 = p50_p95(r["server"])
+            landed = LANDED[label_.split()[0]]
+            size = statistics.median(r["bytes"])
+            print(f"\nslider change, {label_}, {len(values)} updates")
+            print(f"  server: set -> solved, placed, sent (ms)    {stats(r['server'])}")
             print(f"  page:   set -> last byte received (ms)      {stats(r['received'])}")
-            print(f"  bytes sent per update to one page          "
-                  f"median {statistics.median(r['bytes']):.0f}")
+            print(f"  bytes sent per update to one page          median {size:.0f}")
+            print(f"  landed (7f0b13a, this script, another run): p50 {landed[0]:.2f}  "
+                  f"p95 {landed[1]:.2f} ms, {landed[2]} B -> now x{p50 / landed[0]:.2f} "
+                  f"p50, x{p95 / landed[1]:.2f} p95, x{size / landed[2]:.2f} bytes")
+            print(f"  server time minus the solve floor (p50)     "
+                  f"{p50 - float(np.median(floor)):.2f} ms")
+        steps = measure_mesh_steps(viewer, pages, [base.replace(crank_radius_mm=r)
+                                                   for r in radii[:20]])
+        new, old = p50_p95(steps["new"]), p50_p95(steps["legacy"])
+        nb, ob = statistics.median(steps["new_bytes"]), statistics.median(steps["legacy_bytes"])
+        print("\nmesh step of a geometry change, atomic + flushed, same run:")
+        print(f"  landed: rebuild every part, resend vertices  p50 {old[0]:6.2f}  p95 "
+              f"{old[1]:6.2f} ms, {ob:.0f} B")
+        print(f"  now:    move and scale the pieces            p50 {new[0]:6.2f}  p95 "
+              f"{new[1]:6.2f} ms, {nb:.0f} B  (x{new[0] / old[0]:.2f} time, "
+              f"x{nb / max(ob, 1):.2f} bytes)")
         frame = measure_frames(viewer, 2000)
         print(f"\nanimation frame (3 body poses, atomic + flush), ms  {stats(frame)}")
         for count in (1, 5):
@@ -164,6 +368,19 @@ def main() -> None:
             shares = ", ".join(f"{f} fps {100 * d:.0f}%" for f, d in delivered.items())
             print(f"{count} page(s): server produces {burst:.0f} frames/s back to back; "
                   f"every frame delivered up to {sustained} fps ({shares})")
+        while len(pages) > 1:
+            pages.pop().close()
+        live = measure_live_map(viewer, pages, radii[:20])
+        n = MAP_DEFAULT[2]
+        print(f"\nlive map, {n} x {n} cells (hinge angle x rod length), 20 design changes:")
+        print(f"  design change -> map repainted, flushed (ms) {stats(live['repaint'])}")
+        print(f"  of which the sweep alone (ms)               {stats(live['sweep'])}")
+        print(f"  bytes per design change to one page, with the map  median "
+              f"{statistics.median(live['bytes']):.0f}, of which the map figure "
+              f"{statistics.median(live['figure']):.0f} (zstd, as viser sends text)")
+        drag = measure_drag(viewer, "crank_radius_mm", radii[:40])
+        print(f"  slider updates every 50 ms while it follows (server, ms) {stats(drag)}")
+        map_image_table()
     finally:
         for p in pages:
             p.close()

@@ -1,4 +1,5 @@
-"""Shared test settings (hypothesis runs the same examples every time) and API fixtures."""
+"""Shared test settings (hypothesis runs the same examples every time), API and viewer
+fixtures."""
 
 import pytest
 from fastapi.testclient import TestClient
@@ -6,6 +7,7 @@ from hypothesis import HealthCheck, settings
 
 from app.kinematics import PRESETS
 from app.state import SharedDesign
+from app.viewer import start_viewer
 from app.web import create_app
 
 settings.register_profile(
@@ -18,6 +20,16 @@ settings.load_profile("default")
 def shared() -> SharedDesign:
     """A fresh shared design on the paper prototype."""
     return SharedDesign(PRESETS["paper-prototype"])
+
+
+@pytest.fixture
+def viewer():
+    """A viewer of a fresh paper-prototype design on a free loopback port."""
+    v = start_viewer(SharedDesign(), host="127.0.0.1", port=0)
+    try:
+        yield v
+    finally:
+        v.stop()
 
 
 @pytest.fixture

@@ -21,15 +21,6 @@ from app.viewer.scene import pose_table, trail_samples, trail_segments
 from app.viewer.text import LESSONS
 
 
-@pytest.fixture
-def viewer():
-    v = start_viewer(SharedDesign(), port=0)
-    try:
-        yield v
-    finally:
-        v.stop()
-
-
 def _expected(viewer, **changes):
     return solve(PRESETS["paper-prototype"].replace(**changes), viewer.shared.samples)
 

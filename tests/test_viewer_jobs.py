@@ -133,10 +133,9 @@ def test_serial_counts_requests(n):
         job.stop()
 
 
-def test_a_request_that_does_not_supersede_lets_the_running_one_finish():
-    """Requests arriving faster than they are computed (a dragged slider): each finished
-    computation is delivered, and of the requests that waited meanwhile only the newest
-    runs next."""
+def _while_the_first_runs(submits: list[tuple[int, bool]]) -> tuple[list, list]:
+    """Submit request 1 (it waits until released), then `submits` ((request, supersede))
+    while it runs; returns (requests started, (request, result) delivered)."""
     rec = Recorder()
     release = threading.Event()
 
@@ -154,37 +153,25 @@ def test_a_request_that_does_not_supersede_lets_the_running_one_finish():
         deadline = time.perf_counter() + WAIT_S
         while not rec.started and time.perf_counter() < deadline:
             time.sleep(0.001)
-        for req in (2, 3, 4):
-            job.submit(req, supersede=False)
+        for req, supersede in submits:
+            job.submit(req, supersede=supersede)
         release.set()
         assert job.wait_idle(WAIT_S)
-        assert rec.started == [1, 4]
-        assert rec.delivered == [(1, 10), (4, 40)]
+        return rec.started, rec.delivered
     finally:
         job.stop()
+
+
+def test_a_request_that_does_not_supersede_lets_the_running_one_finish():
+    """Requests arriving faster than they are computed (a dragged slider): each finished
+    computation is delivered, and of the requests that waited meanwhile only the newest
+    runs next."""
+    started, delivered = _while_the_first_runs([(2, False), (3, False), (4, False)])
+    assert started == [1, 4]
+    assert delivered == [(1, 10), (4, 40)]
 
 
 def test_a_superseding_request_still_abandons_a_running_one():
-    rec = Recorder()
-    release = threading.Event()
-
-    def compute(req, check):
-        rec.started.append(req)
-        if req == 1:
-            release.wait(WAIT_S)
-        check()
-        return req
-
-    job = LatestJob(compute, rec.deliver, name="t")
-    try:
-        job.submit(1, supersede=False)
-        deadline = time.perf_counter() + WAIT_S
-        while not rec.started and time.perf_counter() < deadline:
-            time.sleep(0.001)
-        job.submit(2, supersede=False)
-        job.submit(3)                     # e.g. "Compute map" with new axes
-        release.set()
-        assert job.wait_idle(WAIT_S)
-        assert rec.delivered == [(3, 3)]
-    finally:
-        job.stop()
+    started, delivered = _while_the_first_runs([(2, False), (3, True)])  # 3: "Compute map"
+    assert started == [1, 3]
+    assert delivered == [(3, 30)]

@@ -19,8 +19,6 @@ import viser
 import app.viewer.explore as explore
 from app.kinematics import PRESETS
 from app.kinematics.sweep import sweep
-from app.state import SharedDesign
-from app.viewer import start_viewer
 from app.viewer.gui import label
 from app.viewer.mapview import QUANTITIES
 
@@ -28,15 +26,6 @@ WAIT_S = 10.0
 BASE = PRESETS["paper-prototype"]
 X, Y = "hinge_angle_deg", "rod_length_mm"
 X_RANGE, Y_RANGE, CELLS = (60.0, 90.0), (6.0, 14.0), (11, 9)
-
-
-@pytest.fixture
-def viewer():
-    v = start_viewer(SharedDesign(), port=0)
-    try:
-        yield v
-    finally:
-        v.stop()
 
 
 def click(button):

@@ -227,7 +227,7 @@ class Viewer:
         with self.server.atomic():
             for key, spec in PLOTS.items():
                 g.plots[key].series = chart_series(spec, reference is not None)
-                g.plots[key].data = chart_data(spec, cycle, reference)
+                assign_series(g.plots[key], "data", chart_data(spec, cycle, reference))
             self.scene.set_reference(reference)
             g.compare.diffs.content = compare_markdown(cycle, reference)
             g.compare.clear.disabled = reference is None

@@ -12,8 +12,7 @@ from collections.abc import Iterator
 
 import pytest
 
-from app.state import SharedDesign
-from app.viewer import Viewer, start_viewer
+from app.viewer import Viewer
 
 CHROMIUM = os.environ.get("FLAPLAB_CHROMIUM", "/usr/bin/chromium")
 CHROMIUM_ARGS = [
@@ -64,14 +63,19 @@ def chromium(browser_context_dir: str):
             context.close()
 
 
-@pytest.fixture
-def viewer() -> Iterator[Viewer]:
-    """A viewer of a fresh paper-prototype design on a free loopback port."""
-    v = start_viewer(SharedDesign(), host="127.0.0.1", port=0)
-    try:
-        yield v
-    finally:
-        v.stop()
+@pytest.fixture(scope="session")
+def viewer_page(chromium):
+    """viewer_page(viewer, errors) -> a new page showing `viewer` with its GUI loaded;
+    console errors and page errors are appended to `errors`."""
+    def _open(viewer: Viewer, errors: list[str]):
+        page = chromium.new_page()
+        page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+        page.on("pageerror", lambda e: errors.append(str(e)))
+        page.goto(f"http://127.0.0.1:{viewer.port}/", wait_until="domcontentloaded")
+        page.wait_for_selector(f'[id="{_dom_id(viewer.gui.params["crank_radius_mm"])}"]',
+                               state="attached", timeout=30_000)
+        return page
+    return _open
 
 
 @pytest.fixture
@@ -81,17 +85,12 @@ def page_errors():
 
 
 @pytest.fixture
-def open_page(chromium, viewer: Viewer, page_errors: list[str]):
+def open_page(viewer_page, viewer: Viewer, page_errors: list[str]):
     """open_page() -> a Playwright page showing `viewer`, with the GUI loaded."""
     pages = []
 
     def _open():
-        page = chromium.new_page()
-        page.on("console", lambda m: page_errors.append(m.text) if m.type == "error" else None)
-        page.on("pageerror", lambda e: page_errors.append(str(e)))
-        page.goto(f"http://127.0.0.1:{viewer.port}/", wait_until="domcontentloaded")
-        page.wait_for_selector(f'[id="{_dom_id(viewer.gui.params["crank_radius_mm"])}"]',
-                               state="attached", timeout=30_000)
+        page = viewer_page(viewer, page_errors)
         pages.append(page)
         return page
 

@@ -26,20 +26,15 @@ WAIT_S = 20.0
 
 
 @pytest.fixture(scope="module")
-def shown(chromium):
+def shown(viewer_page):
     """(viewer, page, console errors): one viewer and one page for this module."""
     viewer = start_viewer(SharedDesign(), host="127.0.0.1", port=0)
     errors: list[str] = []
-    page = chromium.new_page()
-    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
-    page.on("pageerror", lambda e: errors.append(str(e)))
     try:
-        page.goto(f"http://127.0.0.1:{viewer.port}/", wait_until="domcontentloaded")
-        radius = viewer.gui.params["crank_radius_mm"]._impl.uuid
-        page.wait_for_selector(f'[id="{radius}"]', state="attached", timeout=30_000)
+        page = viewer_page(viewer, errors)
         yield viewer, page, errors
-    finally:
         page.close()
+    finally:
         viewer.stop()
 
 
