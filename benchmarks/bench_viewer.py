@@ -27,11 +27,18 @@ from __future__ import annotations
 
 import argparse
 import io
+import json
+import os
 import statistics
 import struct
+import subprocess
+import sys
+import tarfile
+import tempfile
 import threading
 import time
 import zlib
+from pathlib import Path
 
 import numpy as np
 import viser
@@ -40,18 +47,16 @@ from PIL import Image
 from viser._image_encoding import cv2_imencode_with_fallback
 from websockets.sync.client import connect
 
+# Only what the baseline commit has too (it is imported by `--sliders-only` runs of it); the
+# rest of the app is imported where it is used.
 from app.kinematics import PRESETS, solve
 from app.kinematics.sweep import sweep
-from app.meshes import layout, part_meshes
 from app.state import SharedDesign
 from app.viewer import start_viewer
-from app.viewer.gui import label
-from app.viewer.mapview import VALUE_COLORS, map_indices, png_bytes
-from app.viewer.panels import MAP_DEFAULT
-from app.viewer.text import ramp
 
-#: Measured on the landed code (7f0b13a) with this script on this 2-core machine, 40 updates.
-LANDED = {"geometry": (10.65, 20.36, 84184), "drive": (6.04, 11.71, 24192)}
+#: The viewer before issue 11's work (rebuilt meshes, float64 charts, a still map): its slider
+#: figures are measured again in every run, in a subprocess on `git archive` of it.
+BASELINE_REF = "7f0b13a"
 QUIET_S = 0.03          # no byte for this long: the update is complete
 
 
@@ -176,6 +181,8 @@ def measure_solve(designs) -> list[float]:
 def measure_mesh_steps(viewer, pages: list[Page], designs) -> dict:
     """Per design: the scene's placement step, and the landed step (every part's vertices
     rebuilt and set through viser's setters on plain meshes), each atomic and flushed."""
+    from app.meshes import layout, part_meshes
+
     server, scene = viewer.server, viewer.scene
     legacy = {name: server.scene.add_mesh_simple(f"/bench_legacy/{name}", part.vertices,
                                                  part.faces, visible=False)
@@ -208,6 +215,9 @@ def measure_mesh_steps(viewer, pages: list[Page], designs) -> dict:
 def measure_live_map(viewer, pages: list[Page], radii: list[float]) -> dict:
     """A live map of the default grid (hinge angle x rod length, around the design): from a
     design change to the repainted map flushed, and the bytes of that map update."""
+    from app.viewer.gui import label
+    from app.viewer.panels import MAP_DEFAULT
+
     m, panel = viewer.gui.map, viewer.map_panel
     m.live.value = True
     m.x.param.value, m.y.param.value = label("hinge_angle_deg"), label("rod_length_mm")
@@ -276,6 +286,9 @@ def best_ms(fn, repeats: int = 20) -> tuple[float, object]:
 
 def map_image_rows(n: int) -> dict[str, tuple[float, object]]:
     """name -> (median ms, output) of colouring and encoding an n x n map of the prototype."""
+    from app.viewer.mapview import VALUE_COLORS, map_indices, png_bytes
+    from app.viewer.text import ramp
+
     m = sweep(PRESETS["paper-prototype"], "crank_radius_mm", np.linspace(0.2, 5.0, n),
               "rod_length_mm", np.linspace(2.0, 30.0, n))
     values = m.flap_pp_deg
@@ -302,6 +315,8 @@ def map_image_rows(n: int) -> dict[str, tuple[float, object]]:
 
 def map_image_table() -> None:
     """Colour + encode a map's cells: this code against the landed code and viser's encoder."""
+    from app.viewer.panels import MAP_DEFAULT
+
     print("\nmap image: colour the cells and encode the PNG, median ms (bytes)")
     for n in (MAP_DEFAULT[2], 200):
         rows = map_image_rows(n)
@@ -315,37 +330,95 @@ def map_image_table() -> None:
             print(f"    {name:38s} {ms:7.3f} ms{size}  x{ratio:.2f} of the landed one")
 
 
+SLIDERS = {"geometry (crank_radius_mm)": "crank_radius_mm", "drive (crank_hz)": "crank_hz"}
+
+
+def slider_values(name: str, repeats: int) -> list[float]:
+    if name == "crank_radius_mm":
+        return [1.5 + 0.05 * (i % 10 + 1) for i in range(repeats)]
+    return [20.0 + (i % 10) for i in range(repeats)]
+
+
+def slider_figures(viewer, pages: list[Page], repeats: int) -> dict:
+    """Per slider: {"server", "received", "bytes"} lists (see `measure_updates`)."""
+    return {what: measure_updates(viewer, pages, name, slider_values(name, repeats))
+            for what, name in SLIDERS.items()}
+
+
+def sliders_only(repeats: int) -> None:
+    """Print the slider figures of the `app` on the path as one JSON line (baseline runs)."""
+    viewer = start_viewer(SharedDesign())
+    viewer.gui.playing.value = False
+    pages = [Page(viewer.port)]
+    try:
+        settle(pages, quiet=0.5)
+        print(json.dumps(slider_figures(viewer, pages, repeats)))
+    finally:
+        pages[0].close()
+        viewer.stop()
+
+
+def baseline_figures(ref: str, repeats: int) -> dict | None:
+    """`sliders_only` of commit `ref`'s app in a subprocess, or None without git or `ref`."""
+    root = Path(__file__).resolve().parents[1]
+    archive = subprocess.run(["git", "-C", str(root), "archive", ref, "app"],
+                             capture_output=True, check=False)
+    if archive.returncode != 0:
+        return None
+    with tempfile.TemporaryDirectory(prefix="flaplab-baseline-") as tmp:
+        with tarfile.open(fileobj=io.BytesIO(archive.stdout)) as tar:
+            tar.extractall(tmp, filter="data")
+        run = subprocess.run(
+            [sys.executable, __file__, "--sliders-only", "--repeats", str(repeats)],
+            env={**os.environ, "PYTHONPATH": tmp}, capture_output=True, text=True,
+            timeout=900, check=False)
+    lines = run.stdout.strip().splitlines()
+    return json.loads(lines[-1]) if run.returncode == 0 and lines else None
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=60, help="updates per slider")
+    parser.add_argument("--baseline", default=BASELINE_REF,
+                        help="git ref whose slider figures are measured as the baseline")
+    parser.add_argument("--sliders-only", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.sliders_only:
+        sliders_only(args.repeats)
+        return
+    load = os.getloadavg()[0]
+    baseline = baseline_figures(args.baseline, args.repeats)
     viewer = start_viewer(SharedDesign())
     viewer.gui.playing.value = False        # only our updates on the wire
     pages = [Page(viewer.port)]
     try:
         settle(pages, quiet=0.5)
         print(f"viewer on 127.0.0.1:{viewer.port}, 1 page connected, "
-              f"{viewer.shared.samples} samples per cycle")
+              f"{viewer.shared.samples} samples per cycle; load average {load:.1f} "
+              f"(2 cores: above 2, every time here is stretched)")
         base = viewer.shared.design
-        radii = [1.5 + 0.05 * (i % 10 + 1) for i in range(args.repeats)]
-        hz = [20.0 + (i % 10) for i in range(args.repeats)]
+        radii = slider_values("crank_radius_mm", args.repeats)
         floor = measure_solve([base.replace(crank_radius_mm=r) for r in radii])
         print(f"\nfloor: solve(360) of the same designs (ms)        {stats(floor)}")
-        for label_, name, values in (("geometry (crank_radius_mm)", "crank_radius_mm", radii),
-                                     ("drive (crank_hz)", "crank_hz", hz)):
-            r = measure_updates(viewer, pages, name, values)
+        figures = slider_figures(viewer, pages, args.repeats)
+        for what, r in figures.items():
             p50, p95 = p50_p95(r["server"])
-            landed = LANDED[label_.split()[0]]
             size = statistics.median(r["bytes"])
-            print(f"\nslider change, {label_}, {len(values)} updates")
+            print(f"\nslider change, {what}, {len(r['server'])} updates")
             print(f"  server: set -> solved, placed, sent (ms)    {stats(r['server'])}")
             print(f"  page:   set -> last byte received (ms)      {stats(r['received'])}")
             print(f"  bytes sent per update to one page          median {size:.0f}")
-            print(f"  landed (7f0b13a, this script, another run): p50 {landed[0]:.2f}  "
-                  f"p95 {landed[1]:.2f} ms, {landed[2]} B -> now x{p50 / landed[0]:.2f} "
-                  f"p50, x{p95 / landed[1]:.2f} p95, x{size / landed[2]:.2f} bytes")
             print(f"  server time minus the solve floor (p50)     "
                   f"{p50 - float(np.median(floor)):.2f} ms")
+            if baseline is None:
+                print(f"  (no baseline: {args.baseline} is not in this checkout's git)")
+                continue
+            b = baseline[what]
+            b50, b95 = p50_p95(b["server"])
+            bsize = statistics.median(b["bytes"])
+            print(f"  baseline {args.baseline}, same run: server p50 {b50:.2f}  p95 {b95:.2f} ms,"
+                  f" {bsize:.0f} B -> now x{p50 / b50:.2f} p50, x{p95 / b95:.2f} p95, "
+                  f"x{size / bsize:.2f} bytes")
         steps = measure_mesh_steps(viewer, pages, [base.replace(crank_radius_mm=r)
                                                    for r in radii[:20]])
         new, old = p50_p95(steps["new"]), p50_p95(steps["legacy"])
@@ -371,7 +444,7 @@ def main() -> None:
         while len(pages) > 1:
             pages.pop().close()
         live = measure_live_map(viewer, pages, radii[:20])
-        n = MAP_DEFAULT[2]
+        n = viewer.gui.map.x.cells.value
         print(f"\nlive map, {n} x {n} cells (hinge angle x rod length), 20 design changes:")
         print(f"  design change -> map repainted, flushed (ms) {stats(live['repaint'])}")
         print(f"  of which the sweep alone (ms)               {stats(live['sweep'])}")

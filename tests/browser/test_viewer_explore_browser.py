@@ -19,6 +19,7 @@ from web_helpers import wait_for
 from app.export.report import cycle_csv
 from app.state import SharedDesign
 from app.viewer import start_viewer
+from app.viewer.panels import MAP_DEFAULT
 
 pytestmark = pytest.mark.browser
 
@@ -49,7 +50,7 @@ def test_compute_map_shows_progress_and_a_map(shown, dom_id):
     page.get_by_role("button", name="Compute map").click()
     status = page.get_by_text("Done:", exact=False)
     status.wait_for(timeout=WAIT_S * 1000)
-    assert f"Done: {80 * 60} designs" in status.inner_text()
+    assert f"Done: {80 * MAP_DEFAULT[2]} designs" in status.inner_text()
     bar = page.locator('[role="progressbar"]')       # the map's, the page's only one
     assert bar.count() == 1
     assert float(bar.get_attribute("aria-valuenow")) == 100.0
