@@ -372,7 +372,7 @@ def baseline_figures(ref: str, repeats: int) -> dict | None:
             [sys.executable, __file__, "--sliders-only", "--repeats", str(repeats)],
             env={**os.environ, "PYTHONPATH": tmp}, capture_output=True, text=True,
             timeout=900, check=False)
-    lines = run.stdout.strip().splitlines()
+    lines = [line for line in run.stdout.splitlines() if line.startswith("{")]
     return json.loads(lines[-1]) if run.returncode == 0 and lines else None
 
 

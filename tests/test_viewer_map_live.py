@@ -15,6 +15,7 @@ import time
 import numpy as np
 import pytest
 import viser
+from map_helpers import shown_values
 
 import app.viewer.explore as explore
 from app.kinematics import PRESETS
@@ -130,7 +131,7 @@ def test_hover_data_reads_out_every_cell_as_the_panel_prints_it(viewer):
     assert data["y"] == [f"{v:.4g}" for v in sm.y_values]
     assert data["pick"] == viewer.gui.map.pick._impl.uuid
     assert len(data["r"]) == nx * ny
-    values = {name: text.split(";") for name, _, text in data["q"]}
+    values = {name: shown_values(v) for name, _, v in data["q"]}
     assert [q[0] for q in data["q"]] == [q[0] for q in QUANTITIES.values()]
     accepted = rejected = 0
     for row in range(ny):                 # image rows: the top one is the largest y
@@ -140,8 +141,8 @@ def test_hover_data_reads_out_every_cell_as_the_panel_prints_it(viewer):
             reason = data["rn"][ord(data["r"][k]) - 48]
             assert reason == sm.reason[iy, ix]
             for quantity, (name, _, fmt) in QUANTITIES.items():
-                want = "" if reason else fmt.format(getattr(sm, quantity)[iy, ix])
-                assert values[name][k] == want
+                if not reason:             # a rejected cell's read-out is its reason
+                    assert values[name][k] == fmt.format(getattr(sm, quantity)[iy, ix])
             accepted += not reason
             rejected += bool(reason)
     assert accepted and rejected                           # both kinds are read out

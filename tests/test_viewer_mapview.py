@@ -9,6 +9,7 @@ import re
 
 import numpy as np
 import pytest
+from map_helpers import shown_values
 from PIL import Image
 
 from app.kinematics import PRESETS, solve
@@ -21,6 +22,7 @@ from app.viewer.mapview import (
     VALUE_COLORS,
     VALUE_LEVELS,
     cell_fraction,
+    fixed_point,
     hide_pick_css,
     hover_data,
     map_html,
@@ -149,6 +151,25 @@ def test_the_note_says_when_the_design_is_off_the_map_or_changed(sweep_map):
     live = marker_html(sweep_map, BASE.replace(hinge_offset_mm=1.0), label, PICK, True)
     assert "recomputing (Live)" in live
     assert marker_html(None, BASE, label, PICK, True) == f"<style>{hide_pick_css(PICK)}</style>"
+
+
+@pytest.mark.parametrize("decimals", [0, 1, 2, 3])
+def test_fixed_point_read_outs_print_exactly_as_python(decimals):
+    """Vectorised rounding, exact: halves, near-halves, negative zeros, large and tiny."""
+    rng = np.random.default_rng(decimals)
+    tricky = [0.25, 0.35, 1.05, 2.675, 0.125, -0.04, -0.0, 0.0, -0.5, 0.5, 1.5, 2.5, 1e6 + 0.05,
+              -3.14159, 179.95, 43.25, np.nextafter(43.25, 0), np.nextafter(43.25, 99)]
+    halves = (np.arange(-2000, 2000) + 0.5) / 10.0 ** decimals
+    values = np.concatenate([tricky, halves, np.nextafter(halves, 0), np.nextafter(halves, 9),
+                             rng.normal(0, 50, 5000), rng.uniform(0, 1e-3, 500)])
+    digits, zeros = fixed_point(values, decimals)
+    shown = shown_values({"d": decimals, "w": digits.itemsize, "z": zeros,
+                          "b": base64.b64encode(digits.tobytes()).decode()})
+    assert shown == [f"{v:.{decimals}f}" for v in values.tolist()]
+    assert digits.itemsize == 4                               # 1e6 does not fit an int16
+    small, _ = fixed_point(np.array([179.95, -0.04, 12.5]), decimals)
+    assert small.itemsize == (2 if decimals < 3 else 4)      # 179950 does not either
+    assert fixed_point(np.array([3e9]), decimals) is None     # beyond int32: strings
 
 
 @pytest.mark.parametrize("text, want", [

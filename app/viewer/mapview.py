@@ -57,13 +57,21 @@ TICKS = 5
 FIGURE_HEIGHT_PX = 250
 COLOUR_BAR_STOPS = 9
 PICK_PATTERN = re.compile(r"cell (\d+) (\d+) (\d+) \S+")
+FIXED_POINT = re.compile(r"\{:\.(\d)f\}")
 
 #: The inline handler of the map area (mousemove, mouseleave, click): read-out under the
 #: pointer, and a click written into the pick input ("cell <grid> <ix> <iy> <nonce>").
 MAP_SCRIPT = (
     "var el=this,d=el._flaplab;"
     "if(!d){d=el._flaplab=JSON.parse(el.querySelector('.flaplab-map-data').textContent);"
-    "d.v=d.q.map(function(q){return q[2].split(';')})}"
+    "d.v=d.q.map(function(q){var v=q[2];if(v.s!==undefined){var a=v.s.split(';');"
+    "return function(k){return a[k]}}"
+    "var b=atob(v.b),u=new Uint8Array(b.length),z={};for(var i=0;i<b.length;i++)"
+    "u[i]=b.charCodeAt(i);var n=v.w==2?new Int16Array(u.buffer):new Int32Array(u.buffer);"
+    "(v.z||[]).forEach(function(i){"
+    "z[i]=1});return function(k){var x=n[k],t=String(Math.abs(x));while(t.length<=v.d)"
+    "t='0'+t;return(x<0||z[k]?'-':'')+(v.d?t.slice(0,t.length-v.d)+'.'"
+    "+t.slice(t.length-v.d):t)}})}"
     "var tip=el.querySelector('.flaplab-map-tip'),"
     "r=el.querySelector('img').getBoundingClientRect(),"
     "fx=(event.clientX-r.left)/r.width,fy=(event.clientY-r.top)/r.height;"
@@ -76,7 +84,7 @@ MAP_SCRIPT = (
     "i.dispatchEvent(new Event('input',{bubbles:true}));return}"
     "var t=[d.xl+' '+d.x[ix],d.yl+' '+d.y[iy]],why=d.rn[d.r.charCodeAt(k)-48];"
     "if(why)t.push('rejected: '+why);"
-    "else d.q.forEach(function(q,j){t.push(q[0]+' '+d.v[j][k]+q[1])});"
+    "else d.q.forEach(function(q,j){t.push(q[0]+' '+d.v[j](k)+q[1])});"
     "tip.textContent=t.join('\\n');tip.style.display='block';"
     "var px=event.clientX-r.left,py=event.clientY-r.top;"
     "tip.style.left=(px>r.width/2?px-tip.offsetWidth-12:px+12)+'px';"
@@ -91,15 +99,42 @@ def value_range(m: SweepMap, quantity: str) -> tuple[float, float] | None:
     return (float(finite.min()), float(finite.max())) if finite.size else None
 
 
-def map_indices(m: SweepMap, quantity: str) -> np.ndarray:
+def reason_codes(m: SweepMap) -> tuple[list[str], np.ndarray]:
+    """(names, codes): `codes` (ny, nx) uint8 indexes `names`, the reasons on the map in the
+    order of `REASON_COLORS` (then any other), with names[0] = '' for accepted cells.
+
+    One vector comparison per known reason: sorting the cells' reason strings (np.unique)
+    costs ten times more on a 200 x 200 map.
+    """
+    codes = np.zeros(m.reason.shape, np.uint8)
+    left = m.reason != ""
+    names = [""]
+    for reason in REASON_COLORS:
+        if not left.any():
+            break
+        hit = left & (m.reason == reason)
+        if hit.any():
+            names.append(reason)
+            codes[hit] = len(names) - 1
+            left &= ~hit
+    for reason in np.unique(m.reason[left]).tolist():      # a reason without a colour
+        names.append(reason)
+        codes[m.reason == reason] = len(names) - 1
+    return names, codes
+
+
+def map_indices(m: SweepMap, quantity: str,
+                codes: tuple[list[str], np.ndarray] | None = None) -> np.ndarray:
     """Palette index of every cell (ny, nx) uint8, top row = largest y: the value's level
-    where accepted, the reason's entry where rejected."""
+    where accepted, the reason's entry where rejected. `codes`: `reason_codes(m)`, if made."""
     values = getattr(m, quantity)
     lo, hi = value_range(m, quantity) or (0.0, 1.0)
     t = (values - lo) / (hi - lo) if hi > lo else np.full(values.shape, 0.5)
     idx = np.round(np.clip(np.nan_to_num(t), 0.0, 1.0) * (VALUE_LEVELS - 1)).astype(np.uint8)
-    for reason in np.unique(m.reason[m.reason != ""]):
-        idx[m.reason == reason] = REASON_INDEX.get(str(reason), UNKNOWN_INDEX)
+    names, codes = codes or reason_codes(m)
+    entry = np.array([0] + [REASON_INDEX.get(r, UNKNOWN_INDEX) for r in names[1:]], np.uint8)
+    rejected = codes > 0
+    idx[rejected] = entry[codes[rejected]]
     return idx[::-1]
 
 
@@ -125,10 +160,11 @@ def png_bytes(indices: np.ndarray) -> bytes:
     return out.getvalue()
 
 
-def png_uri(m: SweepMap, quantity: str) -> str:
+def png_uri(m: SweepMap, quantity: str,
+            codes: tuple[list[str], np.ndarray] | None = None) -> str:
     """The map's cells as a PNG data URI."""
-    return "data:image/png;base64," + base64.b64encode(png_bytes(map_indices(m, quantity))
-                                                       ).decode()
+    return "data:image/png;base64," + base64.b64encode(
+        png_bytes(map_indices(m, quantity, codes))).decode()
 
 
 def cell_fraction(values: np.ndarray, value: float) -> float | None:
@@ -142,27 +178,62 @@ def cell_fraction(values: np.ndarray, value: float) -> float | None:
     return (0.5 + f * (n - 1)) / n
 
 
-def hover_data(m: SweepMap, label_of: Callable[[str], str], grid: int, pick: str) -> dict:
+def fixed_point(values: np.ndarray, decimals: int) -> tuple[np.ndarray, list[int]] | None:
+    """What f"{v:.{decimals}f}" prints, as integers, or None if one does not fit an int32.
+
+    Returns (the digits without the point, 43.2 -> 432 for one decimal, little-endian int16
+    (N,) if they all fit, else int32; the cells where it prints a negative zero). Vectorised:
+    numpy rounds the scaled values, and the few products within a few ulps of a half are
+    rounded by Python itself (it rounds the exact binary value, half to even), so every
+    entry is exact.
+    """
+    values = np.asarray(values, dtype=float)
+    y = values * 10.0 ** decimals
+    if not np.all(np.abs(y) < 2.0 ** 31 - 1):
+        return None
+    k = np.rint(y).astype(np.int64)
+    near_half = np.abs(np.abs(y - np.floor(y)) - 0.5) <= 8 * np.spacing(np.abs(y))
+    for i in np.flatnonzero(near_half).tolist():
+        k[i] = int(f"{values[i]:.{decimals}f}".replace(".", ""))
+    zeros = [i for i in np.flatnonzero(np.signbit(values) & (k == 0)).tolist()
+             if f"{values[i]:.{decimals}f}".startswith("-")]
+    small = np.all(np.abs(k) <= np.iinfo(np.int16).max)
+    return k.astype("<i2" if small else "<i4"), zeros
+
+
+def hover_data(m: SweepMap, label_of: Callable[[str], str], grid: int, pick: str,
+               codes: tuple[list[str], np.ndarray] | None = None) -> dict:
     """What the map's handler needs to read out and pick any cell.
 
     Cells run row by row from the top row (largest y), as in the image. `q` holds, per
-    quantity, (name, unit, the cells' values formatted as the panel prints them, joined by
-    ';', empty where rejected); `r` one character per cell: chr(48 + i) for reason `rn[i]`
-    (`rn[0]` = '' = accepted).
+    quantity, [name, unit, values]: for a fixed-point format ("{:.Nf}") values is {"d": N,
+    "w": 2 or 4 bytes, "b": base64 of the `fixed_point` integers, "z": negative zeros} (the
+    handler puts the point back), else {"s": the cells formatted here, joined by ';'};
+    rejected cells' entries are never read. `r` has one character per cell: chr(48 + i) for
+    reason `rn[i]` (`rn[0]` = '' = accepted).
+
+    Args:
+        codes: `reason_codes(m)`, if already made.
     """
-    names = ["", *sorted(set(m.reason[m.reason != ""].tolist()))]
-    code = {r: chr(48 + i) for i, r in enumerate(names)}
-    reasons = m.reason[::-1].ravel()
+    names, cell_codes = codes or reason_codes(m)
+    cell_codes = cell_codes[::-1].ravel()
     cells = []
     for quantity, (name, unit, fmt) in QUANTITIES.items():
-        values = getattr(m, quantity)[::-1].ravel().tolist()
-        text = ";".join("" if r else fmt.format(v) for v, r in zip(values, reasons.tolist()))
+        values = np.where(cell_codes == 0, getattr(m, quantity)[::-1].ravel(), 0.0)
+        fixed = FIXED_POINT.fullmatch(fmt)
+        digits = fixed and fixed_point(values, int(fixed.group(1)))
+        if digits:
+            text = {"d": int(fixed.group(1)), "w": digits[0].itemsize,
+                    "b": base64.b64encode(digits[0].tobytes()).decode(), "z": digits[1]}
+        else:
+            text = {"s": ";".join(fmt.format(v) for v in values.tolist())}
         cells.append([name, unit, text])
     return {
         "grid": grid, "pick": pick, "nx": int(m.x_values.size), "ny": int(m.y_values.size),
         "xl": label_of(m.x_param), "yl": label_of(m.y_param),
         "x": [f"{v:.4g}" for v in m.x_values], "y": [f"{v:.4g}" for v in m.y_values],
-        "q": cells, "rn": names, "r": "".join(code[r] for r in reasons.tolist()),
+        "q": cells, "rn": names,
+        "r": (cell_codes + 48).astype(np.uint8).tobytes().decode("ascii"),
     }
 
 
@@ -177,8 +248,9 @@ def map_html(m: SweepMap, quantity: str, label_of: Callable[[str], str], grid: i
         pick: the element id (uuid) of the pick text input.
         uri: `png_uri(m, quantity)`, if already made.
     """
-    uri = uri or png_uri(m, quantity)
-    data = json.dumps(hover_data(m, label_of, grid, pick), separators=(",", ":"))
+    codes = reason_codes(m)
+    uri = uri or png_uri(m, quantity, codes)
+    data = json.dumps(hover_data(m, label_of, grid, pick, codes), separators=(",", ":"))
     data = data.replace("</", "<\\/")          # never ends its <script> early
     handler = html.escape(MAP_SCRIPT, quote=True)
     return (
@@ -203,7 +275,7 @@ def map_html(m: SweepMap, quantity: str, label_of: Callable[[str], str], grid: i
         f"{_x_ticks(m.x_values)}</div>"
         f'<div style="text-align:center;margin-left:58px">{html.escape(label_of(m.x_param))}'
         "</div>"
-        f"{_colour_bar(m, quantity)}{_reasons(m)}</div>")
+        f"{_colour_bar(m, quantity)}{_reasons(m, codes)}</div>")
 
 
 def hide_pick_css(pick: str) -> str:
@@ -288,9 +360,11 @@ def _colour_bar(m: SweepMap, quantity: str) -> str:
             f"<span>{fmt.format(hi)}{unit}</span></div>")
 
 
-def _reasons(m: SweepMap) -> str:
-    reasons, counts = np.unique(m.reason[m.reason != ""], return_counts=True)
-    if reasons.size == 0:
+def _reasons(m: SweepMap, codes: tuple[list[str], np.ndarray]) -> str:
+    names, codes = codes
+    counts = np.bincount(codes.ravel(), minlength=len(names))[1:]
+    reasons = names[1:]
+    if not reasons:
         return "<div>Every design of this map is accepted.</div>"
     items = "".join(
         f'<span style="white-space:nowrap;margin-right:0.8em"><span style="display:inline-block;'

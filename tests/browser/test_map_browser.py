@@ -72,6 +72,15 @@ def test_pointing_reads_out_a_cell_and_clicking_makes_it_the_design(shown):
     assert lines[1] == f"{label('rod_length_mm')} {sm.y_values[iy]:.4g}"
     for line, (quantity, (name, unit, fmt)) in zip(lines[2:], QUANTITIES.items()):
         assert line == f"{name} {fmt.format(getattr(sm, quantity)[iy, ix])}{unit}"
+    # Every accepted cell reads out in the page exactly as Python prints it.
+    shown = page.evaluate("""() => {
+        const d = document.querySelector('.flaplab-map-area')._flaplab;
+        return d.v.map(f => Array.from({length: d.nx * d.ny}, (_, k) => f(k))); }""")
+    for j, (quantity, (_, _, fmt)) in enumerate(QUANTITIES.items()):
+        want = [fmt.format(v) for v in getattr(sm, quantity)[::-1].ravel().tolist()]
+        ok = (sm.reason[::-1].ravel() == "").tolist()
+        assert [a for a, keep in zip(shown[j], ok) if keep] == [
+            w for w, keep in zip(want, ok) if keep]
     # A rejected cell says why (one in the top row: on screen whatever the panel's scroll).
     ry, rx = max(np.argwhere(sm.reason != ""), key=lambda c: (c[0], -c[1]))
     page.mouse.move(*_cell_point(page, viewer, rx, ry))
