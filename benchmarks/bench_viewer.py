@@ -274,6 +274,15 @@ LEGACY_ANCHORS = np.array([[68, 1, 84], [59, 82, 139], [33, 145, 140], [94, 201,
                            [253, 231, 37]], float)
 
 
+def legacy_ramp(t: np.ndarray) -> np.ndarray:
+    """The landed hand-written 5-anchor viridis ramp: the baseline."""
+    t = np.clip(np.asarray(t, dtype=float), 0.0, 1.0) * (len(LEGACY_ANCHORS) - 1)
+    lo = np.minimum(t.astype(int), len(LEGACY_ANCHORS) - 2)
+    frac = (t - lo)[..., None]
+    rgb = LEGACY_ANCHORS[lo] * (1.0 - frac) + LEGACY_ANCHORS[lo + 1] * frac
+    return np.round(rgb).astype(np.uint8)
+
+
 def best_ms(fn, repeats: int = 20) -> tuple[float, object]:
     fn()
     times, out = [], None
@@ -286,8 +295,8 @@ def best_ms(fn, repeats: int = 20) -> tuple[float, object]:
 
 def map_image_rows(n: int) -> dict[str, tuple[float, object]]:
     """name -> (median ms, output) of colouring and encoding an n x n map of the prototype."""
-    from app.viewer.mapview import VALUE_COLORS, map_indices, png_bytes
-    from app.viewer.text import ramp
+    from app.viewer.gui import label
+    from app.viewer.mapview import VALUE_COLORS, map_html, map_indices, png_bytes
 
     m = sweep(PRESETS["paper-prototype"], "crank_radius_mm", np.linspace(0.2, 5.0, n),
               "rod_length_mm", np.linspace(2.0, 30.0, n))
@@ -300,13 +309,15 @@ def map_image_rows(n: int) -> dict[str, tuple[float, object]]:
 
     rgb = lut()
     rows = {
-        "ramp (landed, hand-written)": best_ms(lambda: ramp(t, LEGACY_ANCHORS)),
+        "ramp (landed, hand-written)": best_ms(lambda: legacy_ramp(t)),
         "viridis LUT (cmap)": best_ms(lut),
         "RGB PNG (landed, hand-written)": best_ms(lambda: legacy_png(rgb)),
         "RGB PNG (viser's encoder: imageio)": best_ms(
             lambda: cv2_imencode_with_fallback("png", rgb, None, "rgb")),
         "palette PNG (Pillow, this code)": best_ms(
             lambda: png_bytes(map_indices(m, "flap_pp_deg"))),
+        "whole figure: PNG, read-outs, legends": best_ms(
+            lambda: map_html(m, "flap_pp_deg", label, 1, "pick")),
     }
     decoded = Image.open(io.BytesIO(rows["palette PNG (Pillow, this code)"][1])).convert("RGB")
     assert np.asarray(decoded).shape == (n, n, 3)            # a real PNG of the map
@@ -327,7 +338,8 @@ def map_image_table() -> None:
             png = isinstance(out, bytes)
             size = f" ({len(out)} B)" if png else ""
             ratio = ms / (base_ms if png else base_color)
-            print(f"    {name:38s} {ms:7.3f} ms{size}  x{ratio:.2f} of the landed one")
+            same = "" if isinstance(out, str) else f"  x{ratio:.2f} of the landed one"
+            print(f"    {name:38s} {ms:7.3f} ms{size}{same}")
 
 
 SLIDERS = {"geometry (crank_radius_mm)": "crank_radius_mm", "drive (crank_hz)": "crank_hz"}
