@@ -13,6 +13,7 @@ on a cell comes back as the pick input's value and makes that cell the design.
 
 from __future__ import annotations
 
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -75,6 +76,7 @@ class MapPanel:
         self._uri: tuple[str, str] | None = None      # (quantity, PNG data URI) of self.map
         self._last_progress = 0.0
         self._computing_since = 0.0                    # worker thread only
+        self._marker_lock = threading.Lock()
         self.job = LatestJob(self._compute, self._deliver, name="flaplab-sweep-map")
 
     # widgets -> request
@@ -121,7 +123,7 @@ class MapPanel:
         the same grid around `design` (without abandoning a computation under way)."""
         if self.map is None:
             return
-        self._show_marker(design)
+        self._show_marker()
         asked = self._asked
         if (self.h.live.value and asked is not None
                 and asked.off_axes(design) != asked.off_axes(asked.base)):
@@ -132,7 +134,7 @@ class MapPanel:
         if live:
             self.on_design(self._shared.design)
         elif self.map is not None:
-            self._show_marker(self._shared.design)
+            self._show_marker()
 
     def pick(self, text: str) -> dict[str, float] | None:
         """The design change a click on the map asks for ({x_param: x, y_param: y}), or None
@@ -175,7 +177,7 @@ class MapPanel:
             return
         self.map, self.request, self._uri = result, req, None
         assign(self.h.progress, value=100.0)
-        self.redraw(self._shared.design)
+        self.redraw()
         seconds = time.perf_counter() - self._computing_since
         cells = result.reason.size
         rejected = int((result.reason != "").sum())
@@ -186,8 +188,8 @@ class MapPanel:
         self.on_design(self._shared.design)    # the design moved on meanwhile: follow it
 
     # figure
-    def redraw(self, current: Design) -> None:
-        """Draw the map (if any) in the chosen quantity, and the ring on `current`."""
+    def redraw(self) -> None:
+        """Draw the map (if any) in the chosen quantity, and the ring on the design."""
         if self.map is None:
             return
         quantity = self.quantity()
@@ -196,11 +198,15 @@ class MapPanel:
         self.h.figure.content = map_html(self.map, quantity, self._label_of,
                                          self.request.grid, self.h.pick._impl.uuid,
                                          self._uri[1])
-        self._show_marker(current)
+        self._show_marker()
 
-    def _show_marker(self, current: Design) -> None:
-        assign(self.h.marker, content=marker_html(self.map, current, self._label_of,
-                                                  self.h.pick._impl.uuid, self.h.live.value))
+    def _show_marker(self) -> None:
+        """The ring on the shared design, read under a lock: a map delivered by the worker
+        and a design applied meanwhile must not leave an older design's ring last."""
+        with self._marker_lock:
+            assign(self.h.marker, content=marker_html(
+                self.map, self._shared.design, self._label_of, self.h.pick._impl.uuid,
+                self.h.live.value))
 
     def stop(self) -> None:
         self.job.stop()

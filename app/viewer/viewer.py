@@ -126,7 +126,7 @@ class Viewer:
         m, s = self.gui.map, self.gui.synthesis
         for axis in (m.x, m.y):
             axis.param.on_update(lambda e, a=axis: self.map_panel.reset_axis(a))
-        m.quantity.on_update(lambda e: self.map_panel.redraw(self.scene.cycle.design))
+        m.quantity.on_update(lambda e: self.map_panel.redraw())
         m.compute.on_click(lambda e: self.map_panel.compute())
         m.live.on_update(lambda e: self.map_panel.set_live(e.target.value))
         m.pick.on_update(lambda e: self.pick_cell(e.target.value, e.client))
