@@ -243,14 +243,16 @@ class MechanismScene:
                          trail_segments(speed_colors(speed, self.speed_top_m_s)))
             assign_array(self.markers[tip], "position", points[0])
 
-    def show_sample(self, sample: int) -> None:
-        """Pose the three moving bodies at `sample` of the current cycle and send it now."""
+    def show_sample(self, sample: int, flush: bool = True) -> None:
+        """Pose the three moving bodies at `sample` of the current cycle; send it now unless
+        `flush` is False (a caller that flushes a whole update itself)."""
         with self._lock, self._server.atomic():
             for body, (wxyz, position) in self._poses.items():
                 frame = self.bodies[body]
                 frame.wxyz = wxyz[sample]
                 frame.position = position[sample]
-        self._server.flush()
+        if flush:
+            self._server.flush()
 
     def show_axes(self, visible: bool) -> None:
         """Show or hide the joint axes (hidden ones are not kept up to date)."""

@@ -293,7 +293,7 @@ class Viewer:
                 self.synthesis.on_design(cycle.design)
                 self.map_panel.on_design(cycle.design)
                 if not g.playing.value:
-                    self.scene.show_sample(self._sample())
+                    self.scene.show_sample(self._sample(), flush=False)
             self.server.flush()
             self._request_jacobian()
 
