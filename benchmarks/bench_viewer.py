@@ -104,20 +104,25 @@ def settle(pages: list[Page], quiet: float = 0.3, limit: float = 10.0) -> None:
 
 
 def measure_updates(viewer, pages: list[Page], name: str, values: list[float]) -> dict:
-    """Assign `values` to slider `name` one by one; per update: times and bytes per page."""
+    """Assign `values` to slider `name` one by one; per update: times and bytes per page.
+
+    "cpu" is the calling thread's CPU time for the update (`time.thread_time`): the update's
+    own work, less stretched than wall time when other processes share the cores.
+    """
     handle = viewer.gui.params[name]
-    server_ms, received_ms, sizes = [], [], []
+    server_ms, cpu_ms, received_ms, sizes = [], [], [], []
     for value in values:
         settle(pages, quiet=QUIET_S)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         handle.value = value
         server_ms.append(1e3 * (time.perf_counter() - t0))
+        cpu_ms.append(1e3 * (time.thread_time() - c0))
         time.sleep(QUIET_S)
         settle(pages, quiet=QUIET_S)
         log = pages[0].since(t0)
         received_ms.append(1e3 * (log[-1][0] - t0) if log else float("nan"))
         sizes.append(sum(n for _, n in log))
-    return {"server": server_ms, "received": received_ms, "bytes": sizes}
+    return {"server": server_ms, "cpu": cpu_ms, "received": received_ms, "bytes": sizes}
 
 
 def measure_frames(viewer, n: int) -> list[float]:
@@ -418,6 +423,7 @@ def main() -> None:
             size = statistics.median(r["bytes"])
             print(f"\nslider change, {what}, {len(r['server'])} updates")
             print(f"  server: set -> solved, placed, sent (ms)    {stats(r['server'])}")
+            print(f"  ... its CPU time in the calling thread (ms) {stats(r['cpu'])}")
             print(f"  page:   set -> last byte received (ms)      {stats(r['received'])}")
             print(f"  bytes sent per update to one page          median {size:.0f}")
             print(f"  server time minus the solve floor (p50)     "
@@ -427,10 +433,14 @@ def main() -> None:
                 continue
             b = baseline[what]
             b50, b95 = p50_p95(b["server"])
+            c50, c95 = p50_p95(r["cpu"])
+            bc50, bc95 = p50_p95(b["cpu"])
             bsize = statistics.median(b["bytes"])
             print(f"  baseline {args.baseline}, same run: server p50 {b50:.2f}  p95 {b95:.2f} ms,"
                   f" {bsize:.0f} B -> now x{p50 / b50:.2f} p50, x{p95 / b95:.2f} p95, "
                   f"x{size / bsize:.2f} bytes")
+            print(f"  baseline CPU p50 {bc50:.2f}  p95 {bc95:.2f} ms -> now x{c50 / bc50:.2f} p50, "
+                  f"x{c95 / bc95:.2f} p95")
         steps = measure_mesh_steps(viewer, pages, [base.replace(crank_radius_mm=r)
                                                    for r in radii[:20]])
         new, old = p50_p95(steps["new"]), p50_p95(steps["legacy"])
