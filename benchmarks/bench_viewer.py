@@ -173,14 +173,15 @@ def p50_p95(values: list[float]) -> tuple[float, float]:
     return float(np.nanmedian(a)), float(np.nanpercentile(a, 95))
 
 
-def measure_solve(designs) -> list[float]:
-    """The floor: `solve` at the viewer's samples for each design, ms."""
-    out = []
+def measure_solve(designs) -> tuple[list[float], list[float]]:
+    """The floor: `solve` at the viewer's samples for each design: (wall, CPU) ms."""
+    wall, cpu = [], []
     for design in designs:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         solve(design, 360)
-        out.append(1e3 * (time.perf_counter() - t0))
-    return out
+        wall.append(1e3 * (time.perf_counter() - t0))
+        cpu.append(1e3 * (time.thread_time() - c0))
+    return wall, cpu
 
 
 def measure_mesh_steps(viewer, pages: list[Page], designs) -> dict:
@@ -415,8 +416,9 @@ def main() -> None:
               f"(2 cores: above 2, every time here is stretched)")
         base = viewer.shared.design
         radii = slider_values("crank_radius_mm", args.repeats)
-        floor = measure_solve([base.replace(crank_radius_mm=r) for r in radii])
+        floor, floor_cpu = measure_solve([base.replace(crank_radius_mm=r) for r in radii])
         print(f"\nfloor: solve(360) of the same designs (ms)        {stats(floor)}")
+        print(f"  ... its CPU time (ms)                       {stats(floor_cpu)}")
         figures = slider_figures(viewer, pages, args.repeats)
         for what, r in figures.items():
             p50, p95 = p50_p95(r["server"])
@@ -426,8 +428,8 @@ def main() -> None:
             print(f"  ... its CPU time in the calling thread (ms) {stats(r['cpu'])}")
             print(f"  page:   set -> last byte received (ms)      {stats(r['received'])}")
             print(f"  bytes sent per update to one page          median {size:.0f}")
-            print(f"  server time minus the solve floor (p50)     "
-                  f"{p50 - float(np.median(floor)):.2f} ms")
+            print(f"  minus the solve floor (p50): server {p50 - float(np.median(floor)):.2f} ms, "
+                  f"CPU {float(np.median(r['cpu'])) - float(np.median(floor_cpu)):.2f} ms")
             if baseline is None:
                 print(f"  (no baseline: {args.baseline} is not in this checkout's git)")
                 continue
