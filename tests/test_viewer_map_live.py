@@ -18,10 +18,11 @@ import viser
 from map_helpers import shown_values
 
 import app.viewer.explore as explore
+from app.forces.sweep import force_sweep
 from app.kinematics import PRESETS
 from app.kinematics.sweep import sweep
 from app.viewer.gui import label
-from app.viewer.mapview import QUANTITIES
+from app.viewer.mapview import QUANTITIES, map_quantities
 
 WAIT_S = 10.0
 BASE = PRESETS["paper-prototype"]
@@ -52,7 +53,8 @@ def _want(design):
 
 def _same_map(got, want):
     assert np.array_equal(got.reason, want.reason)
-    for quantity in QUANTITIES:
+    assert map_quantities(got).keys() == map_quantities(want).keys()
+    for quantity in map_quantities(want):
         assert np.allclose(getattr(got, quantity), getattr(want, quantity), equal_nan=True)
 
 
@@ -132,7 +134,7 @@ def test_hover_data_reads_out_every_cell_as_the_panel_prints_it(viewer):
     assert data["pick"] == viewer.gui.map.pick._impl.uuid
     assert len(data["r"]) == nx * ny
     values = {name: shown_values(v) for name, _, v in data["q"]}
-    assert [q[0] for q in data["q"]] == [q[0] for q in QUANTITIES.values()]
+    assert [q[0] for q in data["q"]] == [q[0] for q in map_quantities(sm).values()]
     accepted = rejected = 0
     for row in range(ny):                 # image rows: the top one is the largest y
         iy = ny - 1 - row
@@ -140,7 +142,7 @@ def test_hover_data_reads_out_every_cell_as_the_panel_prints_it(viewer):
             k = row * nx + ix
             reason = data["rn"][ord(data["r"][k]) - 48]
             assert reason == sm.reason[iy, ix]
-            for quantity, (name, _, fmt) in QUANTITIES.items():
+            for quantity, (name, _, fmt) in map_quantities(sm).items():
                 if not reason:             # a rejected cell's read-out is its reason
                     assert values[name][k] == fmt.format(getattr(sm, quantity)[iy, ix])
             accepted += not reason
@@ -195,3 +197,23 @@ def test_a_pick_on_a_map_replaced_by_new_axes_is_ignored(viewer):
     before = viewer.shared.snapshot
     viewer.gui.map.pick.value = f"cell {old_grid} 0 0 7"
     assert viewer.shared.snapshot is before
+
+
+def test_a_live_map_coloured_by_a_force_computes_and_keeps_the_forces(viewer):
+    _compute(viewer)
+    assert "lift_to_weight" not in map_quantities(viewer.map_panel.map)
+    viewer.gui.map.quantity.value = QUANTITIES["lift_to_weight"][0]     # live: forces now
+    assert viewer.map_panel.job.wait_idle(WAIT_S)
+    sm = viewer.map_panel.map
+    assert map_quantities(sm).keys() == QUANTITIES.keys()
+    assert viewer.map_panel.request.grid == 1                        # the same grid
+    names = [q[0] for q in _hover(viewer)["q"]]
+    assert names == [q[0] for q in QUANTITIES.values()]
+    assert "lift-to-weight of accepted designs" in viewer.gui.map.figure.content
+    viewer.gui.params["crank_radius_mm"].value = 1.8                   # follows, with forces
+    assert viewer.map_panel.job.wait_idle(WAIT_S)
+    got = viewer.map_panel.map
+    assert got.base.crank_radius_mm == 1.8 and hasattr(got, "lift_to_weight")
+    want = force_sweep(viewer.shared.design, X, np.linspace(*X_RANGE, CELLS[0]), Y,
+                       np.linspace(*Y_RANGE, CELLS[1]))
+    _same_map(got, want)

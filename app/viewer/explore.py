@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..forces.sweep import FORCE_QUANTITIES, force_sweep
 from ..kinematics import Design, DesignError
 from ..kinematics.analysis import SYNTHESIS_PARAMETERS, Proposal, jacobian_at, synthesize
 from ..kinematics.design import numeric_names, parameter_range
@@ -49,11 +50,13 @@ class MapRequest:
     y_values: np.ndarray
     grid: int = 0
     live: bool = False
+    forces: bool = False     # a `ForceMap` (lift-to-weight, motor torque and power) too
 
-    def around(self, design: Design) -> MapRequest:
-        """The same grid around `design` (a live recompute)."""
+    def around(self, design: Design, forces: bool | None = None) -> MapRequest:
+        """The same grid around `design` (a live recompute), with forces if asked."""
         return MapRequest(design, self.x_param, self.x_values, self.y_param, self.y_values,
-                          self.grid, live=True)
+                          self.grid, live=True,
+                          forces=self.forces if forces is None else forces)
 
     def off_axes(self, design: Design) -> Design:
         """`design` with this map's two parameters set as in the base: what the map depends
@@ -111,7 +114,8 @@ class MapPanel:
             raise DesignError("invalid-parameter", "Pick two different parameters.", y_param)
         self._grids += 1
         return MapRequest(self._shared.design, x_param, _values(x, x_param), y_param,
-                          _values(y, y_param), self._grids)
+                          _values(y, y_param), self._grids,
+                          forces=self.quantity() in FORCE_QUANTITIES)
 
     def _submit(self, request: MapRequest, supersede: bool) -> None:
         self._asked = request
@@ -158,8 +162,9 @@ class MapPanel:
             if not req.live:
                 self._show_progress(done, total)
 
-        return sweep(req.base, req.x_param, req.x_values, req.y_param, req.y_values,
-                     progress=progress)
+        run = force_sweep if req.forces else sweep
+        return run(req.base, req.x_param, req.x_values, req.y_param, req.y_values,
+                   progress=progress)
 
     def _show_progress(self, done: int, total: int) -> None:
         now = time.perf_counter()
@@ -177,13 +182,13 @@ class MapPanel:
             return
         self.map, self.request, self._uri = result, req, None
         assign(self.h.progress, value=100.0)
-        self.redraw()
-        seconds = time.perf_counter() - self._computing_since
         cells = result.reason.size
         rejected = int((result.reason != "").sum())
         what = "Live" if req.live else "Done"
-        self.h.status.content = (f"{what}: {cells} designs in {seconds:.2f} s; "
+        self.h.status.content = (f"{what}: {cells} designs in "
+                                 f"{time.perf_counter() - self._computing_since:.2f} s; "
                                  f"{100 * rejected / cells:.0f} % rejected.")
+        self.redraw()
         self._flush()          # now, not at the end of viser's send window
         self.on_design(self._shared.design)    # the design moved on meanwhile: follow it
 
@@ -193,6 +198,14 @@ class MapPanel:
         if self.map is None:
             return
         quantity = self.quantity()
+        if not hasattr(self.map, quantity):
+            if self.h.live.value and self.request is not None:     # compute them, same grid
+                self.h.status.content = "Computing the forces of this map..."
+                self._submit(self.request.around(self._shared.design, forces=True), True)
+                return
+            self.h.status.content = (f"This map has no forces: **Compute map** again to "
+                                     f"colour it by {QUANTITIES[quantity][0]}.")
+            return
         if self._uri is None or self._uri[0] != quantity:
             self._uri = (quantity, png_uri(self.map, quantity))
         self.h.figure.content = map_html(self.map, quantity, self._label_of,

@@ -29,14 +29,17 @@ import numpy as np
 from cmap import Colormap
 from PIL import Image
 
+from ..forces.sweep import FORCE_QUANTITIES
 from ..kinematics import Design
 from ..kinematics.sweep import SweepMap
 
-#: quantity (a `SweepMap` field) -> (what it is, unit, number format). Hover read-outs list
-#: them all in this order; the colour-by dropdown offers each.
+#: quantity (a `SweepMap` field) -> (what it is, unit, number format); the force ones need a
+#: `ForceMap`. Hover read-outs list those the map has, in this order; the colour-by dropdown
+#: offers each.
 QUANTITIES = {
     "flap_pp_deg": ("flap peak-to-peak", "°", "{:.1f}"),
     "wing_tip_speed_max_m_s": ("max wing-tip speed", " m/s", "{:.2f}"),
+    **FORCE_QUANTITIES,
 }
 #: Accepted cells: viridis (perceptually even, readable in grey and by most colour-blind
 #: readers), low -> high, in this many levels (the rest of the 256-colour palette is reasons).
@@ -90,6 +93,11 @@ MAP_SCRIPT = (
     "tip.style.left=(px>r.width/2?px-tip.offsetWidth-12:px+12)+'px';"
     "tip.style.top=Math.max(0,py-tip.offsetHeight-8)+'px'"
 )
+
+
+def map_quantities(m: SweepMap) -> dict[str, tuple[str, str, str]]:
+    """The `QUANTITIES` that map `m` holds (a plain `SweepMap` has no forces)."""
+    return {q: spec for q, spec in QUANTITIES.items() if hasattr(m, q)}
 
 
 def value_range(m: SweepMap, quantity: str) -> tuple[float, float] | None:
@@ -218,7 +226,7 @@ def hover_data(m: SweepMap, label_of: Callable[[str], str], grid: int, pick: str
     names, cell_codes = codes or reason_codes(m)
     cell_codes = cell_codes[::-1].ravel()
     cells = []
-    for quantity, (name, unit, fmt) in QUANTITIES.items():
+    for quantity, (name, unit, fmt) in map_quantities(m).items():
         values = np.where(cell_codes == 0, getattr(m, quantity)[::-1].ravel(), 0.0)
         fixed = FIXED_POINT.fullmatch(fmt)
         digits = fixed and fixed_point(values, int(fixed.group(1)))

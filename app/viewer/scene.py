@@ -22,7 +22,7 @@ import viser
 import viser.transforms as tf
 
 from ..kinematics import BODIES, Cycle, Design
-from ..meshes import PartMesh, Shape, axis_segments, part_meshes
+from ..meshes import PartMesh, UnitShape, axis_segments, part_meshes
 from .text import speed_colors
 from .updates import assign_array
 
@@ -58,7 +58,7 @@ class Instances(NamedTuple):
         wxyzs: (N, 4) orientations; positions: (N, 3) mm; scales: (N, 3), per piece.
     """
 
-    shape: Shape
+    shape: UnitShape
     wxyzs: np.ndarray
     positions: np.ndarray
     scales: np.ndarray

@@ -20,7 +20,7 @@ from web_helpers import wait_for
 from app.state import SharedDesign
 from app.viewer import start_viewer
 from app.viewer.gui import label
-from app.viewer.mapview import QUANTITIES
+from app.viewer.mapview import map_quantities
 
 pytestmark = pytest.mark.browser
 
@@ -70,13 +70,13 @@ def test_pointing_reads_out_a_cell_and_clicking_makes_it_the_design(shown):
     lines = tip.inner_text().splitlines()
     assert lines[0] == f"{label('hinge_angle_deg')} {sm.x_values[ix]:.4g}"
     assert lines[1] == f"{label('rod_length_mm')} {sm.y_values[iy]:.4g}"
-    for line, (quantity, (name, unit, fmt)) in zip(lines[2:], QUANTITIES.items()):
+    for line, (quantity, (name, unit, fmt)) in zip(lines[2:], map_quantities(sm).items()):
         assert line == f"{name} {fmt.format(getattr(sm, quantity)[iy, ix])}{unit}"
     # Every accepted cell reads out in the page exactly as Python prints it.
     shown = page.evaluate("""() => {
         const d = document.querySelector('.flaplab-map-area')._flaplab;
         return d.v.map(f => Array.from({length: d.nx * d.ny}, (_, k) => f(k))); }""")
-    for j, (quantity, (_, _, fmt)) in enumerate(QUANTITIES.items()):
+    for j, (quantity, (_, _, fmt)) in enumerate(map_quantities(sm).items()):
         want = [fmt.format(v) for v in getattr(sm, quantity)[::-1].ravel().tolist()]
         ok = (sm.reason[::-1].ravel() == "").tolist()
         assert [a for a, keep in zip(shown[j], ok) if keep] == [
