@@ -187,8 +187,11 @@ def measure_solve(designs) -> tuple[list[float], list[float]]:
 def measure_mesh_steps(viewer, pages: list[Page], designs) -> dict:
     """Per design: the scene's placement step, and the landed step (every part's vertices
     rebuilt and set through viser's setters on plain meshes), each atomic and flushed."""
-    from app.meshes import layout, part_meshes
+    from app import meshes
+    from app.meshes import part_meshes
 
+    caches = [f for f in (getattr(meshes, n, None) for n in ("_layouts", "moving_shapes"))
+              if hasattr(f, "cache_clear")]
     server, scene = viewer.server, viewer.scene
     legacy = {name: server.scene.add_mesh_simple(f"/bench_legacy/{name}", part.vertices,
                                                  part.faces, visible=False)
@@ -198,7 +201,8 @@ def measure_mesh_steps(viewer, pages: list[Page], designs) -> dict:
         for design in designs:
             for kind in ("legacy", "new"):
                 settle(pages, quiet=QUIET_S)
-                layout.cache_clear()          # both pay for the design's reference geometry
+                for cache in caches:          # both pay for the design's reference geometry
+                    cache.cache_clear()
                 t0 = time.perf_counter()
                 with server.atomic():
                     if kind == "new":
@@ -357,10 +361,19 @@ def slider_values(name: str, repeats: int) -> list[float]:
     return [20.0 + (i % 10) for i in range(repeats)]
 
 
-def slider_figures(viewer, pages: list[Page], repeats: int) -> dict:
-    """Per slider: {"server", "received", "bytes"} lists (see `measure_updates`)."""
-    return {what: measure_updates(viewer, pages, name, slider_values(name, repeats))
-            for what, name in SLIDERS.items()}
+def slider_figures(viewer, pages: list[Page], repeats: int, forces: bool = True) -> dict:
+    """Per slider: {"server", "cpu", "received", "bytes"} lists (see `measure_updates`);
+    without `forces`, with the Forces panel's update (if the viewer has one) left out, as
+    in the baseline commit, which has none."""
+    panel = getattr(viewer, "forces", None)
+    if panel is not None and not forces:
+        panel.on_cycle = lambda cycle: None
+    try:
+        return {what: measure_updates(viewer, pages, name, slider_values(name, repeats))
+                for what, name in SLIDERS.items()}
+    finally:
+        if panel is not None:
+            panel.__dict__.pop("on_cycle", None)
 
 
 def sliders_only(repeats: int) -> None:
@@ -419,7 +432,15 @@ def main() -> None:
         floor, floor_cpu = measure_solve([base.replace(crank_radius_mm=r) for r in radii])
         print(f"\nfloor: solve(360) of the same designs (ms)        {stats(floor)}")
         print(f"  ... its CPU time (ms)                       {stats(floor_cpu)}")
-        figures = slider_figures(viewer, pages, args.repeats)
+        with_forces = slider_figures(viewer, pages, args.repeats)
+        figures = slider_figures(viewer, pages, args.repeats, forces=False)
+        if hasattr(viewer, "forces"):
+            print("\nwith the Forces panel (forces of every cycle, three more charts):")
+            for what, r in with_forces.items():
+                print(f"  {what:28s} server {stats(r['server'])}")
+                print(f"  {'':28s} CPU    {stats(r['cpu'])}, "
+                      f"{statistics.median(r['bytes']):.0f} B")
+            print("the rest without it (the baseline commit has no Forces panel):")
         for what, r in figures.items():
             p50, p95 = p50_p95(r["server"])
             size = statistics.median(r["bytes"])
