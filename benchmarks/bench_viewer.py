@@ -318,14 +318,16 @@ def map_image_rows(n: int) -> dict[str, tuple[float, object]]:
         return VALUE_COLORS[np.round(t * (len(VALUE_COLORS) - 1)).astype(int)]
 
     rgb = lut()
+    indices = map_indices(m, "flap_pp_deg")
     rows = {
         "ramp (landed, hand-written)": best_ms(lambda: legacy_ramp(t)),
         "viridis LUT (cmap)": best_ms(lut),
         "RGB PNG (landed, hand-written)": best_ms(lambda: legacy_png(rgb)),
         "RGB PNG (viser's encoder: imageio)": best_ms(
             lambda: cv2_imencode_with_fallback("png", rgb, None, "rgb")),
-        "palette PNG (Pillow, this code)": best_ms(
-            lambda: png_bytes(map_indices(m, "flap_pp_deg"))),
+        "palette PNG (Pillow, this code)": best_ms(lambda: png_bytes(indices)),
+        "palette indices of the cells (this code)": best_ms(
+            lambda: map_indices(m, "flap_pp_deg")),
         "whole figure: PNG, read-outs, legends": best_ms(
             lambda: map_html(m, "flap_pp_deg", label, 1, "pick")),
     }
