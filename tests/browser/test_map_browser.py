@@ -30,7 +30,7 @@ SHOTS = Path("/work/wt/shots")
 
 @pytest.fixture(scope="module")
 def shown(viewer_page):
-    """(viewer, page, console errors) with a live 50 x 50 map of hinge angle x rod length."""
+    """(viewer, page, console errors) with a live map (default grid) of hinge angle x rod length."""
     viewer = start_viewer(SharedDesign(), host="127.0.0.1", port=0)
     viewer.gui.playing.value = False
     errors: list[str] = []
