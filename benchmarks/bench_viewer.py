@@ -234,14 +234,16 @@ def measure_live_map(viewer, pages: list[Page], radii: list[float]) -> dict:
     m.x.cells.value = m.y.cells.value = MAP_DEFAULT[2]
     panel.compute()
     assert panel.job.wait_idle(30.0)
-    out = {"repaint": [], "sweep": [], "bytes": [], "figure": []}
+    out = {"repaint": [], "map": [], "sweep": [], "bytes": [], "figure": []}
     zstd = zstandard.ZstdCompressor(level=1)             # as viser compresses text
     for radius in radii:
         settle(pages, quiet=QUIET_S)
         t0 = time.perf_counter()
         viewer.shared.propose(viewer.shared.design.replace(crank_radius_mm=radius))
+        asked = time.perf_counter()          # the update is on screen, the map requested
         assert panel.job.wait_idle(30.0)
         out["repaint"].append(1e3 * (time.perf_counter() - t0))
+        out["map"].append(1e3 * (time.perf_counter() - asked))
         time.sleep(QUIET_S)
         settle(pages, quiet=QUIET_S)
         out["bytes"].append(sum(n for _, n in pages[0].since(t0)))
@@ -494,6 +496,7 @@ def main() -> None:
         n = viewer.gui.map.x.cells.value
         print(f"\nlive map, {n} x {n} cells (hinge angle x rod length), 20 design changes:")
         print(f"  design change -> map repainted, flushed (ms) {stats(live['repaint'])}")
+        print(f"  of which the map: requested -> flushed (ms) {stats(live['map'])}")
         print(f"  of which the sweep alone (ms)               {stats(live['sweep'])}")
         print(f"  bytes per design change to one page, with the map  median "
               f"{statistics.median(live['bytes']):.0f}, of which the map figure "

@@ -19,11 +19,11 @@ from .compare import NO_REFERENCE
 from .downloads import DOWNLOADS
 from .mapview import QUANTITIES, hide_pick_css
 
-#: x, y, cells per axis. A live map of 100 x 100 cells is repainted well inside the 100 ms it
-#: may take with the compiled sweep (measured on the shared 2-core machine: sweep and figure
-#: about 25 ms, 50 x 50 about 10 ms; benchmarks/bench_viewer.py). The numpy sweep it falls
-#: back to without numba does 50 x 50 in about 60 ms. Up to 200 x 200 can be asked for.
-MAP_DEFAULT = ("crank_radius_mm", "rod_length_mm", 100)
+#: x, y, cells per axis. A live map follows a dragged slider, so its grid is one that repaints
+#: well under 100 ms (with the compiled sweep: 60 x 60 computed and drawn in about 12 ms on an
+#: idle core; on the shared 2-core machine at load 7, requested -> flushed 36 / 119 ms p50 /
+#: p95, benchmarks/bench_viewer.py; 100 x 100 about twice that). Up to 200 x 200 can be asked.
+MAP_DEFAULT = ("crank_radius_mm", "rod_length_mm", 60)
 MAP_MAX_CELLS_PER_AXIS = min(200, MAX_AXIS)
 JACOBIAN_HELP = "Pause the animation (or scrub) to evaluate it at another crank angle."
 
