@@ -1,4 +1,5 @@
-"""Shared test settings (hypothesis runs the same examples every time) and API fixtures."""
+"""Shared test settings (hypothesis runs the same examples every time), API and viewer
+fixtures."""
 
 import pytest
 from fastapi.testclient import TestClient
@@ -6,6 +7,8 @@ from hypothesis import HealthCheck, settings
 
 from app.kinematics import PRESETS
 from app.rooms import Room, RoomRegistry
+from app.state import SharedDesign
+from app.viewer import start_viewer
 from app.web import create_app
 
 settings.register_profile(
@@ -34,6 +37,16 @@ def lab_client(rooms):
     """The web app over `rooms` (its default room opened), without viewers."""
     with TestClient(create_app(rooms), base_url=BASE_URL) as c:
         yield c
+
+
+@pytest.fixture
+def viewer():
+    """A viewer of a fresh paper-prototype design on a free loopback port."""
+    v = start_viewer(SharedDesign())
+    try:
+        yield v
+    finally:
+        v.stop()
 
 
 @pytest.fixture

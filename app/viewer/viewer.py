@@ -72,7 +72,7 @@ class Viewer:
         self.scene = MechanismScene(server, snap.cycle)
         self.gui: GuiHandles = make_gui(server, snap.design, slowdown, _preset_of(snap.design),
                                         self.share_link(snap.design), invite_link)
-        self.map_panel = MapPanel(self.gui.map, shared, label)
+        self.map_panel = MapPanel(self.gui.map, shared, label, server.flush)
         self.synthesis = SynthesisPanel(self.gui.synthesis, shared, label)
         self.jacobian = JacobianPanel(self.gui.jacobian, server.flush)
         self.forces = ForcesPanel(self.gui.forces, server)     # the Forces tab and arrows
@@ -133,8 +133,10 @@ class Viewer:
         m, s = self.gui.map, self.gui.synthesis
         for axis in (m.x, m.y):
             axis.param.on_update(lambda e, a=axis: self.map_panel.reset_axis(a))
-        m.quantity.on_update(lambda e: self.map_panel.redraw(self.scene.cycle.design))
+        m.quantity.on_update(lambda e: self.map_panel.redraw())
         m.compute.on_click(lambda e: self.map_panel.compute())
+        m.live.on_update(lambda e: self.map_panel.set_live(e.target.value))
+        m.pick.on_update(lambda e: self.pick_cell(e.target.value, e.client))
         s.propose.on_click(lambda e: self.synthesis.propose())
         s.apply.on_click(lambda e: self.synthesis.apply())
 
@@ -153,6 +155,17 @@ class Viewer:
         _, err = self.shared.try_propose(source="viewer", **{name: value})
         reading = value if name == "reading" else self.shared.design.reading
         self._show_rejection(err, parameter_group(name), reading, client)
+        return err
+
+    def pick_cell(self, text: str, client: viser.ClientHandle | None = None
+                  ) -> DesignError | None:
+        """Make the map cell that a click named (the map's pick input) the shared design;
+        returns the rejection, if any."""
+        changes = self.map_panel.pick(text)
+        if changes is None:
+            return None
+        _, err = self.shared.try_propose(source="map", **changes)
+        self._show_rejection(err, None, self.shared.design.reading, client)
         return err
 
     def load_preset(self, name: str, client: viser.ClientHandle | None = None
@@ -223,7 +236,7 @@ class Viewer:
         with self.server.atomic():
             for key, spec in PLOTS.items():
                 g.plots[key].series = chart_series(spec, reference is not None)
-                g.plots[key].data = chart_data(spec, cycle, reference)
+                assign_series(g.plots[key], "data", chart_data(spec, cycle, reference))
             self.scene.set_reference(reference)
             g.compare.diffs.content = compare_markdown(cycle, reference)
             g.compare.clear.disabled = reference is None
@@ -306,10 +319,10 @@ class Viewer:
                 self._sync_inputs(cycle.design)
                 self._show_link()
                 self.synthesis.on_design(cycle.design)
-                self.map_panel.redraw(cycle.design)
+                self.map_panel.on_design(cycle.design)
                 self.forces.on_cycle(cycle)
                 if not g.playing.value:
-                    self._show_sample()
+                    self._show_sample(flush=False)
             self.server.flush()
             self._request_jacobian()
 
@@ -368,12 +381,12 @@ class Viewer:
     def _sample(self) -> int:
         return int(round(self._phase * self.scene.cycle.samples)) % self.scene.cycle.samples
 
-    def _show_sample(self) -> None:
+    def _show_sample(self, flush: bool = True) -> None:
         """Pose the force arrows and the bodies at the crank angle shown (the scene's flush
-        sends both)."""
+        sends both; without `flush`, the caller's does)."""
         sample = self._sample()
         self.forces.show_sample(sample)
-        self.scene.show_sample(sample)
+        self.scene.show_sample(sample, flush)
 
     def _animate(self) -> None:
         """Background loop: advance the crank at crank_hz / slowdown, pose the bodies."""
