@@ -5,6 +5,11 @@ API on its own workers). `SharedDesign.propose` serialises the recompute under o
 numbers every accepted design with a generation; listeners are told in generation order, so an
 older result never overwrites a newer one. A rejected proposal changes nothing: the last valid
 design and its cycle stay.
+
+`propose(..., require=False)` (the viewer's choice) also accepts a design that turns through a
+full cycle but fails a requirement (no flapping, a slide beyond its stroke, an output that
+spins): its snapshot's cycle shows how it really moves, with `cycle.failures` saying why it
+fails. The API keeps the default `require=True`, which rejects those as before.
 """
 
 from __future__ import annotations
@@ -40,7 +45,8 @@ class SharedDesign:
         self._lock = threading.RLock()
         self._listeners: list[Listener] = []
         self.samples = samples
-        self._snapshot = Snapshot(0, design, solve(design, samples), "start")
+        # A start design that moves but fails (e.g. `--preset table-1-literal`) is shown failing.
+        self._snapshot = Snapshot(0, design, solve(design, samples, require=False), "start")
 
     @property
     def snapshot(self) -> Snapshot:
@@ -60,9 +66,13 @@ class SharedDesign:
             if listener in self._listeners:
                 self._listeners.remove(listener)
 
-    def propose(self, design: Design | None = None, source: str = "",
+    def propose(self, design: Design | None = None, source: str = "", require: bool = True,
                 **changes: Any) -> Snapshot:
         """Make `design` (or the current design with `changes`) the shared one.
+
+        Args:
+            require: reject a design that fails a requirement (the default); with False, a
+                design that can turn is accepted and its cycle carries its `failures`.
 
         Raises:
             DesignError: the design is rejected; the shared design is unchanged.
@@ -72,7 +82,7 @@ class SharedDesign:
             candidate = base.replace(**changes) if changes else base
             if candidate == self._snapshot.design:
                 return self._snapshot
-            cycle = solve(candidate, self.samples)
+            cycle = solve(candidate, self.samples, require=require)
             snap = Snapshot(self._snapshot.generation + 1, candidate, cycle, source)
             self._snapshot = snap
             listeners = list(self._listeners)
@@ -80,10 +90,10 @@ class SharedDesign:
                 listener(snap)
             return snap
 
-    def try_propose(self, design: Design | None = None, source: str = "",
+    def try_propose(self, design: Design | None = None, source: str = "", require: bool = True,
                     **changes: Any) -> tuple[Snapshot, DesignError | None]:
         """Like `propose`, but returns the rejection instead of raising it."""
         try:
-            return self.propose(design, source, **changes), None
+            return self.propose(design, source, require, **changes), None
         except DesignError as err:
             return self._snapshot, err

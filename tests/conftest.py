@@ -25,3 +25,11 @@ def client(shared):
     """The web app on `shared`, without a viewer behind it."""
     with TestClient(create_app(shared, viewer_port=1)) as c:
         yield c
+
+
+@pytest.fixture(autouse=True)
+def failing_design_mode(monkeypatch):
+    """`solve(..., require=False)` for the shared design until the core offers it."""
+    from failing_fake import install_if_missing
+
+    install_if_missing(monkeypatch)

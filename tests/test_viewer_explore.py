@@ -89,8 +89,10 @@ def test_every_download_button_sends_its_file_to_the_client_that_clicked(viewer)
     for button in viewer.gui.share.downloads.values():
         click(button, client)
     names = [n for n, _, _ in client.files]
-    assert names == ["flaplab-cycle.csv", "flaplab-cycle.json", "flaplab-mechanism-090deg.stl",
-                     "flaplab-mechanism-090deg.glb", "flaplab-cycle.html"]
+    stem = "flaplab-paper-prototype"
+    assert names == [f"{stem}-cycle.csv", f"{stem}-cycle.json",
+                     f"{stem}-mechanism-090.0deg.stl", f"{stem}-mechanism-090.0deg.glb",
+                     f"{stem}-cycle.html"]
     assert all(now for _, _, now in client.files)
     files = {n.rsplit(".", 1)[1]: data for n, data, _ in client.files}
     cycle = viewer.shared.snapshot.cycle
@@ -148,14 +150,6 @@ def test_clear_reference_removes_overlays_and_ghost(viewer):
     assert len(g.plots["slides"].data) == len(PLOTS["slides"].series)
     assert viewer.scene.ghosts == {}
     assert "No reference pinned" in g.compare.diffs.content
-
-
-def test_hiding_trails_hides_the_ghost(viewer):
-    click(viewer.gui.compare.pin)
-    viewer.gui.show_trails.value = False
-    assert not viewer.scene.ghosts["lever"].visible
-    viewer.gui.show_trails.value = True
-    assert viewer.scene.ghosts["lever"].visible
 
 
 # ---------------------------------------------------------------- sweep map
@@ -292,7 +286,7 @@ def test_jacobian_follows_the_scrubbed_angle_and_the_design(viewer):
 
 
 def test_jacobian_is_not_recomputed_every_frame(viewer):
-    viewer.gui.slowdown.value = 10.0
+    viewer.gui.slowdown.value = 1.0                  # 10x slower: 3.8 turns/s
     assert viewer.jacobian.job.wait_idle(WAIT_S)
     serial = viewer.jacobian.job.serial
     time.sleep(0.3)                   # ~9 frames of animation

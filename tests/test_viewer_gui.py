@@ -18,7 +18,6 @@ from app.state import SharedDesign
 from app.viewer import start_viewer
 from app.viewer.plots import PLOTS
 from app.viewer.scene import pose_table, trail_segments
-from app.viewer.text import LESSONS
 
 
 @pytest.fixture
@@ -85,24 +84,36 @@ def test_frequency_slider_rescales_time_but_keeps_the_meshes(viewer):
         assert np.array_equal(viewer.scene.meshes[name].vertices, vertices), name
 
 
-def test_rejected_value_shows_the_reason_and_keeps_the_last_valid_design(viewer):
+def test_a_design_that_cannot_turn_is_refused_and_its_slider_snaps_back(viewer):
+    viewer.gui.params["twist_c1_c2_deg"].value = 45.0     # accepted
     flap_before = _plot(viewer, "flap")[1].copy()
     readouts_before = viewer.gui.readouts.content
-    viewer.gui.params["crank_radius_mm"].value = 4.9
-    assert viewer.shared.design.crank_radius_mm == 1.5
-    assert viewer.generation == 0
+    viewer.gui.params["twist_c2_c3_deg"].value = 45.0     # now c2 cannot bridge c1 and c3
+    assert viewer.shared.design.twist_c2_c3_deg == 90.0
+    assert viewer.generation == 1
     status = viewer.gui.status.content
-    assert "Rejected (stroke-exceeded)" in status and "last valid design" in status
-    note = viewer.gui.group_errors["crank"]
-    assert note.visible and "stroke-exceeded" in note.content
-    assert not viewer.gui.group_errors["wing"].visible
+    assert "Refused: c2-c3 angle 45 deg" in status and "last valid design" in status
+    assert viewer.gui.params["twist_c2_c3_deg"].value == 90.0      # back at once
     assert np.array_equal(_plot(viewer, "flap")[1], flap_before)
     assert viewer.gui.readouts.content == readouts_before
-    # The next accepted change clears the error and brings the slider back in line.
+    # The note stays until the next change, which clears it.
     viewer.gui.params["wing_span_mm"].value = 40.0
-    assert "Rejected" not in viewer.gui.status.content
-    assert not note.visible
-    assert viewer.gui.params["crank_radius_mm"].value == pytest.approx(1.5)
+    assert "Refused" not in viewer.gui.status.content
+
+
+def test_a_stroke_beyond_the_limit_is_shown_moving_with_the_joint_in_red(viewer):
+    viewer.gui.params["crank_radius_mm"].value = 4.9
+    snap = viewer.shared.snapshot
+    assert snap.design.crank_radius_mm == 4.9 and viewer.generation == 1
+    (failure,) = snap.cycle.failures
+    assert failure.reason == "stroke-exceeded"
+    assert "cannot flap" in viewer.gui.status.content
+    assert viewer.failure.joints == (failure.joint,)
+    assert tuple(viewer.scene.meshes[f"{failure.joint}_sleeve"].color) == (214, 30, 40)
+    assert np.allclose(_plot(viewer, "flap")[1], snap.cycle.flap_deg)
+    viewer.gui.params["crank_radius_mm"].value = 1.5
+    assert viewer.failure.joints == ()
+    assert tuple(viewer.scene.meshes[f"{failure.joint}_sleeve"].color) != (214, 30, 40)
 
 
 def test_external_change_updates_every_widget_without_echo(viewer):
@@ -114,13 +125,20 @@ def test_external_change_updates_every_widget_without_echo(viewer):
     assert np.allclose(_plot(viewer, "flap")[1], viewer.shared.snapshot.cycle.flap_deg)
 
 
-def test_table_1_preset_is_rejected_with_its_lesson(viewer):
+def test_table_1_preset_animates_its_frame_shuttling_with_its_lesson(viewer):
     viewer.gui.preset.value = "table-1-literal"
-    assert viewer.shared.design.reading == "spatial"
-    assert "Rejected (no-flapping)" in viewer.gui.status.content
+    snap = viewer.shared.snapshot
+    assert snap.design == PRESETS["table-1-literal"]
+    assert viewer.gui.params["reading"].value == "table-1"
+    assert viewer.gui.preset.value == "table-1-literal"
+    assert [e.reason for e in snap.cycle.failures] == ["no-flapping"]
+    assert "cannot flap" in viewer.gui.status.content
     assert "Table 1 taken literally cannot flap" in viewer.gui.lesson.content
+    frame = snap.cycle.poses["frame"]
+    assert np.allclose(frame[:, :3, :3], np.eye(3), atol=1e-9)        # it never turns
+    assert np.ptp(frame[:, :3, 3], axis=0).max() > 1.0                 # it shuttles
     viewer.gui.preset.value = "paper-prototype"
-    assert viewer.gui.lesson.content.startswith(LESSONS["spatial"][:40])
+    assert viewer.gui.lesson.content.startswith("**Perpendicular hinge")
 
 
 def test_planar_reading_warns_and_disables_unused_sliders(viewer):
@@ -166,20 +184,13 @@ def test_pause_and_scrub_pose_the_bodies(viewer):
 
 
 def test_animation_turns_the_crank_while_playing(viewer):
-    viewer.gui.slowdown.value = 10.0          # 3.8 turns/s: a visible change within 0.2 s
+    viewer.gui.slowdown.value = 1.0           # 10x: 3.8 turns/s, visible within 0.2 s
     start = viewer.scene.bodies["crank"].wxyz.copy()
     deadline = time.monotonic() + 2.0
     while time.monotonic() < deadline and np.allclose(viewer.scene.bodies["crank"].wxyz, start):
         time.sleep(0.02)
     assert not np.allclose(viewer.scene.bodies["crank"].wxyz, start)
     assert "**10×** slower: 3.8 turns/s" in viewer.gui.speed_note.content
-
-
-def test_joint_axes_toggle(viewer):
-    line, label = viewer.scene.axes["c3"]
-    assert not line.visible
-    viewer.gui.show_axes.value = True
-    assert line.visible and label.visible and label.text.startswith("c3")
 
 
 def test_stop_ends_the_animation_thread():

@@ -11,6 +11,7 @@ both open at the right size elsewhere. Part names are those of `app.meshes.PARTS
 from __future__ import annotations
 
 import contextlib
+import html
 import io
 import math
 import re
@@ -22,11 +23,16 @@ import viser
 
 from ..kinematics import Cycle, Design, solve
 from ..meshes import mechanism_scene, part_meshes
+from .names import design_label
+from .report import format_summary
+from .speed_scale import legend_html, speed_colors, trail_top_m_s
 
 #: Resolution of the crank angle of a posed export (deg): the turn is solved at 0.1 deg.
 EXPORT_SAMPLES = 3600
 MM_TO_M = 1e-3
 HTML_MAX_FRAMES = 240
+TRAIL_SAMPLES = 360             # the recorded tip trails are drawn from this many samples
+TRAIL_WIDTH_PX = {"wing": 4.0, "lever": 2.0}
 
 
 def sample_at(crank_deg: float, samples: int = EXPORT_SAMPLES) -> int:
@@ -90,10 +96,12 @@ class TurnRecorder:
         if frames > HTML_MAX_FRAMES:
             raise ValueError(f"at most {HTML_MAX_FRAMES} frames, got {frames}")
         cycle = solve(design, frames)
+        trail = solve(design, TRAIL_SAMPLES)
         with self._lock:
             if self._server is None:
                 self._server = _quiet_server()
-            return _record_turn(self._server, design, cycle, seconds / frames)
+            page = _record_turn(self._server, design, cycle, trail, seconds / frames)
+        return _dress_page(page, trail)
 
     def close(self) -> None:
         with self._lock:
@@ -129,9 +137,11 @@ def _quiet_server() -> viser.ViserServer:
         return viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
 
 
-def _record_turn(server: viser.ViserServer, design: Design, cycle: Cycle, dt: float) -> str:
+def _record_turn(server: viser.ViserServer, design: Design, cycle: Cycle, trail: Cycle,
+                 dt: float) -> str:
     parts = part_meshes(design)
     _frame_camera(server, parts)
+    _add_trails(server, trail)
     bodies = {p.body for p in parts.values()} - {"ground"}
     handles = {b: server.scene.add_frame(f"/mechanism/{b}", show_axes=False) for b in bodies}
     for name, part in parts.items():
@@ -147,6 +157,36 @@ def _record_turn(server: viser.ViserServer, design: Design, cycle: Cycle, dt: fl
             handle.position = pose[:3, 3] * MM_TO_M
         serializer.insert_sleep(dt)
     return serializer.as_html()
+
+
+def _add_trails(server: viser.ViserServer, cycle: Cycle) -> None:
+    """The tip trails of `cycle`, coloured by speed as in the viewer (metres)."""
+    top = trail_top_m_s(cycle)
+    for tip, points, velocity in (("wing", cycle.wing_tip_mm, cycle.wing_tip_velocity_m_s),
+                                  ("lever", cycle.lever_tip_mm, cycle.lever_tip_velocity_m_s)):
+        segments = np.stack([points, np.roll(points, -1, axis=0)], axis=1) * MM_TO_M
+        colors = speed_colors(np.linalg.norm(velocity, axis=1), top)
+        server.scene.add_line_segments(
+            f"/trails/{tip}", segments, np.stack([colors, np.roll(colors, -1, axis=0)], axis=1),
+            thickness=TRAIL_WIDTH_PX[tip], thickness_units="screen")
+
+
+def _dress_page(page: str, cycle: Cycle) -> str:
+    """The recorded page titled with the design, with its readouts and the trail legend."""
+    name = design_label(cycle.design)
+    title = html.escape(f"FlapLab - {name}")
+    panel = (
+        '<div id="flaplab-readouts" style="position:fixed;top:8px;right:8px;z-index:1000;'
+        "max-width:460px;background:rgba(255,255,255,0.92);border:1px solid #ccc;"
+        'border-radius:6px;padding:6px 8px;font:12px system-ui,sans-serif">'
+        f"<b>{title}</b>"
+        f'<pre style="margin:4px 0;white-space:pre-wrap">'
+        f"{html.escape(format_summary(cycle, title=name))}</pre>"
+        f"{legend_html(trail_top_m_s(cycle))}</div>")
+    page = re.sub(r"<title>.*?</title>", f"<title>{title}</title>", page, count=1,
+                  flags=re.DOTALL)
+    head, sep, tail = page.rpartition("</body>")
+    return head + panel + sep + tail if sep else page + panel
 
 
 def _frame_camera(server: viser.ViserServer, parts: dict) -> None:

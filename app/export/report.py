@@ -12,6 +12,8 @@ import numpy as np
 from ..kinematics import Cycle
 
 _AXES = ("x", "y", "z")
+#: Significant digits of every CSV number: far below the solver's accuracy, and short.
+CSV_DIGITS = 10
 _COLUMN_NAMES = {
     "joint_angles_deg": ("crank", "c1", "c2", "c3"),
     "slides_mm": ("c1", "c2", "c3"),
@@ -26,6 +28,7 @@ def cycle_to_dict(cycle: Cycle, arrays: bool = True) -> dict:
         "design": cycle.design.as_dict(),
         "summary": cycle.summary.as_dict(),
         "warnings": [w.as_dict() for w in cycle.warnings],
+        "failures": [e.as_dict() for e in getattr(cycle, "failures", ())],
         "joint_axes": {k: a.as_dict() for k, a in cycle.design.joint_axes().items()},
     }
     if arrays:
@@ -39,7 +42,8 @@ def cycle_json(cycle: Cycle) -> str:
 
 
 def cycle_csv(cycle: Cycle) -> str:
-    """One row per sample; vector fields split into named columns (e.g. wing_tip_mm_x)."""
+    """One row per sample; vector fields split into named columns (e.g. wing_tip_mm_x);
+    numbers to `CSV_DIGITS` significant digits."""
     columns, header = [], []
     for name, value in cycle.arrays().items():
         if value.ndim == 1:
@@ -55,7 +59,7 @@ def cycle_csv(cycle: Cycle) -> str:
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow(header)
-    writer.writerows([[f"{x:.12g}" for x in row] for row in table])
+    writer.writerows([[f"{x:.{CSV_DIGITS}g}" for x in row] for row in table])
     return buf.getvalue()
 
 

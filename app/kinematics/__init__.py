@@ -14,8 +14,10 @@ from .design import (
                      parameter_choices,
                      parameter_doc,
                      parameter_group,
+                     parameter_label,
                      parameter_names,
                      parameter_range,
+                     parameter_words,
 )
 from .errors import REASONS, DesignError, Warning
 from .geometry import JointAxis
@@ -25,7 +27,8 @@ from .summary import TRAIL_SHAPES, Summary
 
 __all__ = [
     "ARRAY_FIELDS", "BODIES", "Cycle", "GROUPS", "READINGS", "Design", "Range",
-    "parameter_choices", "parameter_doc", "parameter_group", "parameter_names",
-    "parameter_range", "REASONS", "DesignError", "Warning", "JointAxis", "DESCRIPTIONS",
-    "PRESETS", "MAX_SAMPLES", "METHODS", "MIN_SAMPLES", "solve", "TRAIL_SHAPES", "Summary",
+    "parameter_choices", "parameter_doc", "parameter_group", "parameter_label",
+    "parameter_names", "parameter_range", "parameter_words", "REASONS", "DesignError",
+    "Warning", "JointAxis", "DESCRIPTIONS", "PRESETS", "MAX_SAMPLES", "METHODS", "MIN_SAMPLES",
+    "solve", "TRAIL_SHAPES", "Summary",
 ]

@@ -162,6 +162,35 @@ def parameter_names() -> tuple[str, ...]:
     return tuple(f.name for f in dataclasses.fields(Design))
 
 
+#: Words for the fields whose name alone reads badly; the others are the name without its unit.
+WORDS = {
+    "crank_hz": "crank frequency", "c1_skew_deg": "c1 tilt azimuth",
+    "twist_c1_c2_deg": "c1-c2 angle", "twist_c2_c3_deg": "c2-c3 angle",
+}
+#: Unit tokens that end a field name (`rod_length_mm`, `part_density_g_cm3`).
+UNIT_TOKENS = frozenset({"mm", "m", "deg", "hz", "g", "kg", "cm3", "m2", "s", "n", "w"})
+
+
+def parameter_words(name: str) -> str:
+    """A parameter as a sentence names it: 'rod length' for `rod_length_mm`.
+
+    The one mapping from field names to words: slider labels, messages and titles use it,
+    so no sentence shows a code name. Unknown names read the same way (underscores as spaces).
+    """
+    if name in WORDS:
+        return WORDS[name]
+    tokens = name.split("_")
+    while len(tokens) > 1 and tokens[-1].lower() in UNIT_TOKENS:
+        tokens.pop()
+    return " ".join(tokens)
+
+
+def parameter_label(name: str) -> str:
+    """A parameter's label with its unit, e.g. 'crank radius (mm)' (no unit for a choice)."""
+    rng = parameter_range(name) if name in _fields() else None
+    return f"{parameter_words(name)} ({rng.unit})" if rng else parameter_words(name)
+
+
 def parameter_range(name: str) -> Range | None:
     """The slider range of a numeric parameter, None for a choice."""
     return _fields()[name].metadata.get("range")
@@ -199,26 +228,33 @@ def _field_docs() -> dict[str, str]:
     return docs
 
 
+def check_value(name: str, value: Any) -> None:
+    """Raise the `invalid-parameter` DesignError of a value field `name` cannot hold: not one
+    of its choices, not a finite number, or outside its range (the sentence names it in
+    words). A value that passes may still make a design that is rejected as a whole."""
+    meta = _fields()[name].metadata
+    words = parameter_words(name)
+    if "choices" in meta:
+        if value not in meta["choices"]:
+            options = ", ".join(str(c) for c in meta["choices"])
+            raise DesignError("invalid-parameter", f"The {words} must be one of {options}, not "
+                              f"{value!r}.", name)
+        return
+    rng: Range = meta["range"]
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise DesignError("invalid-parameter", f"The {words} must be a number, not {value!r}.",
+                          name)
+    if not math.isfinite(value):
+        raise DesignError("invalid-parameter", f"The {words} must be a finite number.", name)
+    if not rng.min <= value <= rng.max:
+        raise DesignError(
+            "invalid-parameter", f"The {words} {value:g} {rng.unit} is outside the range this "
+            f"lab covers ({rng.min:g} to {rng.max:g} {rng.unit}).", name)
+
+
 def _validate(design: Design) -> None:
     for f in dataclasses.fields(design):
-        value = getattr(design, f.name)
-        if "choices" in f.metadata:
-            if value not in f.metadata["choices"]:
-                options = ", ".join(str(c) for c in f.metadata["choices"])
-                raise DesignError("invalid-parameter",
-                                  f"{f.name} must be one of {options}, not {value!r}.", f.name)
-            continue
-        rng: Range = f.metadata["range"]
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise DesignError("invalid-parameter", f"{f.name} must be a number, not {value!r}.",
-                              f.name)
-        if not math.isfinite(value):
-            raise DesignError("invalid-parameter", f"{f.name} must be a finite number.", f.name)
-        if not rng.min <= value <= rng.max:
-            raise DesignError(
-                "invalid-parameter",
-                f"{f.name} = {value:g} {rng.unit} is outside the range this lab covers "
-                f"({rng.min:g} to {rng.max:g} {rng.unit}).", f.name)
+        check_value(f.name, getattr(design, f.name))
     if design.rod_length_mm <= design.crank_radius_mm * (1.0 + 1e-9):
         raise DesignError(
             "invalid-parameter",

@@ -10,43 +10,45 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from ..export.files import TurnRecorder, cycle_html, mechanism_glb, mechanism_stl
+from ..export.names import export_filename
 from ..export.report import cycle_csv, cycle_json
-from ..kinematics import Cycle
+from ..kinematics import Cycle, Design
 
 
 @dataclass(frozen=True)
 class Download:
-    """One button: its label, hint, file name and content.
+    """One button: its label, hint, kind (its file name, as the export route names it:
+    `app.export.names.export_filename`) and content.
 
-    `content(cycle, crank_deg, recorder) -> bytes`; `name(crank_deg) -> str`.
+    `content(cycle, crank_deg, recorder) -> bytes`.
     """
 
     label: str
     hint: str
-    name: Callable[[float], str]
+    kind: str
     content: Callable[[Cycle, float, TurnRecorder], bytes]
 
-
-def _posed(ext: str) -> Callable[[float], str]:
-    return lambda crank_deg: f"flaplab-mechanism-{round(crank_deg) % 360:03d}deg.{ext}"
+    def name(self, design: Design, crank_deg: float) -> str:
+        """The file name of this download of `design` at `crank_deg`."""
+        return export_filename(self.kind, design, crank_deg)
 
 
 DOWNLOADS: dict[str, Download] = {
     "csv": Download(
         "Cycle CSV", "One row per crank angle: angles, slides, tip paths and speeds.",
-        lambda _: "flaplab-cycle.csv", lambda c, _, __: cycle_csv(c).encode()),
+        "csv", lambda c, _, __: cycle_csv(c).encode()),
     "json": Download(
         "Cycle JSON", "The design, summary, warnings, joint axes and every array of the cycle.",
-        lambda _: "flaplab-cycle.json", lambda c, _, __: cycle_json(c).encode()),
+        "json", lambda c, _, __: cycle_json(c).encode()),
     "stl": Download(
         "STL at this angle", "The mechanism posed at the crank angle shown, one named solid "
-        "per part, in mm.", _posed("stl"), lambda c, deg, _: mechanism_stl(c.design, deg)),
+        "per part, in mm.", "stl", lambda c, deg, _: mechanism_stl(c.design, deg)),
     "glb": Download(
         "GLB at this angle", "The mechanism posed at the crank angle shown, one named node "
-        "per part, in metres (glTF).", _posed("glb"),
+        "per part, in metres (glTF).", "glb",
         lambda c, deg, _: mechanism_glb(c.design, deg)),
     "html": Download(
         "Animated HTML", "One crank turn as a self-contained page that plays offline.",
-        lambda _: "flaplab-cycle.html",
+        "html",
         lambda c, _, rec: cycle_html(c.design, recorder=rec).encode()),
 }

@@ -16,10 +16,11 @@ import threading
 import numpy as np
 import viser
 import viser.transforms as tf
+from viser import _messages
 
+from ..export.speed_scale import speed_colors, trail_top_m_s
 from ..kinematics import BODIES, Cycle, Design
 from ..meshes import PartMesh, axis_segments, part_meshes
-from .text import speed_colors
 from .updates import assign_array
 
 AXIS_COLORS = {"crank": (30, 30, 30), "c1": (200, 50, 150), "c2": (0, 140, 170),
@@ -35,6 +36,8 @@ GHOST_RADIUS_MM = {"wing": 0.35, "lever": 0.25}
 GHOST_SIDES = 6
 VIEW_DIRECTION = np.array([0.9, -1.0, 0.6])   # from the look-at point towards the camera
 VIEW_DISTANCE = 2.1   # bounding radii: fits the 3D area left between the two side panels
+TIPS_DISTANCE = 1.9   # trail half-extents, for "zoom to the tips"
+VIEW_POSES = 12       # crank angles whose poses the framing covers
 
 
 def pose_table(cycle: Cycle) -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -77,14 +80,62 @@ def ghost_tube(points: np.ndarray, radius: float, sides: int = GHOST_SIDES
     return rings.reshape(-1, 3), faces
 
 
-def camera_view(design: Design) -> tuple[np.ndarray, np.ndarray]:
-    """(camera position, look-at point), mm: the whole mechanism in a 75 deg field of view."""
-    vertices = np.concatenate([p.vertices for p in part_meshes(design).values()])
-    lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+def mechanism_points(cycle: Cycle, poses: int = VIEW_POSES) -> np.ndarray:
+    """Points (M, 3) mm the whole mechanism passes through: every part's vertices posed at
+    `poses` crank angles over the cycle, and both tip trails."""
+    n = cycle.samples
+    ks = np.unique(np.linspace(0, n, poses, endpoint=False).astype(int))
+    out = [cycle.wing_tip_mm, cycle.lever_tip_mm]
+    for part in part_meshes(cycle.design).values():
+        if part.body == "ground":
+            out.append(part.vertices)
+            continue
+        T = cycle.poses[part.body][ks]                        # (K, 4, 4)
+        moved = np.einsum("kij,vj->kvi", T[:, :3, :3], part.vertices) + T[:, None, :3, 3]
+        out.append(moved.reshape(-1, 3))
+    return np.concatenate(out)
+
+
+def camera_view(cycle: Cycle) -> tuple[np.ndarray, np.ndarray]:
+    """(camera position, look-at point), mm: the whole mechanism over its cycle, trails
+    included, in view from the front, a little above."""
+    points = mechanism_points(cycle)
+    lo, hi = points.min(axis=0), points.max(axis=0)
     centre = 0.5 * (lo + hi)
     radius = 0.5 * float(np.linalg.norm(hi - lo))
     direction = VIEW_DIRECTION / np.linalg.norm(VIEW_DIRECTION)
     return centre + VIEW_DISTANCE * radius * direction, centre
+
+
+def tips_view(cycle: Cycle) -> tuple[np.ndarray, np.ndarray]:
+    """(camera position, look-at point), mm: close to the tip trails, looking at them face on
+    (from outside the cylinder about c3 that they lie on, so both u and w show)."""
+    points = np.concatenate([cycle.wing_tip_mm, cycle.lever_tip_mm])
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    centre = 0.5 * (lo + hi)
+    c3 = cycle.design.joint_axes()["c3"]
+    axis = np.asarray(c3.direction, float)
+    out = centre - np.asarray(c3.point, float)
+    out -= (out @ axis) * axis
+    length = float(np.linalg.norm(out))
+    out = out / length if length > 1e-9 else np.array([0.0, -1.0, 0.0])
+    extent = max(0.5 * float(np.linalg.norm(hi - lo)), 1.0)
+    return centre + TIPS_DISTANCE * extent * out, centre
+
+
+def client_visibility(client: viser.ClientHandle, names: tuple[str, ...], visible: bool
+                      ) -> None:
+    """Show or hide shared scene nodes (and their children) in one browser only.
+
+    viser's `handle.visible` is the same for every browser; its visibility message, sent on
+    one browser's connection with the shared scene's owner id (""), changes that browser's
+    copy of the node and nothing else.
+    """
+    for name in names:
+        message = _messages.SetSceneNodeVisibilityMessage(name, visible)
+        message.owner = ""      # the server-wide scene: the node every browser shares
+        client._websock_connection.queue_message(message)
+    client.flush()
 
 
 class MechanismScene:
@@ -108,7 +159,6 @@ class MechanismScene:
             for tip, (_, _, _, radius) in TIPS.items()}
         self.ghosts: dict[str, viser.MeshHandle] = {}
         self.reference: Cycle | None = None
-        self._trails_shown = True
         self.cycle = cycle
         self._poses = pose_table(cycle)
         self.speed_top_m_s = 1.0
@@ -158,8 +208,7 @@ class MechanismScene:
 
     def _set_trails(self, cycle: Cycle) -> None:
         """Trails on one speed scale: 0 to the fastest wing-tip speed of the cycle."""
-        self.speed_top_m_s = max(cycle.summary.wing_tip_speed_max_m_s,
-                                 cycle.summary.lever_tip_speed_max_m_s, 1e-9)
+        self.speed_top_m_s = trail_top_m_s(cycle)
         for tip, (points_field, velocity_field, _, _) in TIPS.items():
             points = getattr(cycle, points_field)
             speed = np.linalg.norm(getattr(cycle, velocity_field), axis=1)
@@ -177,18 +226,15 @@ class MechanismScene:
                 frame.position = position[sample]
         self._server.flush()
 
-    def show_axes(self, visible: bool) -> None:
-        with self._server.atomic():
-            for line, label in self.axes.values():
-                line.visible = visible
-                label.visible = visible
+    def show_axes(self, visible: bool, client: viser.ClientHandle) -> None:
+        """Show or hide the joint axis lines and labels in one browser."""
+        names = tuple(h.name for pair in self.axes.values() for h in pair)
+        client_visibility(client, names, visible)
 
-    def show_trails(self, visible: bool) -> None:
-        with self._lock, self._server.atomic():
-            self._trails_shown = visible
-            for handle in (*self.trails.values(), *self.markers.values()):
-                handle.visible = visible
-            self._show_ghosts()
+    def show_trails(self, visible: bool, client: viser.ClientHandle) -> None:
+        """Show or hide the tip trails, the tip balls and a reference's ghost in one browser."""
+        names = ("/trails", *(h.name for h in self.markers.values()))
+        client_visibility(client, names, visible)
 
     def set_reference(self, cycle: Cycle | None) -> None:
         """Show `cycle`'s tip paths as a grey ghost (None: no ghost)."""
@@ -199,14 +245,9 @@ class MechanismScene:
             self.ghosts = {} if cycle is None else {
                 tip: self._add_ghost(tip, getattr(cycle, points_field))
                 for tip, (points_field, _, _, _) in TIPS.items()}
-            self._show_ghosts()
 
     def _add_ghost(self, tip: str, points: np.ndarray) -> viser.MeshHandle:
         vertices, faces = ghost_tube(points, GHOST_RADIUS_MM[tip])
         return self._server.scene.add_mesh_simple(
             f"/trails/reference_{tip}", vertices, faces, color=GHOST_COLOR,
             opacity=GHOST_OPACITY, side="double")
-
-    def _show_ghosts(self) -> None:
-        for ghost in self.ghosts.values():
-            ghost.visible = self._trails_shown and self.reference is not None

@@ -1,4 +1,7 @@
-"""Words on screen: readouts, the status banner, the per-reading lesson, the colour legend.
+"""Words on screen: readouts, the status banner, a refused change, the speed note.
+
+The lesson lives in `app.viewer.lessons`; the trails' speed scale and its legend in
+`app.export.speed_scale` (the offline HTML page uses them too).
 
 Pure functions from the core's objects to Markdown/HTML strings, so the tests can compare
 what is shown with what the solver returned.
@@ -7,43 +10,15 @@ what is shown with what the solver returned.
 from __future__ import annotations
 
 import html
+from typing import Any
 
-import numpy as np
+from ..export.speed_scale import SPEED_ANCHORS, legend_html, ramp, speed_colors
+from ..kinematics import Cycle, Design, DesignError, parameter_words
+from ..kinematics.design import parameter_names, parameter_range
+from .failures import failures_of, shown_sentence
 
-from ..kinematics import Cycle, Design, DesignError
-
-#: Speed colour scale for the trails, slow -> fast, RGB 0-255 (legend and trails share it).
-SPEED_ANCHORS = np.array([
-    [40, 70, 200], [0, 165, 190], [110, 190, 60], [240, 160, 20], [214, 30, 40]], float)
-
-LESSONS = {
-    "spatial": (
-        "**Spatial reading (the paper's prototype).** c1 is tilted on the crank by "
-        "δ = asin(L1 / r) = **{tilt:.2f}°**. As the crank turns, c1 sweeps a cone about the "
-        "crank axis; c2 stays perpendicular to c1 and c3 to c2, so the frame rocks about the "
-        "c3 hinge: tan ψ = tan δ · sin θ for a hinge at 90°. The swing is set by the angles "
-        "between the axes alone (2δ peak-to-peak), never by lengths; offsets only shape the "
-        "trail and the slides."),
-    "planar": (
-        "**Planar reading.** c1 and c3 are parallel to the crank axis: a crank driving a "
-        "slotted lever, swing 2 asin(L1 / D). The rod and the frame can slide together along "
-        "the parallel axes: an *idle slide* nothing drives (held at 0 here), and one "
-        "constraint is redundant. A real build locks or jams if c1 and c3 are 0.5° out of "
-        "parallel, and the two strokes take unequal time (quick return)."),
-    "table-1": (
-        "**Table 1 taken literally cannot flap.** With c1 parallel to the crank axis, turning "
-        "the crank only moves c1 sideways: its direction never changes. c2 must stay "
-        "perpendicular to c1 and c3 perpendicular to c2, so no axis direction can change and "
-        "the rotations lock: the frame can only shuttle along c3. The paper's DH table is an "
-        "open chain whose 'forward kinematics' treats dependent joint variables as free "
-        "inputs. Tilt c1 on the crank (spatial reading) to make the wing flap."),
-}
-
-
-def lesson(design: Design, reading: str | None = None) -> str:
-    """The teaching paragraph for `reading` (default: the design's own)."""
-    return LESSONS[reading or design.reading].format(tilt=design.tilt_deg)
-
+__all__ = ["SPEED_ANCHORS", "box", "legend_html", "ramp", "readouts", "rejection",
+           "speed_colors", "speed_note", "status", "tried_words"]
 
 def readouts(cycle: Cycle) -> str:
     """Per-cycle figures of the shown design, as Markdown."""
@@ -81,25 +56,58 @@ def box(kind: str, body_html: str) -> str:
             f'line-height:1.35">{body_html}</div>')
 
 
-def status(cycle: Cycle, generation: int) -> str:
-    """Banner (HTML) for an accepted design: its warnings, or that all is well."""
-    head = f"<b>Design #{generation}</b>: {cycle.design.reading} reading, accepted."
+def status(cycle: Cycle, generation: int, name: str) -> str:
+    """Banner (HTML) for the design shown: accepted (with its warnings), or that it cannot
+    flap and what the animation shows instead. `name`: the design in words."""
+    failures = failures_of(cycle)
+    head = (f"{title_tag(name)}<b>Design #{generation}</b> ({html.escape(name)}, "
+            f"{cycle.design.reading} reading)")
+    if failures:
+        items = "".join(f"<li><b>Cannot flap ({e.reason})</b>: {html.escape(e.message)} "
+                        f"<i>{html.escape(shown_sentence(e, cycle))}</i></li>"
+                        for e in failures)
+        return box("error", f'{head}: <b>cannot flap</b>.<ul style="margin:0.3em 0 0 1.1em;'
+                            f'padding:0">{items}</ul>')
     if not cycle.warnings:
-        return box("ok", head)
+        return box("ok", f"{head}: accepted.")
     items = "".join(f"<li>{html.escape(w.message)}</li>" for w in cycle.warnings)
-    return box("warn", f'{head}<ul style="margin:0.3em 0 0 1.1em;padding:0">{items}</ul>')
+    return box("warn", f'{head}: accepted.<ul style="margin:0.3em 0 0 1.1em;padding:0">'
+                       f"{items}</ul>")
 
 
-def rejection(err: DesignError, shown: Design) -> str:
-    """Banner (HTML) for a rejected proposal: reason, sentence, and what stays on screen."""
-    return box("error", f"<b>Rejected ({err.reason})</b>: {html.escape(err.message)}<br>"
-                        f"<i>Still showing the last valid design ({shown.reading} reading).</i>")
+def rejection(err: DesignError, tried: str, shown: str) -> str:
+    """Banner (HTML) for a refused change: what was tried, why not, what stays on screen.
+
+    Args:
+        tried: the change in words, e.g. "crank radius 4.9 mm" or "preset table-1-literal".
+        shown: the design still shown, in words.
+    """
+    where = getattr(err, "crank_deg", None)
+    turn = (f" The turn fails at crank angle <b>{where:.0f}°</b>." if where is not None
+            else "")
+    return box("error", f"{title_tag(shown)}<b>Refused: {html.escape(tried)}</b> ({err.reason}): "
+                        f"{html.escape(err.message)}{turn}<br><i>Still showing the last valid "
+                        f"design ({html.escape(shown)}); the control is back at its value."
+                        "</i>")
 
 
-def group_note(err: DesignError) -> str:
-    """The rejection again, inside the slider group the user is working in (HTML)."""
-    blame = f"<br>Parameter: <code>{err.parameter}</code>" if err.parameter else ""
-    return box("error", f"<b>Rejected ({err.reason})</b>: {html.escape(err.message)}{blame}")
+def title_tag(name: str) -> str:
+    """A hidden element naming the tab: the viewer page's script (static/viewer-title.js)
+    makes it the document title, "FlapLab - <design>"."""
+    return f'<span data-flaplab-title="{html.escape(page_title(name))}" hidden></span>'
+
+
+def page_title(name: str) -> str:
+    """The browser tab's title for the design `name` (in words)."""
+    return f"FlapLab - {name}"
+
+
+def tried_words(name: str, value: Any) -> str:
+    """A refused widget value in words: "crank radius 4.9 mm", "reading 'x'"."""
+    rng = parameter_range(name) if name in parameter_names() else None
+    if rng is not None and isinstance(value, (int, float)) and not isinstance(value, bool):
+        return f"{parameter_words(name)} {value:g} {rng.unit}"
+    return f"{parameter_words(name)} {value if isinstance(value, str) else repr(value)}"
 
 
 def speed_note(design: Design, slowdown: float) -> str:
@@ -107,32 +115,3 @@ def speed_note(design: Design, slowdown: float) -> str:
     hz = design.crank_hz
     return (f"Real: **{hz:g} Hz** (one beat in {1e3 / hz:.1f} ms). Shown **{slowdown:g}×** "
             f"slower: {hz / slowdown:.3g} turns/s, one beat in {slowdown / hz:.2f} s.")
-
-
-def ramp(t: np.ndarray, anchors: np.ndarray) -> np.ndarray:
-    """Colours (..., 3) uint8 of `t` (...) in 0..1 (clipped) along evenly spaced anchors
-    (K, 3) RGB 0-255."""
-    t = np.clip(np.asarray(t, dtype=float), 0.0, 1.0) * (len(anchors) - 1)
-    lo = np.minimum(t.astype(int), len(anchors) - 2)
-    frac = (t - lo)[..., None]
-    rgb = anchors[lo] * (1.0 - frac) + anchors[lo + 1] * frac
-    return np.round(rgb).astype(np.uint8)
-
-
-def speed_colors(speed: np.ndarray, top: float) -> np.ndarray:
-    """Colours (..., 3) uint8 of speeds (...) on the scale 0..`top` (same units)."""
-    return ramp(np.asarray(speed) / max(top, 1e-12), SPEED_ANCHORS)
-
-
-def legend_html(top_m_s: float) -> str:
-    """Colour bar of the trail speed scale, 0 to `top_m_s` m/s."""
-    stops = ", ".join(f"rgb({r:.0f},{g:.0f},{b:.0f})" for r, g, b in SPEED_ANCHORS)
-    return (
-        '<div style="font-size:0.8em;padding:0 0.5em">'
-        "<div>Tip trails coloured by speed (solid: wing tip, thin: lever tip; "
-        "ball: tip now)</div>"
-        f'<div style="height:10px;border-radius:3px;background:linear-gradient(to right, '
-        f'{stops})"></div>'
-        '<div style="display:flex;justify-content:space-between">'
-        f"<span>0 m/s</span><span>{top_m_s / 2:.2f}</span><span>{top_m_s:.2f} m/s</span>"
-        "</div></div>")

@@ -2,10 +2,22 @@
 
 Every change, from any browser or from outside (the REST API), goes through
 `SharedDesign.propose`; the viewer listens and redraws everything from the accepted snapshot,
-newest generation only. Widgets are set back to the shared design on every snapshot; such an
-assignment runs the widget's callback at once in the same thread, which a thread-local flag
-turns into a no-op, so there is no feedback loop (and a stale widget value can never be
-proposed back). A rejected proposal changes nothing on screen but the banners.
+newest generation only. The screen never disagrees with the design:
+
+- Widgets are set to the shared design on every snapshot; such an assignment runs the
+  widget's callback at once in the same thread, which a thread-local flag turns into a no-op
+  (no feedback loop, and a stale widget value is never proposed back). A widget with a
+  browser value still waiting for its callback is left alone (`InboundGuard.pending`): its own
+  callback brings it in line, so an older design never rewrites a newer value.
+- A value no widget can hold is refused before viser applies it (`InboundGuard`); a value the
+  design rejects snaps its widget back at once, in every browser including the sender's
+  (viser echoes a change to the others only). Either way the status banner says what was
+  tried and why, until the next change.
+- After every burst of browser changes, once they have all been handled and a moment has
+  passed, every widget's value is sent to every browser again, so a browser whose throttled
+  widget moved on meanwhile ends on the design too.
+- Designs that turn but fail a requirement are proposed with `require=False`: the room holds
+  them, and the screen shows how they really move, with the failure drawn and told.
 """
 
 from __future__ import annotations
@@ -15,26 +27,51 @@ import io
 import socket
 import threading
 import time
+from collections.abc import Callable
 from typing import Any
 
 import viser
 
 from ..export.files import TurnRecorder
+from ..export.names import design_label
 from ..export.share import share_path
 from ..kinematics import PRESETS, Cycle, Design, DesignError
-from ..kinematics.design import parameter_group, parameter_names
 from ..state import SharedDesign, Snapshot
 from .compare import chart_data, chart_series, compare_markdown
 from .downloads import DOWNLOADS
 from .explore import JacobianPanel, MapPanel, SynthesisPanel
-from .gui import GuiHandles, from_gui, input_handles, label, make_gui, resend_value, to_gui
+from .failures import FailureOverlay
+from .gui import (
+    GuiHandles,
+    ViewHandles,
+    add_view_controls,
+    from_gui,
+    input_handles,
+    label,
+    make_gui,
+    preset_box,
+    preset_from_gui,
+    resend_value,
+    reset_target,
+    slowdown_factor,
+    to_gui,
+    widget_error,
+)
+from .inbound import InboundGuard
+from .jobs import LatestJob
+from .lessons import lesson
 from .plots import PLOTS
-from .scene import MechanismScene, camera_view
-from .text import group_note, legend_html, lesson, readouts, rejection, speed_note, status
+from .scene import MechanismScene, camera_view, tips_view
+from .strokeplane import stroke_plane_html
+from .text import legend_html, readouts, rejection, speed_note, status, tried_words
 from .updates import assign, assign_series
 
 FPS = 30.0                    # animation frames per second sent to the browsers
 DEFAULT_SLOWDOWN = 100.0      # 38 Hz shown at 0.38 turns per second
+FOLLOW_S = 0.25               # the crank-angle box follows the animation this often
+SETTLE_S = 0.3                # quiet time after browser changes before every widget is resent
+SETTLE_POLL_S = 0.05
+SETTLE_MAX_WAIT_S = 3.0
 NOTIFY_SECONDS = 8.0
 JOIN_TIMEOUT_S = 2.0
 READ_ONLY_NOTICE = ("**Review mode**: only the editor's link can change the design; every "
@@ -47,12 +84,14 @@ class Viewer:
     Attributes:
         server: the `viser.ViserServer`.
         port: the port it really listens on.
-        gui: every GUI handle (`GuiHandles`).
-        scene: the 3D scene (`MechanismScene`).
+        gui: every shared GUI handle (`GuiHandles`); `views`: each browser's own view
+            controls (`ViewHandles`) by client id.
+        scene: the 3D scene (`MechanismScene`); `failure`: the marks of a failing design.
         shared: the `SharedDesign` it shows and edits.
         public_url: where browsers reach the service (share links are absolute if given).
         reference: the pinned reference cycle, or None.
         map_panel, synthesis, jacobian: the exploration panels (`app.viewer.explore`).
+        guard: the check of every browser's widget value (`InboundGuard`).
     """
 
     def __init__(self, shared: SharedDesign, server: viser.ViserServer,
@@ -67,17 +106,22 @@ class Viewer:
         self._recorder = recorder or TurnRecorder()    # records HTML turns off the live server
         self._owns_recorder = recorder is None
         self.scene = MechanismScene(server, snap.cycle)
-        self.gui: GuiHandles = make_gui(server, snap.design, slowdown, _preset_of(snap.design),
+        self.failure = FailureOverlay(server, self.scene.meshes)
+        self.gui: GuiHandles = make_gui(server, snap.design, slowdown,
                                         self.share_link(snap.design))
+        self.views: dict[int, ViewHandles] = {}
         self.map_panel = MapPanel(self.gui.map, shared, label)
         self.synthesis = SynthesisPanel(self.gui.synthesis, shared, label)
         self.jacobian = JacobianPanel(self.gui.jacobian, server.flush)
         self._phase = 0.0              # crank turns shown, 0..1
         self._applied = -1             # newest generation on screen
-        self._apply_lock = threading.Lock()
+        self._refusal: str | None = None    # banner of the last refused change, if newer
+        self._apply_lock = threading.RLock()
         self._syncing = threading.local()   # set while this thread sets widgets itself
         self._stop = threading.Event()
-        self._frame_view(snap.design)
+        self._settle = LatestJob(self._settle_when_quiet, lambda *_: None, name="flaplab-settle")
+        self.guard = InboundGuard(server, self._check_input, self._refused,
+                                  received=lambda: self._settle.submit(time.monotonic()))
         self._wire()
         shared.subscribe(self._on_snapshot)
         self._apply(shared.snapshot)        # the newest, even if it changed meanwhile
@@ -97,6 +141,7 @@ class Viewer:
         self._thread.join(JOIN_TIMEOUT_S)
         self.map_panel.stop()
         self.jacobian.stop()
+        self._settle.stop()
         if self._owns_recorder:
             self._recorder.close()
         self.server.stop()
@@ -106,21 +151,30 @@ class Viewer:
     def _wire(self) -> None:
         g = self.gui
         for name, handle in g.params.items():
-            handle.on_update(lambda e, n=name: self.propose(n, e.target.value, e.client))
-        g.preset.on_update(lambda e: self.load_preset(e.target.value, e.client))
-        g.reset.on_click(lambda e: self.load_preset(g.preset.value, e.client))
+            handle.on_update(self._from_browser(lambda e, n=name: self.propose(
+                n, e.target.value, e.client)))
+        g.preset.on_update(self._from_browser(lambda e: self.load_preset(e.target.value,
+                                                                         e.client)))
+        g.reset.on_click(lambda e: self.load_preset(reset_target(self.shared.design), e.client))
         g.playing.on_update(lambda e: self.set_playing(e.target.value))
         g.crank_angle.on_update(lambda e: self.scrub(e.target.value))
         g.slowdown.on_update(lambda e: self._show_speed_note())
-        g.show_axes.on_update(lambda e: self.scene.show_axes(e.target.value))
-        g.show_trails.on_update(lambda e: self.scene.show_trails(e.target.value))
-        g.frame_view.on_click(lambda e: self._frame_view(self.shared.design))
         g.share.link.on_update(lambda e: self._show_link())
         for kind, button in g.share.downloads.items():
             button.on_click(lambda e, k=kind: self.send_download(k, e.client))
         g.compare.pin.on_click(lambda e: self.pin_reference())
         g.compare.clear.on_click(lambda e: self.clear_reference())
+        self.server.on_client_connect(self._add_view)
+        self.server.on_client_disconnect(lambda client: self.views.pop(client.client_id, None))
         self._wire_explore()
+
+    def _from_browser(self, callback: Callable[[Any], Any]) -> Callable[[Any], None]:
+        """A design widget's callback: it tells the guard a browser value is taken up."""
+        def run(event: Any) -> None:
+            if event.client is not None:
+                self.guard.started(event.target)
+            callback(event)
+        return run
 
     def _wire_explore(self) -> None:
         m, s = self.gui.map, self.gui.synthesis
@@ -131,29 +185,53 @@ class Viewer:
         s.propose.on_click(lambda e: self.synthesis.propose())
         s.apply.on_click(lambda e: self.synthesis.apply())
 
+    def _add_view(self, client: viser.ClientHandle) -> None:
+        """A new browser: its own view controls and a camera on the whole mechanism."""
+        view = add_view_controls(client, self.gui.view)
+        view.show_axes.on_update(lambda e: self.scene.show_axes(e.target.value, client))
+        view.show_trails.on_update(lambda e: self.scene.show_trails(e.target.value, client))
+        view.frame_view.on_click(lambda e: self.frame_view(client))
+        view.zoom_tips.on_click(lambda e: self.zoom_to_tips(client))
+        self.views[client.client_id] = view
+
     def propose(self, name: str, gui_value: Any, client: viser.ClientHandle | None = None
                 ) -> DesignError | None:
-        """Propose one parameter change from a widget; returns the rejection, if any."""
+        """Propose one parameter change from a widget; returns the refusal, if any."""
         if getattr(self._syncing, "active", False):     # our own widget sync: no proposal
             return None
-        try:
-            value = from_gui(name, gui_value)
-        except StopIteration:
-            return None
+        handle = self.gui.params[name]
+        err = widget_error(name, gui_value)
+        if err is not None:
+            self._refuse(tried_words(name, gui_value), err, client, handle)
+            return err
+        value = from_gui(name, gui_value)
         if getattr(self.shared.design, name) == value:   # nothing changes
-            self._show_rejection(None)
+            self._snap_back(handle)
             return None
-        _, err = self.shared.try_propose(source="viewer", **{name: value})
-        reading = value if name == "reading" else self.shared.design.reading
-        self._show_rejection(err, parameter_group(name), reading, client)
+        _, err = self.shared.try_propose(source="viewer", require=False, **{name: value})
+        if err is not None:
+            self._refuse(tried_words(name, value), err, client, handle)
         return err
 
-    def load_preset(self, name: str, client: viser.ClientHandle | None = None
+    def load_preset(self, value: Any, client: viser.ClientHandle | None = None
                     ) -> DesignError | None:
-        """Make preset `name` the shared design; returns the rejection, if any."""
-        design = PRESETS[name]
-        _, err = self.shared.try_propose(design, source=f"preset {name}")
-        self._show_rejection(err, None, design.reading, client)
+        """Make the preset the box names the shared design; returns the refusal, if any."""
+        if getattr(self._syncing, "active", False):
+            return None
+        try:
+            name = preset_from_gui(value)
+        except DesignError as err:
+            self._refuse(f"preset {value!r}", err, client, self.gui.preset)
+            return err
+        if name is None or PRESETS[name] == self.shared.design:   # nothing to load
+            self._snap_back(self.gui.preset)
+            return None
+        _, err = self.shared.try_propose(PRESETS[name], source=f"preset {name}",
+                                         require=False)
+        if err is not None:
+            self._refuse(f"preset {name}", err, client, self.gui.preset)
+        elif client is not None:
+            self.frame_view(client)
         return err
 
     def set_playing(self, playing: bool) -> None:
@@ -161,12 +239,12 @@ class Viewer:
         g = self.gui
         g.crank_angle.disabled = playing
         if not playing:
-            g.crank_angle.value = float(round(self._phase * 360.0) % 360)
+            self._show_crank_angle()
             self._request_jacobian()
 
     def scrub(self, angle_deg: float) -> None:
-        """Show crank angle `angle_deg` (ignored while playing)."""
-        if self.gui.playing.value:
+        """Show crank angle `angle_deg` (ignored while playing or while we set the box)."""
+        if self.gui.playing.value or getattr(self._syncing, "active", False):
             return
         self._phase = (angle_deg / 360.0) % 1.0
         self.scene.show_sample(self._sample())
@@ -175,6 +253,34 @@ class Viewer:
     def crank_deg(self) -> float:
         """The crank angle on screen (deg), at a sample of the shown cycle."""
         return float(self.scene.cycle.crank_deg[self._sample()])
+
+    def slowdown(self) -> float:
+        """The slow-motion factor of the playback (the slider holds its log10)."""
+        return slowdown_factor(self.gui.slowdown.value)
+
+    # ------------------------------------------------------------------ camera (per browser)
+
+    def frame_view(self, client: viser.ClientHandle) -> None:
+        """Point one browser's camera at the whole mechanism, trails included."""
+        self._aim(client, *camera_view(self.scene.cycle))
+
+    def zoom_to_tips(self, client: viser.ClientHandle) -> None:
+        """Bring one browser's camera close to the tip trails, face on."""
+        self._aim(client, *tips_view(self.scene.cycle))
+
+    @staticmethod
+    def _aim(client: viser.ClientHandle, position, look_at) -> None:
+        with client.atomic():
+            client.camera.up_direction = (0.0, 0.0, 1.0)
+            client.camera.position = tuple(position)
+            client.camera.look_at = tuple(look_at)
+        client.flush()
+
+    def _frame_new_browsers(self, cycle: Cycle) -> None:
+        """The camera a newly opened page starts with: on the whole mechanism."""
+        position, look_at = camera_view(cycle)
+        cam = self.server.initial_camera
+        cam.up, cam.position, cam.look_at, cam.far = (0.0, 0.0, 1.0), position, look_at, 5e3
 
     # ------------------------------------------------------------------ share, export
 
@@ -185,13 +291,22 @@ class Viewer:
 
     def download(self, kind: str) -> tuple[str, bytes]:
         """(file name, content) of download `kind` (see `DOWNLOADS`) of the design shown."""
-        spec, crank_deg = DOWNLOADS[kind], self.crank_deg()
-        return spec.name(crank_deg), spec.content(self.scene.cycle, crank_deg, self._recorder)
+        spec, crank_deg, cycle = DOWNLOADS[kind], self.crank_deg(), self.scene.cycle
+        return spec.name(cycle.design, crank_deg), spec.content(cycle, crank_deg,
+                                                                self._recorder)
 
     def send_download(self, kind: str, client: viser.ClientHandle | None) -> None:
         """Send download `kind` to the browser that asked (nothing without one)."""
-        if client is not None:
-            client.send_file_download(*self.download(kind), save_immediately=True)
+        if client is None:
+            return
+        try:
+            name, data = self.download(kind)
+        except DesignError as err:       # e.g. a failing design has no posed export
+            client.add_notification(f"No {DOWNLOADS[kind].label} ({err.reason})",
+                                    err.message, color="red",
+                                    auto_close_seconds=NOTIFY_SECONDS)
+            return
+        client.send_file_download(name, data, save_immediately=True)
 
     def _show_link(self) -> None:
         """The link field shows the shown design's link (edits to it are put back)."""
@@ -218,6 +333,7 @@ class Viewer:
             self.scene.set_reference(reference)
             g.compare.diffs.content = compare_markdown(cycle, reference)
             g.compare.clear.disabled = reference is None
+            g.stroke_plane.content = stroke_plane_html(cycle, reference)
         self.server.flush()
 
     # ------------------------------------------------------------------ review mode
@@ -252,6 +368,69 @@ class Viewer:
     def _request_jacobian(self) -> None:
         self.jacobian.request(self.scene.cycle.design, self.crank_deg())
 
+    # ------------------------------------------------------------------ refusals
+
+    def _check_input(self, handle: viser.GuiInputHandle, value: Any) -> DesignError | None:
+        """The design's own check of a browser value for one of its widgets."""
+        name = next((n for n, h in self.gui.params.items() if h is handle), None)
+        if name is not None:
+            return widget_error(name, value)
+        if handle is self.gui.preset:
+            try:
+                preset_from_gui(value)
+            except DesignError as err:
+                return err
+        return None
+
+    def _refused(self, client: viser.ClientHandle | None, handle: viser.GuiInputHandle,
+                 value: Any, err: DesignError) -> None:
+        """A browser value the guard dropped: say why, and send that browser the value."""
+        name = next((n for n, h in self.gui.params.items() if h is handle), None)
+        if name is not None or handle is self.gui.preset:
+            tried = tried_words(name, value) if name else f"preset {value!r}"
+            self._refuse(tried, err, client, handle)
+            return
+        if client is not None:
+            resend_value(handle, client)
+            client.flush()
+            client.add_notification(f"Refused: {handle.label}", err.message, color="red",
+                                    auto_close_seconds=NOTIFY_SECONDS)
+
+    def _refuse(self, tried: str, err: DesignError, client: viser.ClientHandle | None,
+                handle: viser.GuiInputHandle) -> None:
+        """A refused change: the banner says so until the next change, the widget snaps
+        back in every browser, the sender gets a toast."""
+        with self._apply_lock:
+            self._refusal = rejection(err, tried, design_label(self.scene.cycle.design))
+            assign(self.gui.status, content=self._refusal)
+            self._snap_back(handle)
+        self.server.flush()
+        if client is not None:
+            client.add_notification(f"Refused: {tried}", err.message, color="red",
+                                    auto_close_seconds=NOTIFY_SECONDS)
+
+    def _snap_back(self, handle: viser.GuiInputHandle) -> None:
+        """Put a design widget back on the shared design, in every browser, unless a newer
+        browser value for it is still on its way (its own callback will)."""
+        with self._apply_lock:
+            if self.guard.pending(handle):
+                return
+            self._sync_inputs(self.scene.cycle.design)
+            resend_value(handle)
+
+    def _settle_when_quiet(self, _: float, check: Callable[[], None]) -> None:
+        """Once browser changes stop (and are all handled), send every widget again."""
+        quiet_since, waited = time.monotonic(), 0.0
+        while waited < SETTLE_MAX_WAIT_S:
+            check()                               # a newer change restarts the wait
+            if self._stop.is_set():
+                return
+            if time.monotonic() - quiet_since >= SETTLE_S and not self.guard.any_pending():
+                break
+            time.sleep(SETTLE_POLL_S)
+            waited += SETTLE_POLL_S
+        self.resync()
+
     # ------------------------------------------------------------------ design updates
 
     def _on_snapshot(self, snap: Snapshot) -> None:
@@ -263,17 +442,22 @@ class Viewer:
         with self._apply_lock:
             if snap.generation <= self._applied:
                 return
-            self._applied = snap.generation
+            first, self._applied = self._applied < 0, snap.generation
             cycle, g = snap.cycle, self.gui
+            rebuild = _geometry(cycle.design) != _geometry(self.scene.cycle.design)
             with self.server.atomic():
-                self.scene.set_cycle(cycle, _geometry(cycle.design)
-                                     != _geometry(self.scene.cycle.design))
+                self.scene.set_cycle(cycle, rebuild)
+                self.failure.show(cycle)
                 for key, spec in PLOTS.items():
                     assign_series(g.plots[key], "data", chart_data(spec, cycle, self.reference))
+                assign(g.stroke_plane, content=stroke_plane_html(cycle, self.reference))
                 assign(g.readouts, content=readouts(cycle))
                 assign(g.compare.diffs, content=compare_markdown(cycle, self.reference))
                 assign(g.legend, content=legend_html(self.scene.speed_top_m_s))
-                self._show_rejection(None)
+                self._refusal = None                       # the next change clears it
+                assign(g.status, content=status(cycle, snap.generation,
+                                                design_label(cycle.design)))
+                assign(g.lesson, content=lesson(cycle))
                 self._show_speed_note()
                 self._sync_inputs(cycle.design)
                 self._show_link()
@@ -281,58 +465,44 @@ class Viewer:
                 self.map_panel.redraw(cycle.design)
                 if not g.playing.value:
                     self.scene.show_sample(self._sample())
+            if rebuild or first:
+                self._frame_new_browsers(cycle)
             self.server.flush()
             self._request_jacobian()
 
     def _sync_inputs(self, design: Design) -> None:
-        """Widgets follow the shared design; parameters this reading ignores are disabled."""
+        """Widgets follow the shared design (the preset box and Reset too); parameters this
+        reading ignores are disabled. A widget with a browser value still pending is left
+        for its own callback."""
+        g = self.gui
         active = set(design.active_parameters())
         self._syncing.active = True
         try:
-            for name, handle in self.gui.params.items():
-                value = to_gui(name, getattr(design, name))
-                if handle.value != value:
-                    handle.value = value       # runs its callback here, which skips it
+            for name, handle in g.params.items():
+                if not self.guard.pending(handle):
+                    assign(handle, value=to_gui(name, getattr(design, name)))
                 assign(handle, disabled=name not in active)
+            value, options = preset_box(design)
+            if not self.guard.pending(g.preset):
+                if g.preset.options != options:
+                    g.preset.options = options
+                assign(g.preset, value=value)
+            target = reset_target(design)
+            assign(g.reset, label=f"Reset to {target}", disabled=PRESETS[target] == design)
         finally:
             self._syncing.active = False
 
-    def _show_rejection(self, err: DesignError | None, group: str | None = None,
-                        reading: str | None = None,
-                        client: viser.ClientHandle | None = None) -> None:
-        """Banner, group note and toast for a rejection; with None, the accepted state."""
-        g, snap = self.gui, self.shared.snapshot
-        shown = self.scene.cycle
-        if err is None:
-            assign(g.status, content=status(shown, self._applied))
-            assign(g.lesson, content=lesson(shown.design))
-            for note in g.group_errors.values():
-                assign(note, visible=False)
-            return
-        g.status.content = rejection(err, snap.design)
-        g.lesson.content = lesson(snap.design, reading)
-        groups = {group, parameter_group(err.parameter)
-                  if err.parameter in parameter_names() else None}
-        for name, note in g.group_errors.items():   # where the user is, and the knob to blame
-            note.content = group_note(err)
-            note.visible = name in groups
-        if client is not None:
-            client.add_notification(f"Design rejected: {err.reason}", err.message,
-                                    color="red", auto_close_seconds=NOTIFY_SECONDS)
-
     def _show_speed_note(self) -> None:
         assign(self.gui.speed_note, content=speed_note(self.scene.cycle.design,
-                                                       self.gui.slowdown.value))
+                                                       self.slowdown()))
 
-    def _frame_view(self, design: Design) -> None:
-        """Aim the start camera, and every connected camera, at the whole mechanism."""
-        position, look_at = camera_view(design)
-        cam = self.server.initial_camera
-        cam.up, cam.position, cam.look_at, cam.far = (0.0, 0.0, 1.0), position, look_at, 5e3
-        for client in self.server.get_clients().values():
-            client.camera.up_direction = (0.0, 0.0, 1.0)
-            client.camera.position = position
-            client.camera.look_at = look_at
+    def _show_crank_angle(self) -> None:
+        """The crank-angle box shows the angle on screen (set by us: no scrub)."""
+        self._syncing.active = True
+        try:
+            assign(self.gui.crank_angle, value=float(round(self._phase * 360.0) % 360))
+        finally:
+            self._syncing.active = False
 
     # ------------------------------------------------------------------ animation
 
@@ -340,16 +510,20 @@ class Viewer:
         return int(round(self._phase * self.scene.cycle.samples)) % self.scene.cycle.samples
 
     def _animate(self) -> None:
-        """Background loop: advance the crank at crank_hz / slowdown, pose the bodies."""
+        """Background loop: advance the crank at crank_hz / slowdown, pose the bodies, and
+        now and then show the crank angle in its box."""
         period = 1.0 / FPS
-        last = time.perf_counter()
+        last = shown = time.perf_counter()
         while not self._stop.wait(max(0.0, period - (time.perf_counter() - last))):
             now = time.perf_counter()
             dt, last = min(now - last, 0.25), now
             if self.gui.playing.value:
-                turns_per_s = self.scene.cycle.design.crank_hz / self.gui.slowdown.value
+                turns_per_s = self.scene.cycle.design.crank_hz / self.slowdown()
                 self._phase = (self._phase + dt * turns_per_s) % 1.0
                 self.scene.show_sample(self._sample())
+                if now - shown >= FOLLOW_S:
+                    shown = now
+                    self._show_crank_angle()
 
 
 def start_viewer(shared: SharedDesign, host: str = "127.0.0.1", port: int = 0,
@@ -388,7 +562,3 @@ def _geometry(design: Design) -> dict:
     out = design.as_dict()
     out.pop("crank_hz")
     return out
-
-
-def _preset_of(design: Design) -> str:
-    return next((name for name, d in PRESETS.items() if d == design), next(iter(PRESETS)))

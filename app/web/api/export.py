@@ -12,6 +12,7 @@ from typing import Annotated
 from fastapi import APIRouter, Depends, Query, Request, Response
 
 from ...export.files import TurnRecorder, mechanism_glb, mechanism_stl
+from ...export.names import export_filename
 from ...export.report import cycle_csv, cycle_json
 from ...kinematics import Design, DesignError, solve
 from ..errors import design_rejected
@@ -47,14 +48,15 @@ def _cycle(design: Design, samples: int):
 def export_csv(design: Annotated[Design, Depends(_design(("samples",)))],
                samples: Samples = DEFAULT_SAMPLES) -> Response:
     """The cycle's arrays, one row per sample (`app.export.report.cycle_csv`)."""
-    return _attachment(cycle_csv(_cycle(design, samples)), "text/csv", "flaplab-cycle.csv")
+    return _attachment(cycle_csv(_cycle(design, samples)), "text/csv",
+                       export_filename("csv", design))
 
 
 def export_json(design: Annotated[Design, Depends(_design(("samples",)))],
                 samples: Samples = DEFAULT_SAMPLES) -> Response:
     """The whole cycle as JSON (`app.export.report.cycle_json`, as POST /api/solve returns it)."""
     return _attachment(cycle_json(_cycle(design, samples)), "application/json",
-                       "flaplab-cycle.json")
+                       export_filename("json", design))
 
 
 def export_stl(design: Annotated[Design, Depends(_design(("crank_deg",)))],
@@ -76,7 +78,7 @@ def _mechanism(build, design: Design, crank_deg: float, media_type: str, ext: st
         data = build(design, crank_deg)
     except DesignError as err:
         raise design_rejected(err) from None
-    return _attachment(data, media_type, f"flaplab-{crank_deg:05.1f}deg.{ext}")
+    return _attachment(data, media_type, export_filename(ext, design, crank_deg))
 
 
 def export_html(design: Annotated[Design, Depends(_design(("seconds",)))],
@@ -90,7 +92,7 @@ def export_html(design: Annotated[Design, Depends(_design(("seconds",)))],
         page = recorder.html(design, seconds, fps=30)
     except DesignError as err:
         raise design_rejected(err) from None
-    return _attachment(page, "text/html; charset=utf-8", "flaplab-cycle.html")
+    return _attachment(page, "text/html; charset=utf-8", export_filename("html", design))
 
 
 ROUTES = (("/export/cycle.csv", export_csv, "Cycle as CSV"),
