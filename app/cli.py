@@ -7,7 +7,16 @@ import sys
 from collections.abc import Sequence
 
 from .export.report import format_summary, write_csv, write_json
-from .kinematics import DESCRIPTIONS, METHODS, PRESETS, Design, DesignError, solve
+from .export.share import differences
+from .kinematics import (
+    DESCRIPTIONS,
+    METHODS,
+    PRESETS,
+    Design,
+    DesignError,
+    parameter_words,
+    solve,
+)
 from .kinematics.design import parameter_choices, parameter_names, parameter_range
 
 
@@ -65,7 +74,7 @@ def _solve(args: argparse.Namespace) -> int:
     except DesignError as err:
         print(f"rejected ({err.reason}): {err.message}", file=sys.stderr)
         return 2
-    print(format_summary(cycle, title=args.preset))
+    print(format_summary(cycle, title=solve_title(args.preset, design)))
     if args.csv:
         write_csv(cycle, args.csv)
         print(f"wrote {args.csv}")
@@ -73,6 +82,20 @@ def _solve(args: argparse.Namespace) -> int:
         write_json(cycle, args.json)
         print(f"wrote {args.json}")
     return 0
+
+
+def solve_title(preset: str, design: Design) -> str:
+    """The preset's name, and what `--set` changed in it when anything was."""
+    changed = differences(design, PRESETS[preset])
+    if not changed:
+        return preset
+    items = ", ".join(f"{parameter_words(n)} {_value_text(n, v)}" for n, v in changed.items())
+    return f"{preset} modified by --set ({items})"
+
+
+def _value_text(name: str, value) -> str:
+    rng = parameter_range(name)
+    return f"{value:g} {rng.unit}" if rng else str(value)
 
 
 def _parse_sets(items: list[str]) -> dict:
@@ -93,14 +116,14 @@ def _parse_value(name: str, text: str):
         for choice in choices:
             if str(choice) == text or (isinstance(choice, int) and text in (f"+{choice}",)):
                 return choice
-        raise DesignError("invalid-parameter", f"{name} must be one of "
+        raise DesignError("invalid-parameter", f"The {parameter_words(name)} must be one of "
                           f"{', '.join(map(str, choices))}, not {text!r}.", name)
     try:
         return float(text)
     except ValueError:
         unit = parameter_range(name).unit
-        raise DesignError("invalid-parameter", f"{name} must be a number in {unit}, "
-                          f"not {text!r}.", name) from None
+        raise DesignError("invalid-parameter", f"The {parameter_words(name)} must be a number "
+                          f"in {unit}, not {text!r}.", name) from None
 
 
 def _presets(args: argparse.Namespace) -> int:

@@ -45,8 +45,11 @@ class SharedDesign:
         self._lock = threading.RLock()
         self._listeners: list[Listener] = []
         self.samples = samples
-        # A start design that moves but fails (e.g. `--preset table-1-literal`) is shown failing.
-        self._snapshot = Snapshot(0, design, solve(design, samples, require=False), "start")
+        try:
+            cycle = solve(design, samples)
+        except DesignError:      # one that moves but fails (`--preset table-1-literal`) is
+            cycle = _solve(design, samples, require=False)           # shown failing
+        self._snapshot = Snapshot(0, design, cycle, "start")
 
     @property
     def snapshot(self) -> Snapshot:
@@ -82,7 +85,7 @@ class SharedDesign:
             candidate = base.replace(**changes) if changes else base
             if candidate == self._snapshot.design:
                 return self._snapshot
-            cycle = solve(candidate, self.samples, require=require)
+            cycle = _solve(candidate, self.samples, require)
             snap = Snapshot(self._snapshot.generation + 1, candidate, cycle, source)
             self._snapshot = snap
             listeners = list(self._listeners)
@@ -97,3 +100,8 @@ class SharedDesign:
             return self.propose(design, source, require, **changes), None
         except DesignError as err:
             return self._snapshot, err
+
+
+def _solve(design: Design, samples: int, require: bool) -> Cycle:
+    """`solve`, asking for the failing-design mode only when it is wanted."""
+    return solve(design, samples) if require else solve(design, samples, require=False)

@@ -14,6 +14,14 @@ settings.register_profile(
 settings.load_profile("default")
 
 
+def pytest_configure(config):
+    """`solve(..., require=False)` for the shared design until the core offers it (the
+    fake in failing_fake.py stands in for INTERFACES.md item 1 only while it is missing)."""
+    from failing_fake import install_if_missing
+
+    install_if_missing(pytest.MonkeyPatch())
+
+
 @pytest.fixture
 def shared() -> SharedDesign:
     """A fresh shared design on the paper prototype."""
@@ -26,10 +34,3 @@ def client(shared):
     with TestClient(create_app(shared, viewer_port=1)) as c:
         yield c
 
-
-@pytest.fixture(autouse=True)
-def failing_design_mode(monkeypatch):
-    """`solve(..., require=False)` for the shared design until the core offers it."""
-    from failing_fake import install_if_missing
-
-    install_if_missing(monkeypatch)

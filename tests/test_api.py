@@ -11,7 +11,7 @@ import trimesh
 from web_helpers import assert_reason
 
 from app.export.report import cycle_csv
-from app.kinematics import PRESETS, parameter_names, parameter_range, solve
+from app.kinematics import PRESETS, parameter_names, parameter_range, parameter_words, solve
 from app.meshes import mechanism_scene, part_meshes
 from app.web import share_query
 
@@ -83,13 +83,13 @@ def test_put_rejected_design_is_422_with_reason_and_keeps_the_design(client, sha
 def test_put_invalid_field_is_422_invalid_parameter(client, shared, body, parameter):
     msg = assert_reason(client.put("/api/design", json=body), 422, "invalid-parameter",
                         parameter)["message"]
-    assert parameter in msg
+    assert parameter_words(parameter) in msg          # in words: "crank radius"
     assert shared.snapshot.generation == 0
 
 
 def test_out_of_range_message_names_the_bounds_and_unit(client):
     body = client.put("/api/design", json={"crank_radius_mm": 9}).json()
-    assert body["message"] == "crank_radius_mm must be a number from 0.2 to 5 mm, not 9."
+    assert body["message"] == "The crank radius must be a number from 0.2 to 5 mm, not 9."
 
 
 @pytest.mark.parametrize("content", [b"{", b"[1, 2]", b'"text"', b""])
@@ -230,8 +230,21 @@ def test_viewer_page_is_viser_client_of_the_installed_package(client):
     import viser
 
     page = client.get("/viewer/")
-    assert page.status_code == 200 and "<title>Viser</title>" in page.text
+    assert page.status_code == 200 and "<title>FlapLab</title>" in page.text
     assert len(page.content) > 100_000 and viser.__version__ == "1.1.1"
+    # FlapLab's page scripts come last, after viser's own; its icon replaces viser's.
+    tail = page.text[page.text.rindex("</head>"):]
+    for script in ("/static/viewer-keys.js", "/static/viewer-title.js"):
+        assert f'<script src="{script}"></script>' in tail
+        assert client.get(script).status_code == 200
+    assert '<link rel="icon" href="/favicon.ico"' in page.text and "data:image/svg" not in \
+        page.text[:page.text.index("<title>")]
+
+
+def test_favicon_is_the_lab_icon(client):
+    icon = client.get("/favicon.ico")
+    assert icon.status_code == 200 and icon.headers["content-type"].startswith("image/svg")
+    assert icon.content.lstrip().startswith(b"<svg") or b"<svg" in icon.content[:200]
     assert client.get("/viewer", follow_redirects=False).headers["location"].endswith(
         "/viewer/")
 
@@ -267,7 +280,7 @@ def test_viewer_ignores_viser_websocket_parameter(client, shared):
 
 
 @pytest.mark.parametrize("query, reason, parameter", [
-    ("preset=paper-prototype&hinge_angle_deg=5", "output-rotates", "hinge_angle_deg"),
+    ("twist_c1_c2_deg=45&twist_c2_c3_deg=45", "not-assemblable", "twist_c2_c3_deg"),
     ("preset=unknown", "invalid-parameter", "preset"),
     ("crank_radius_mm=big", "invalid-parameter", "crank_radius_mm"),
     ("crank_radius_mm=1&crank_radius_mm=2", "invalid-parameter", "crank_radius_mm"),
@@ -276,6 +289,17 @@ def test_viewer_ignores_viser_websocket_parameter(client, shared):
 def test_bad_share_link_is_422_and_changes_nothing(client, shared, query, reason, parameter):
     assert_reason(client.get("/share?" + query), 422, reason, parameter)
     assert shared.snapshot.generation == 0
+
+
+def test_share_link_of_a_design_that_moves_but_fails_opens_it_failing(client, shared):
+    """The viewer shows such a design failing, so its link opens it (the API still rejects
+    it by default: PUT /api/design answers 422 with the same reason)."""
+    link = client.get("/share?preset=paper-prototype&hinge_angle_deg=5", follow_redirects=False)
+    assert link.status_code == 303 and shared.design.hinge_angle_deg == 5.0
+    body = client.get("/api/design").json()
+    assert [f["reason"] for f in body["failures"]] == ["output-rotates"]
+    assert_reason(client.put("/api/design", json={"hinge_angle_deg": 4.0}), 422,
+                  "output-rotates", "hinge_angle_deg")
 
 
 # ---------------------------------------------------------------- exports

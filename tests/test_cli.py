@@ -58,3 +58,11 @@ def test_presets_lists_every_preset(capsys):
     assert main(["presets"]) == 0
     out = capsys.readouterr().out
     assert all(name in out for name in PRESETS)
+
+
+def test_set_says_the_preset_was_modified(capsys):
+    assert main(["solve", "--preset", "figure-eight", "--set", "wing_span_mm=40"]) == 0
+    first = capsys.readouterr().out.splitlines()[0]
+    assert "figure-eight modified by --set (wing span 40 mm)" in first
+    assert main(["solve", "--preset", "figure-eight"]) == 0
+    assert "modified" not in capsys.readouterr().out

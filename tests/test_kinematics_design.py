@@ -16,6 +16,7 @@ from app.kinematics.design import (
     parameter_group,
     parameter_names,
     parameter_range,
+    parameter_words,
 )
 
 CONTRACT = {  # KINEMATICS.md section 4: name -> paper prototype value
@@ -65,7 +66,8 @@ def test_out_of_range_values_are_rejected_by_name(name):
         with pytest.raises(DesignError) as info:
             Design(**{name: value})
         assert info.value.reason == "invalid-parameter"
-        assert info.value.parameter == name and name in info.value.message
+        assert info.value.parameter == name
+        assert parameter_words(name) in info.value.message and name not in info.value.message
 
 
 @given(st.sampled_from(NUMERIC), st.one_of(st.floats(), st.integers(), st.text(max_size=3),

@@ -112,7 +112,7 @@ def test_viewer_down_closes_the_socket_with_1011():
 
 def test_proxied_page_and_api_share_the_one_port(proxied):
     page = httpx.get(f"http://{proxied}/viewer/", timeout=10)
-    assert page.status_code == 200 and "<title>Viser</title>" in page.text
+    assert page.status_code == 200 and "<title>FlapLab</title>" in page.text
     assert httpx.get(f"http://{proxied}/api/health", timeout=10).json()["status"] == "ok"
 
 

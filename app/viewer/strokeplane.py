@@ -22,8 +22,10 @@ from ..kinematics import Cycle
 WIDTH_PX = 372
 MARGIN_PX = (34, 10, 26, 16)        # left, right, bottom, top
 MAGNIFIED_HEIGHT_PX = 150
+MAX_EQUAL_HEIGHT_PX = 220           # a trail mostly along c3 (Table 1) is scaled to fit
 MIN_EQUAL_HEIGHT_PX = 18
 MIN_SPAN_MM = 1e-3
+FLAT_MM = 1e-6                      # strokes closer than this lie on one another
 TIPS = {"wing": ("wing_span_mm", "#2e70de", 2.0), "lever": ("lever_length_mm", "#ec8a24", 1.4)}
 REFERENCE_COLOR = "#8a8a96"
 NICE = (1, 2, 5)
@@ -47,13 +49,12 @@ def unrolled(cycle: Cycle) -> dict[str, TipPath]:
             for tip, (radius, _, _) in TIPS.items()}
 
 
-def magnification(w_span_mm: float, u_span_mm: float, height_px: float, width_px: float
-                  ) -> float:
-    """The round factor (1, 2, 5, 10, ...) that makes a w span of `w_span_mm` fill about
-    `height_px` when u spans `width_px` for `u_span_mm` (1 when it already does)."""
-    if w_span_mm < MIN_SPAN_MM:
+def magnification(w_span_mm: float, px_per_mm: float, height_px: float) -> float:
+    """The largest round factor (1, 2, 5, 10, 20, ...) by which a w span of `w_span_mm`, drawn
+    at `px_per_mm`, still fits in `height_px` (1 when it already fills it)."""
+    if w_span_mm <= FLAT_MM:
         return 1.0
-    wanted = (height_px / w_span_mm) / (width_px / max(u_span_mm, MIN_SPAN_MM))
+    wanted = height_px / (w_span_mm * px_per_mm)
     if wanted <= 1.0:
         return 1.0
     exponent = math.floor(math.log10(wanted))
@@ -68,13 +69,18 @@ def stroke_plane_html(cycle: Cycle, reference: Cycle | None = None) -> str:
     every = [*paths.values(), *ref.values()]
     u_lo, u_hi = _span([p.u for p in every])
     w_lo, w_hi = _span([p.w for p in every])
+    w_spread = max(float(np.ptp(p.w)) for p in every)
     inner_w = WIDTH_PX - MARGIN_PX[0] - MARGIN_PX[1]
-    scale = inner_w / (u_hi - u_lo)
-    k = magnification(w_hi - w_lo, u_hi - u_lo, MAGNIFIED_HEIGHT_PX, inner_w)
+    scale = min(inner_w / (u_hi - u_lo), MAX_EQUAL_HEIGHT_PX / (w_hi - w_lo))
+    u_mid, u_half = 0.5 * (u_lo + u_hi), 0.5 * inner_w / scale     # u fills the width
+    u_lo, u_hi = u_mid - u_half, u_mid + u_half
+    k = magnification(w_hi - w_lo, scale, MAGNIFIED_HEIGHT_PX) if w_spread > FLAT_MM else 1.0
     wing = paths["wing"]
+    flat = " The strokes lie on one another (w does not change): a plain arc." \
+        if w_spread <= FLAT_MM else ""
     caption = (f"Tip paths in the stroke plane, unrolled about c3: u across the stroke, w along "
                f"c3 (mm). Wing tip {np.ptp(wing.u):.2f} mm × {np.ptp(wing.w):.3f} mm "
-               f"({cycle.summary.trail_shape}); dot: crank angle 0.")
+               f"({cycle.summary.trail_shape}); dot: crank angle 0.{flat}")
     panels = [_panel("equal axes (true shape)", paths, ref, (u_lo, u_hi), (w_lo, w_hi),
                      scale, scale)]
     if k > 1.0:

@@ -20,16 +20,21 @@ from .failures import failures_of, shown_sentence
 __all__ = ["SPEED_ANCHORS", "box", "legend_html", "ramp", "readouts", "rejection",
            "speed_colors", "speed_note", "status", "tried_words"]
 
+NO_SWING_DEG = 1e-6
+
+
 def readouts(cycle: Cycle) -> str:
     """Per-cycle figures of the shown design, as Markdown."""
     s = cycle.summary
     slides = " · ".join(f"{name} **{v:.3f}**{_over(v, s.stroke_limit_mm)}"
                         for name, v in zip(("c1", "c2", "c3"), s.slide_stroke_mm))
+    strokes = (f"up {100 * s.upstroke_fraction:.1f} % / down "
+               f"{100 * s.downstroke_fraction:.1f} % of the turn" if s.flap_pp_deg > NO_SWING_DEG
+               else "none: the frame does not turn")
     return "\n\n".join([
         f"**Flapping** {s.flap_min_deg:+.2f}° … {s.flap_max_deg:+.2f}°, "
         f"peak-to-peak **{s.flap_pp_deg:.2f}°**",
-        f"**Strokes** up {100 * s.upstroke_fraction:.1f} % / down "
-        f"{100 * s.downstroke_fraction:.1f} % of the turn",
+        f"**Strokes** {strokes}",
         f"**Max tip speed** wing **{s.wing_tip_speed_max_m_s:.3f} m/s** · lever "
         f"{s.lever_tip_speed_max_m_s:.3f} m/s at {cycle.design.crank_hz:g} Hz",
         f"**Slide strokes** {slides} mm (limit {s.stroke_limit_mm:g} mm)",
@@ -38,6 +43,8 @@ def readouts(cycle: Cycle) -> str:
 
 
 def _over(value: float, limit: float) -> str:
+    if value > limit * (1.0 + 1e-9):
+        return " (**over the limit**)"
     return " (near limit)" if value > 0.9 * limit else ""
 
 

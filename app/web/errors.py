@@ -15,7 +15,7 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from ..kinematics import DesignError, parameter_range
+from ..kinematics import DesignError, parameter_range, parameter_words
 from ..kinematics.design import parameter_names
 
 #: Reasons the service adds to the core's `REASONS`.
@@ -80,8 +80,9 @@ def validation_sentence(error: dict[str, Any]) -> dict[str, Any]:
     rng = parameter_range(name) if name in parameter_names() else None
     if rng is not None and kind in ("greater_than_equal", "less_than_equal", "finite_number",
                                     "float_type", "float_parsing"):
-        return error_body("invalid-parameter", f"{name} must be a number from {rng.min:g} to "
-                          f"{rng.max:g} {rng.unit}, not {_shown(error)}.", name)
+        return error_body("invalid-parameter", f"The {parameter_words(name)} must be a number "
+                          f"from {rng.min:g} to {rng.max:g} {rng.unit}, not {_shown(error)}.",
+                          name)
     bound = _bound_sentence(name, kind, error)
     if bound:
         return error_body("invalid-parameter", bound, name)

@@ -15,6 +15,7 @@ applies a design, so in review mode it is the editor's only (403 `read-only` for
 from __future__ import annotations
 
 import functools
+import re
 from pathlib import Path
 from typing import Annotated
 
@@ -33,10 +34,27 @@ from .share import SHARE_PATH, design_from_query, has_design_parameters
 VIEWER_PATH = "/viewer/"
 
 
+#: What FlapLab adds to viser's page: its icon, and the page scripts under static/ (arrow
+#: keys on a slider move the slider only; the tab title names the design).
+PAGE_ICON = '<link rel="icon" href="/favicon.ico" type="image/svg+xml" />'
+PAGE_SCRIPTS = ('<script src="/static/viewer-keys.js"></script>\n'
+                '<script src="/static/viewer-title.js"></script>\n')
+
+
 @functools.cache
 def viewer_page() -> bytes:
-    """viser's client page, from the installed package (the same version as the server)."""
-    return (Path(viser.__file__).parent / "client" / "build" / "index.html").read_bytes()
+    """viser's client page, from the installed package (the same version as the server),
+    with FlapLab's icon, title and page scripts."""
+    page = (Path(viser.__file__).parent / "client" / "build" / "index.html").read_text()
+    page = re.sub(r'<link\s+rel="icon"\s+href="[^"]*"\s*/>', PAGE_ICON, page, count=1)
+    page = page.replace("<title>Viser</title>", "<title>FlapLab</title>", 1)
+    head, body_end, tail = page.rpartition("</body>")
+    return (head + PAGE_SCRIPTS + body_end + tail).encode()
+
+
+def favicon(request: Request) -> FileResponse:
+    """The lab's icon (static/favicon.svg), where browsers look for it."""
+    return FileResponse(request.app.state.static_dir / "favicon.svg", media_type="image/svg+xml")
 
 
 def landing(request: Request) -> FileResponse:
@@ -74,7 +92,7 @@ def share(request: Request, shared: Annotated[SharedDesign, Depends(get_shared)]
     """
     try:
         design = design_from_query(request.query_params.multi_items(), ignore=("websocket",))
-        shared.propose(design, source="share")
+        shared.propose(design, source="share", require=False)   # shown failing if it fails
     except DesignError as err:
         raise design_rejected(err) from None
     return RedirectResponse(VIEWER_PATH, status_code=303)
@@ -93,6 +111,7 @@ def build_router() -> APIRouter:
     router = APIRouter(tags=["pages"], include_in_schema=False)
     router.add_api_route("/", landing, methods=["GET"])
     router.add_api_route("/docs", docs, methods=["GET"])
+    router.add_api_route("/favicon.ico", favicon, methods=["GET"])
     router.add_api_route(VIEWER_PATH, viewer, methods=["GET"])
     router.add_api_route(SHARE_PATH, share, methods=["GET"],
                          dependencies=[Depends(require_editor)])

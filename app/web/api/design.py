@@ -21,11 +21,13 @@ Shared = Annotated[SharedDesign, Depends(get_shared)]
 
 
 def snapshot_dict(snap: Snapshot) -> dict:
-    """The shared state as JSON: generation, design, summary, warnings and the share path."""
+    """The shared state as JSON: generation, design, summary, warnings, failures (what a
+    design shown failing in the viewer fails; empty when accepted) and the share path."""
     cycle = snap.cycle
     return {"generation": snap.generation, "source": snap.source,
             "design": snap.design.as_dict(), "summary": cycle.summary.as_dict(),
             "warnings": [w.as_dict() for w in cycle.warnings],
+            "failures": [e.as_dict() for e in getattr(cycle, "failures", ())],
             "share_path": share_path(snap.design)}
 
 
