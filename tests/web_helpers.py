@@ -83,3 +83,63 @@ def assert_reason(response, status: int, reason: str, parameter: str | None = No
     if parameter is not None:
         assert body["parameter"] == parameter, body
     return body
+
+
+class SocketBrowser:
+    """A browser stand-in on viser's own websocket: it sends widget values as the page does
+    and keeps the value of every widget as the server last told it (its "screen").
+
+        with SocketBrowser(port) as page:
+            page.send(handle, 1.7)
+            page.values[handle._impl.uuid]
+    """
+
+    def __init__(self, port: int):
+        from websockets.sync.client import connect
+
+        self._ws = connect(f"ws://127.0.0.1:{port}", subprotocols=[SUBPROTOCOL],
+                           open_timeout=DEADLINE_S, max_size=None)
+        self.values: dict[str, object] = {}
+        self._closed = threading.Event()
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+        self._ws.send(camera_message())
+
+    def send(self, handle, value) -> None:
+        """What the page sends when the user sets `handle` to `value`."""
+        self._ws.send(gui_update_message(handle._impl.uuid, value=value))
+
+    def shows(self, handle):
+        return self.values.get(handle._impl.uuid)
+
+    def _read(self) -> None:
+        from websockets.exceptions import ConnectionClosed
+
+        try:
+            while not self._closed.is_set():
+                frame = self._ws.recv()
+                if isinstance(frame, bytes):
+                    for message in frame_messages(frame):
+                        self._take(message)
+        except (ConnectionClosed, OSError):
+            pass
+
+    def _take(self, message: dict) -> None:
+        uuid = message.get("uuid")
+        if message.get("type") == "GuiUpdateMessage":
+            if "value" in message.get("updates", {}):
+                self.values[uuid] = message["updates"]["value"]
+        elif "value" in message and isinstance(uuid, str) and \
+                str(message.get("type", "")).startswith("Gui"):
+            self.values[uuid] = message["value"]
+
+    def close(self) -> None:
+        self._closed.set()
+        self._ws.close()
+        self._reader.join(DEADLINE_S)
+
+    def __enter__(self) -> SocketBrowser:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

@@ -50,7 +50,8 @@ class InboundGuard:
         check: the viewer's own check of a value (e.g. a design parameter's range, with its
             sentence); the generic checks of `input_error` run after it.
         refused: told of every refused value (the viewer shows why and snaps back).
-        received: called (in the event loop, must be quick) after every value let through.
+        received: called (in the event loop, must be quick) after every value, refused or
+            let through.
     """
 
     def __init__(self, server: viser.ViserServer, check: Check, refused: Refused,
@@ -97,6 +98,7 @@ class InboundGuard:
         client = self._server.get_clients().get(client_id)
         if err is not None:
             self._server._thread_executor.submit(self._refused, client, handle, value, err)
+            self._received()
             return
         if client is not None and _changes(handle, value):
             with self._lock:

@@ -130,15 +130,19 @@ def planar_law(cycle: Cycle) -> str:
 
 
 def table_1_law(cycle: Cycle) -> str:
-    s = cycle.summary
+    d, s = cycle.design, cycle.summary
+    gamma = d.hinge_angle_deg
+    shuttle = 2.0 * d.crank_radius_mm / max(math.sin(math.radians(gamma)), 1e-12)
     return ("**Table 1 taken literally cannot flap.** With c1 parallel to the crank axis, "
-            "turning the crank only carries c1 round in a circle: its direction never "
-            "changes. c2 must stay perpendicular to c1 and c3 perpendicular to c2, so no "
-            "axis direction can change and the rotations lock (flapping "
-            f"**{s.flap_pp_deg:.2f}°**): the frame only shuttles **{s.slide_stroke_mm[2]:.2f} mm** "
-            "along c3, which is what the animation shows. The paper's DH table is an open "
-            "chain whose 'forward kinematics' treats dependent joint variables as free "
-            "inputs. Tilt c1 on the crank (spatial reading) to make the wing flap.")
+            f"the crank pin (L1 = crank radius **{d.crank_radius_mm:.2f} mm**) carries c1 round "
+            "a circle without ever changing its direction. c2 must stay perpendicular to c1 "
+            "and c3 perpendicular to c2, so no axis direction can change and the rotations "
+            f"lock (flapping **{s.flap_pp_deg:.2f}°**): the frame only shuttles "
+            f"**{s.slide_stroke_mm[2]:.2f} mm** along c3 (2 L1 / sin γ = {shuttle:.2f} mm at the "
+            f"hinge angle γ = {gamma:g}°), which is what the animation shows. The paper's DH "
+            "table is an open chain whose 'forward kinematics' treats dependent joint "
+            "variables as free inputs. Tilt c1 on the crank (spatial reading) to make the "
+            "wing flap.")
 
 
 def failure_note(err: DesignError, cycle: Cycle) -> str:

@@ -114,7 +114,8 @@ def tried_words(name: str, value: Any) -> str:
     rng = parameter_range(name) if name in parameter_names() else None
     if rng is not None and isinstance(value, (int, float)) and not isinstance(value, bool):
         return f"{parameter_words(name)} {value:g} {rng.unit}"
-    return f"{parameter_words(name)} {value if isinstance(value, str) else repr(value)}"
+    shown = value if isinstance(value, str) and rng is None else repr(value)  # text on a slider
+    return f"{parameter_words(name)} {shown}"
 
 
 def speed_note(design: Design, slowdown: float) -> str:

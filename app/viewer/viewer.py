@@ -70,7 +70,7 @@ FPS = 30.0                    # animation frames per second sent to the browsers
 DEFAULT_SLOWDOWN = 100.0      # 38 Hz shown at 0.38 turns per second
 FOLLOW_S = 0.25               # the crank-angle box follows the animation this often
 SETTLE_S = 0.3                # quiet time after browser changes before every widget is resent
-SETTLE_POLL_S = 0.05
+SETTLE_POLL_S = 0.02
 SETTLE_MAX_WAIT_S = 3.0
 NOTIFY_SECONDS = 8.0
 JOIN_TIMEOUT_S = 2.0
@@ -119,7 +119,9 @@ class Viewer:
         self._apply_lock = threading.RLock()
         self._syncing = threading.local()   # set while this thread sets widgets itself
         self._stop = threading.Event()
-        self._settle = LatestJob(self._settle_when_quiet, lambda *_: None, name="flaplab-settle")
+        self.settle_s = SETTLE_S            # quiet time before every widget is sent again
+        self.settled_at = 0.0               # receive time of the last browser change settled
+        self._settle = LatestJob(self._settle_when_quiet, self._settled, name="flaplab-settle")
         self.guard = InboundGuard(server, self._check_input, self._refused,
                                   received=lambda: self._settle.submit(time.monotonic()))
         self._wire()
@@ -425,11 +427,14 @@ class Viewer:
             check()                               # a newer change restarts the wait
             if self._stop.is_set():
                 return
-            if time.monotonic() - quiet_since >= SETTLE_S and not self.guard.any_pending():
+            if time.monotonic() - quiet_since >= self.settle_s and not self.guard.any_pending():
                 break
             time.sleep(SETTLE_POLL_S)
             waited += SETTLE_POLL_S
         self.resync()
+
+    def _settled(self, received_at: float, _: None) -> None:
+        self.settled_at = max(self.settled_at, received_at)
 
     # ------------------------------------------------------------------ design updates
 
