@@ -6,19 +6,25 @@ import base64
 import io
 import threading
 
+import numpy as np
 import pytest
 import trimesh
 
 from app.export.files import (
     EXPORT_SAMPLES,
     HTML_MAX_FRAMES,
+    TRAIL_SAMPLES,
     TurnRecorder,
     _stl_name,
     mechanism_stl,
     sample_at,
     scene_stl,
 )
-from app.kinematics import PRESETS, DesignError
+from app.export.names import FILES
+from app.export.report import CSV_DIGITS, cycle_csv
+from app.export.speed_scale import trail_top_m_s
+from app.kinematics import ARRAY_FIELDS, PRESETS, DesignError, solve
+from app.viewer.downloads import DOWNLOADS
 
 PROTOTYPE = PRESETS["paper-prototype"]
 
@@ -93,3 +99,44 @@ def test_stl_of_every_accepted_preset_loads_back(recorder):
             continue
         scene = trimesh.load(io.BytesIO(data), file_type="stl")
         assert all(m.is_watertight for m in scene.geometry.values()), name
+
+
+def test_the_offline_page_is_titled_and_carries_readouts_legend_and_trail(recorder):
+    design = PRESETS["figure-eight"].replace(wing_span_mm=40.0)
+    page = recorder.html(design, seconds=0.5)
+    assert "<title>FlapLab - figure-eight (modified)</title>" in page
+    cycle = solve(design, TRAIL_SAMPLES)
+    readouts = page.split('id="flaplab-readouts"', 1)[1]
+    assert f"peak-to-peak {cycle.summary.flap_pp_deg:.3f} deg" in readouts
+    assert "Tip trails coloured by speed" in readouts
+    assert f"{trail_top_m_s(cycle):.2f} m/s" in readouts
+    for tip, points in (("wing", cycle.wing_tip_mm), ("lever", cycle.lever_tip_mm)):
+        trail = recorder._server.scene.get_handle_by_name(f"/trails/{tip}")
+        assert trail is not None and trail.points.shape == (TRAIL_SAMPLES, 2, 3)
+        assert np.allclose(trail.points[:, 0], points * 1e-3, atol=1e-7)      # metres
+        assert len({tuple(c) for c in trail.colors[:, 0]}) > 10               # by speed
+
+
+def test_csv_numbers_have_ten_significant_digits():
+    text = cycle_csv(solve(PROTOTYPE, 24))
+    numbers = [field for line in text.splitlines()[1:] for field in line.split(",")]
+    digits = [len(n.lstrip("-").split("e")[0].replace(".", "").lstrip("0")) for n in numbers]
+    assert max(digits) == CSV_DIGITS == 10
+    assert float(numbers[3]) == pytest.approx(solve(PROTOTYPE, 24).arrays()[
+        list(ARRAY_FIELDS)[3]][0], rel=1e-9)
+
+
+@pytest.mark.parametrize("kind", list(FILES))
+def test_buttons_and_routes_name_a_file_alike(client, shared, kind):
+    """The download button and GET /api/export/... give one file name for one design."""
+    design = PRESETS["quick-return"].replace(crank_hz=20.0)
+    shared.propose(design)
+    route = {"csv": "cycle.csv", "json": "cycle.json", "html": "cycle.html",
+             "stl": "mechanism.stl", "glb": "mechanism.glb"}[kind]
+    query = "?crank_deg=90" if kind in ("stl", "glb") else "?seconds=0.5" if kind == "html" \
+        else ""
+    response = client.get(f"/api/export/{route}{query}")
+    assert response.status_code == 200
+    name = DOWNLOADS[kind].name(design, 90.0)
+    assert response.headers["content-disposition"] == f'attachment; filename="{name}"'
+    assert name.startswith("flaplab-quick-return-modified-")

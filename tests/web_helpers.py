@@ -13,6 +13,7 @@ import zstandard
 from viser import _messages
 
 from app.server import bind_socket
+from app.state import SharedDesign
 
 SUBPROTOCOL = f"viser-v{viser.__version__}"
 DEADLINE_S = 30
@@ -143,3 +144,18 @@ class SocketBrowser:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+@contextlib.contextmanager
+def public_lab(shared: SharedDesign):
+    """The viewer on a loopback port and FastAPI in front of it, as `python -m app` serves
+    them (FlapLab's viewer page, the API, the websocket proxy); yields (base URL, viewer)."""
+    from app.viewer import start_viewer
+    from app.web import create_app
+
+    viewer = start_viewer(shared, host="127.0.0.1", port=0)
+    try:
+        with serving(create_app(shared, viewer.port)) as host:
+            yield f"http://{host}", viewer
+    finally:
+        viewer.stop()

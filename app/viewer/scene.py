@@ -11,6 +11,7 @@ Scene tree (mm, z up = the crank axis):
 
 from __future__ import annotations
 
+import math
 import threading
 
 import numpy as np
@@ -21,7 +22,7 @@ from viser import _messages
 from ..export.speed_scale import speed_colors, trail_top_m_s
 from ..kinematics import BODIES, Cycle, Design
 from ..meshes import PartMesh, axis_segments, part_meshes
-from .updates import assign_array
+from .updates import assign_array, same_array
 
 AXIS_COLORS = {"crank": (30, 30, 30), "c1": (200, 50, 150), "c2": (0, 140, 170),
                "c3": (150, 90, 20)}
@@ -35,8 +36,9 @@ GHOST_OPACITY = 0.35            # see-through, so the current trail shows inside
 GHOST_RADIUS_MM = {"wing": 0.35, "lever": 0.25}
 GHOST_SIDES = 6
 VIEW_DIRECTION = np.array([0.9, -1.0, 0.6])   # from the look-at point towards the camera
-VIEW_DISTANCE = 2.1   # bounding radii: fits the 3D area left between the two side panels
-TIPS_DISTANCE = 1.9   # trail half-extents, for "zoom to the tips"
+VIEW_FOV_DEG = 75.0   # viser's vertical field of view
+VIEW_ASPECT = 0.6     # width / height of the 3D area between the two side panels (narrowest)
+VIEW_MARGIN = 1.12    # room around what is framed
 VIEW_POSES = 12       # crank angles whose poses the framing covers
 
 
@@ -96,31 +98,46 @@ def mechanism_points(cycle: Cycle, poses: int = VIEW_POSES) -> np.ndarray:
     return np.concatenate(out)
 
 
+def fit_view(points: np.ndarray, direction: np.ndarray, up=(0.0, 0.0, 1.0)
+             ) -> tuple[np.ndarray, np.ndarray]:
+    """(camera position, look-at point), mm: looking along -`direction` at the centre of
+    `points` (M, 3) from just far enough that every point is in view (vertical field of view
+    `VIEW_FOV_DEG`, width / height `VIEW_ASPECT`, with `VIEW_MARGIN`)."""
+    back = direction / np.linalg.norm(direction)          # from the look-at point to the eye
+    right = np.cross(np.asarray(up, float), back)
+    if np.linalg.norm(right) < 1e-9:
+        right = np.cross([0.0, 1.0, 0.0], back)
+    right /= np.linalg.norm(right)
+    upward = np.cross(back, right)
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    centre = 0.5 * (lo + hi)
+    rel = points - centre
+    tan_v = math.tan(math.radians(VIEW_FOV_DEG) / 2.0) / VIEW_MARGIN
+    tan_h = tan_v * VIEW_ASPECT
+    # A point at depth (distance - rel . back) must have |x| <= tan_h depth, |y| <= tan_v depth.
+    need = np.maximum(np.abs(rel @ right) / tan_h, np.abs(rel @ upward) / tan_v) + rel @ back
+    distance = max(float(need.max()), 1.0)
+    return centre + distance * back, centre
+
+
 def camera_view(cycle: Cycle) -> tuple[np.ndarray, np.ndarray]:
     """(camera position, look-at point), mm: the whole mechanism over its cycle, trails
     included, in view from the front, a little above."""
-    points = mechanism_points(cycle)
-    lo, hi = points.min(axis=0), points.max(axis=0)
-    centre = 0.5 * (lo + hi)
-    radius = 0.5 * float(np.linalg.norm(hi - lo))
-    direction = VIEW_DIRECTION / np.linalg.norm(VIEW_DIRECTION)
-    return centre + VIEW_DISTANCE * radius * direction, centre
+    return fit_view(mechanism_points(cycle), VIEW_DIRECTION)
 
 
 def tips_view(cycle: Cycle) -> tuple[np.ndarray, np.ndarray]:
     """(camera position, look-at point), mm: close to the tip trails, looking at them face on
     (from outside the cylinder about c3 that they lie on, so both u and w show)."""
     points = np.concatenate([cycle.wing_tip_mm, cycle.lever_tip_mm])
-    lo, hi = points.min(axis=0), points.max(axis=0)
-    centre = 0.5 * (lo + hi)
+    centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
     c3 = cycle.design.joint_axes()["c3"]
     axis = np.asarray(c3.direction, float)
     out = centre - np.asarray(c3.point, float)
     out -= (out @ axis) * axis
-    length = float(np.linalg.norm(out))
-    out = out / length if length > 1e-9 else np.array([0.0, -1.0, 0.0])
-    extent = max(0.5 * float(np.linalg.norm(hi - lo)), 1.0)
-    return centre + TIPS_DISTANCE * extent * out, centre
+    if np.linalg.norm(out) < 1e-9:
+        out = np.array([0.0, -1.0, 0.0])
+    return fit_view(points, out)
 
 
 def client_visibility(client: viser.ClientHandle, names: tuple[str, ...], visible: bool
@@ -207,14 +224,23 @@ class MechanismScene:
             assign_array(label, "position", np.asarray(end, float))
 
     def _set_trails(self, cycle: Cycle) -> None:
-        """Trails on one speed scale: 0 to the fastest wing-tip speed of the cycle."""
+        """Trails on one speed scale: 0 to the fastest tip speed of the cycle.
+
+        A changed trail is added again, points and colours in one message: updated one
+        property at a time, a page could draw new points with the old colours (or none,
+        grey) and, opened meanwhile, start from such a mix.
+        """
         self.speed_top_m_s = trail_top_m_s(cycle)
-        for tip, (points_field, velocity_field, _, _) in TIPS.items():
+        for tip, (points_field, velocity_field, width, _) in TIPS.items():
             points = getattr(cycle, points_field)
             speed = np.linalg.norm(getattr(cycle, velocity_field), axis=1)
-            assign_array(self.trails[tip], "points", trail_segments(points))
-            assign_array(self.trails[tip], "colors",
-                         trail_segments(speed_colors(speed, self.speed_top_m_s)))
+            segments = trail_segments(points)
+            colors = trail_segments(speed_colors(speed, self.speed_top_m_s))
+            handle = self.trails[tip]
+            if not (same_array(handle.points, segments) and same_array(handle.colors, colors)):
+                self.trails[tip] = self._server.scene.add_line_segments(
+                    f"/trails/{tip}", segments, colors, thickness=width,
+                    thickness_units="screen")
             assign_array(self.markers[tip], "position", points[0])
 
     def show_sample(self, sample: int) -> None:
@@ -251,3 +277,4 @@ class MechanismScene:
         return self._server.scene.add_mesh_simple(
             f"/trails/reference_{tip}", vertices, faces, color=GHOST_COLOR,
             opacity=GHOST_OPACITY, side="double")
+

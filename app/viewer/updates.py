@@ -19,10 +19,14 @@ def assign(handle: Any, **props: Any) -> None:
             setattr(handle, name, value)
 
 
+def same_array(stored: np.ndarray, value: np.ndarray) -> bool:
+    """Whether a stored array already holds `value` at its stored precision."""
+    return stored.shape == value.shape and np.array_equal(stored, value.astype(stored.dtype))
+
+
 def assign_array(handle: Any, name: str, value: np.ndarray) -> None:
     """Set array property `name` unless it already holds `value` at its stored precision."""
-    stored = getattr(handle, name)
-    if stored.shape != value.shape or not np.array_equal(stored, value.astype(stored.dtype)):
+    if not same_array(getattr(handle, name), value):
         setattr(handle, name, value)
 
 

@@ -34,22 +34,23 @@ from .share import SHARE_PATH, design_from_query, has_design_parameters
 VIEWER_PATH = "/viewer/"
 
 
-#: What FlapLab adds to viser's page: its icon, and the page scripts under static/ (arrow
-#: keys on a slider move the slider only; the tab title names the design).
+#: What FlapLab adds to viser's page: its icon, and its assets under static/ (arrow keys on
+#: a slider move the slider only; the tab title names the design; number boxes fit values).
 PAGE_ICON = '<link rel="icon" href="/favicon.ico" type="image/svg+xml" />'
-PAGE_SCRIPTS = ('<script src="/static/viewer-keys.js"></script>\n'
-                '<script src="/static/viewer-title.js"></script>\n')
+PAGE_ASSETS = ('<link rel="stylesheet" href="/static/viewer.css">\n'
+               '<script src="/static/viewer-keys.js"></script>\n'
+               '<script src="/static/viewer-title.js"></script>\n')
 
 
 @functools.cache
 def viewer_page() -> bytes:
     """viser's client page, from the installed package (the same version as the server),
-    with FlapLab's icon, title and page scripts."""
+    with FlapLab's icon, title and page assets."""
     page = (Path(viser.__file__).parent / "client" / "build" / "index.html").read_text()
     page = re.sub(r'<link\s+rel="icon"\s+href="[^"]*"\s*/>', PAGE_ICON, page, count=1)
     page = page.replace("<title>Viser</title>", "<title>FlapLab</title>", 1)
     head, body_end, tail = page.rpartition("</body>")
-    return (head + PAGE_SCRIPTS + body_end + tail).encode()
+    return (head + PAGE_ASSETS + body_end + tail).encode()
 
 
 def favicon(request: Request) -> FileResponse:

@@ -6,49 +6,22 @@ websocket), as a reviewer who receives the link would use it. Chromium, software
 
 from __future__ import annotations
 
-import contextlib
-import threading
-import time
-from collections.abc import Iterator
 from urllib.parse import urlsplit
 
 import pytest
-import uvicorn
+from web_helpers import public_lab
 
 from app.kinematics import PRESETS
-from app.server import bind_socket
 from app.state import SharedDesign
-from app.viewer import start_viewer
-from app.web import create_app, share_path
+from app.web import share_path
 
 pytestmark = pytest.mark.browser
 WAIT_MS = 30_000
 
 
-@contextlib.contextmanager
-def public_server(shared: SharedDesign) -> Iterator[tuple[str, object]]:
-    """The viewer on a loopback port and FastAPI in front of it; yields (base URL, viewer)."""
-    viewer = start_viewer(shared, host="127.0.0.1", port=0)
-    sock = bind_socket("127.0.0.1", 0)
-    server = uvicorn.Server(uvicorn.Config(create_app(shared, viewer.port), log_level="warning"))
-    thread = threading.Thread(target=server.run, kwargs={"sockets": [sock]}, daemon=True)
-    thread.start()
-    deadline = time.monotonic() + 30
-    while not server.started and time.monotonic() < deadline:
-        time.sleep(0.02)
-    try:
-        assert server.started, "uvicorn did not start"
-        yield f"http://127.0.0.1:{sock.getsockname()[1]}", viewer
-    finally:
-        server.should_exit = True
-        thread.join(30)
-        sock.close()
-        viewer.stop()
-
-
 @pytest.fixture
 def served():
-    with public_server(SharedDesign(PRESETS["paper-prototype"])) as pair:
+    with public_lab(SharedDesign(PRESETS["paper-prototype"])) as pair:
         yield pair
 
 

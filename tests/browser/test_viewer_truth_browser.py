@@ -1,0 +1,250 @@
+"""The screen never disagrees with the design, in a real browser (issue 8, points 2, 3, 6, 8).
+
+Debian Chromium, software WebGL; pages of 1100x700 (several per test, so the machine is slow:
+waits are generous, but the agreement after a key storm must come within one second).
+"""
+
+from __future__ import annotations
+
+import io
+import random
+import time
+
+import httpx
+import numpy as np
+import pytest
+from PIL import Image
+from web_helpers import public_lab, wait_for
+
+from app.kinematics import PRESETS
+from app.state import SharedDesign
+from app.viewer.gui import to_gui
+
+pytestmark = pytest.mark.browser
+
+WAIT_MS = 30_000
+SMALL = {"width": 640, "height": 480}
+
+
+@pytest.fixture
+def lab():
+    """FlapLab as `python -m app` serves it: (base URL, viewer)."""
+    with public_lab(SharedDesign(PRESETS["paper-prototype"])) as pair:
+        yield pair
+
+
+def open_lab(chromium, base: str, viewer, errors: list[str], size: dict | None = None):
+    page = chromium.new_page()
+    if size is not None:
+        page.set_viewport_size(size)
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(base + "/viewer/", wait_until="domcontentloaded")
+    page.wait_for_selector(f'[id="{viewer.gui.params["crank_radius_mm"]._impl.uuid}"]',
+                           state="attached", timeout=WAIT_MS)
+    return page
+
+
+def slider(page, handle):
+    return page.locator(f'[id="{handle._impl.uuid}"] [role="slider"]')
+
+
+def number_box(page, handle):
+    return page.locator(f'[id="{handle._impl.uuid}"]').locator(
+        "xpath=..").locator("input.mantine-NumberInput-input")
+
+
+def page_values(page) -> dict[str, tuple[float, float]]:
+    """(slider aria-valuenow, number box) of every slider of the page, by element id."""
+    return page.evaluate("""() => Object.fromEntries([...document.querySelectorAll(
+        '.mantine-Slider-root[id]')].map(r => [r.id, [
+        parseFloat(r.querySelector('[role=slider]').getAttribute('aria-valuenow')),
+        parseFloat(r.parentElement.querySelector('input.mantine-NumberInput-input').value)]]))
+        """)
+
+
+def disagreements(page, viewer) -> list[str]:
+    """Every design slider and number box of the page that does not show the design."""
+    design, out = viewer.shared.design, []
+    values = page_values(page)
+    for name, handle in viewer.gui.params.items():
+        if handle._impl.uuid not in values:
+            continue                                   # a dropdown
+        shown, boxed = values[handle._impl.uuid]
+        want, digits = to_gui(name, getattr(design, name)), handle.precision
+        if abs(shown - want) > 1e-9:
+            out.append(f"{name} slider {shown} != {want}")
+        if abs(boxed - round(want, digits)) > 10 ** -digits / 2:
+            out.append(f"{name} box {boxed} != {want}")
+    return out
+
+
+def canvas(page) -> np.ndarray:
+    shot = page.locator("canvas").first.screenshot()
+    return np.asarray(Image.open(io.BytesIO(shot)).convert("RGB"), dtype=float)
+
+
+def test_three_pages_storming_keys_end_on_the_design_within_a_second(chromium, lab):
+    base, viewer = lab
+    errors: list[str] = []
+    viewer.gui.playing.value = False       # three software-rendered pages: keep them light
+    pages = [open_lab(chromium, base, viewer, errors, SMALL) for _ in range(3)]
+    g = viewer.gui.params
+    targets = [g["crank_radius_mm"], g["crank_radius_mm"], g["wing_span_mm"]]   # two on one
+    for page, handle in zip(pages, targets):
+        slider(page, handle).focus()
+    rng = random.Random(8)
+    for _ in range(25):                    # keys from three pages at once
+        for page in pages:
+            page.keyboard.press(rng.choice(["ArrowRight", "ArrowRight", "ArrowLeft"]))
+        time.sleep(0.03)
+    last_key = time.monotonic()
+    deadline, pending = last_key + 1.0, None
+    while time.monotonic() < deadline:
+        pending = [f"page {i}: {d}" for i, p in enumerate(pages) for d in disagreements(p,
+                                                                                      viewer)]
+        if not pending:
+            break
+        time.sleep(0.05)
+    agreed_after = time.monotonic() - last_key
+    assert not pending, pending
+    assert viewer.shared.design.crank_radius_mm != 1.5 or viewer.shared.design.wing_span_mm != 36
+    print(f"all three pages on the design {agreed_after:.2f} s after the last key")
+    assert errors == []
+    for page in pages:
+        page.close()
+
+
+def test_arrow_keys_on_a_slider_move_the_slider_and_not_the_camera(chromium, lab):
+    base, viewer = lab
+    errors: list[str] = []
+    page = open_lab(chromium, base, viewer, errors)
+    viewer.gui.playing.value = False
+    page.wait_for_timeout(2500)            # the scene fades in, then stands still
+    before = canvas(page)
+    handle = viewer.gui.slowdown           # changes nothing in the scene
+    start = handle.value
+    slider(page, handle).focus()
+    for key in ["ArrowRight"] * 4 + ["ArrowUp"]:
+        page.keyboard.press(key)
+        page.wait_for_timeout(120)         # more than the page's 50 ms throttle
+    wait_for(lambda: handle.value == pytest.approx(start + 5 * 0.05), what="the slow motion")
+    page.wait_for_timeout(800)
+    after = canvas(page)
+    assert np.abs(after - before).max() < 1.0, "the camera moved"
+    # The same keys away from a slider do turn the camera (so the check above can fail).
+    page.locator("canvas").first.click(position={"x": 30, "y": 300})
+    for _ in range(5):
+        page.keyboard.press("ArrowRight")
+        page.wait_for_timeout(60)
+    page.wait_for_timeout(800)
+    assert np.abs(canvas(page) - after).max() > 30.0
+    assert errors == []
+    page.close()
+
+
+def test_the_preset_box_follows_an_api_change_and_reset_goes_there(chromium, lab):
+    base, viewer = lab
+    errors: list[str] = []
+    page = open_lab(chromium, base, viewer, errors)
+    box = page.locator(f'[id="{viewer.gui.preset._impl.uuid}"]')
+    api = httpx.Client(base_url=base, timeout=10)
+    assert api.put("/api/design", json={"preset": "figure-eight"}).status_code == 200
+    wait_for(lambda: box.input_value() == "figure-eight", what="the preset box")
+    wait_for(lambda: page.title() == "FlapLab - figure-eight", what="the tab title")
+    assert api.put("/api/design", json={"wing_span_mm": 50}).status_code == 200
+    wait_for(lambda: box.input_value() == "modified from figure-eight", what="modified")
+    wait_for(lambda: page.title() == "FlapLab - figure-eight (modified)", what="the title")
+    reset = page.get_by_role("button", name="Reset to figure-eight")
+    reset.click()
+    wait_for(lambda: viewer.shared.design == PRESETS["figure-eight"], what="the reset")
+    wait_for(lambda: box.input_value() == "figure-eight", what="the preset box after reset")
+    wait_for(lambda: not disagreements(page, viewer), what="the sliders after reset")
+    assert errors == []
+    page.close()
+
+
+def test_table_1_animates_the_frame_shuttling_without_turning(chromium, lab):
+    base, viewer = lab
+    errors: list[str] = []
+    page = open_lab(chromium, base, viewer, errors)
+    page.locator(f'[id="{viewer.gui.preset._impl.uuid}"]').select_option("table-1-literal")
+    wait_for(lambda: viewer.shared.design == PRESETS["table-1-literal"], what="table-1")
+    status = page.locator(".flaplab-error").first
+    status.wait_for(timeout=WAIT_MS)
+    assert "cannot flap" in status.inner_text()
+    assert page.get_by_text("Table 1 taken literally cannot flap", exact=False).count() == 1
+    wait_for(lambda: not disagreements(page, viewer), what="the sliders on table-1")
+    reading = page.locator(f'[id="{viewer.gui.params["reading"]._impl.uuid}"]')
+    assert reading.input_value() == "table-1"
+    viewer.gui.slowdown.value = 1.0        # 10x slower: the shuttle is quick to see
+    page.wait_for_timeout(1500)
+    frames, rotations = [], []
+    for _ in range(2):
+        frames.append(canvas(page))
+        rotations.append(np.array(viewer.scene.bodies["frame"].wxyz))
+        page.wait_for_timeout(600)
+    assert np.abs(frames[1] - frames[0]).max() > 30.0, "the scene does not move"
+    for wxyz in rotations:
+        assert np.allclose(np.abs(wxyz), [1.0, 0.0, 0.0, 0.0], atol=1e-9)   # never turns
+    assert errors == []
+    page.close()
+
+
+def test_a_refused_value_snaps_back_in_the_page_that_typed_it(chromium, lab):
+    base, viewer = lab
+    errors: list[str] = []
+    page = open_lab(chromium, base, viewer, errors)
+    handle = viewer.gui.params["twist_c1_c2_deg"]
+    viewer.shared.propose(twist_c1_c2_deg=45.0, source="test")
+    wait_for(lambda: not disagreements(page, viewer), what="the page on the design")
+    box = number_box(page, viewer.gui.params["twist_c2_c3_deg"])
+    box.fill("45")
+    box.press("Enter")
+    wait_for(lambda: "Refused: c2-c3 angle 45 deg" in viewer.gui.status.content,
+             what="the refusal")
+    wait_for(lambda: page.get_by_text("Refused: c2-c3 angle 45 deg", exact=False).count(),
+             what="the refusal in the page")
+    wait_for(lambda: not disagreements(page, viewer), what="the box back at 90")
+    assert handle.value == 45.0 and viewer.shared.design.twist_c2_c3_deg == 90.0
+    assert errors == []
+    page.close()
+
+
+def test_view_controls_are_each_pages_own(chromium, lab):
+    base, viewer = lab
+    errors: list[str] = []
+    first, second = (open_lab(chromium, base, viewer, errors) for _ in range(2))
+    viewer.gui.playing.value = False
+    wait_for(lambda: len(viewer.views) == 2, what="both pages' view controls")
+    first.wait_for_timeout(2500)
+    second_before = canvas(second)
+    first_before = canvas(first)
+    first.get_by_text("Show tip trails", exact=True).click()
+    wait_for(lambda: any(not v.show_trails.value for v in viewer.views.values()),
+             what="one page's trails off")
+    first.wait_for_timeout(1000)
+    assert np.abs(canvas(first) - first_before).max() > 30.0       # its trails went
+    assert np.abs(canvas(second) - second_before).max() < 1.0     # the other's stayed
+    assert sorted(v.show_trails.value for v in viewer.views.values()) == [False, True]
+    assert errors == []
+    first.close()
+    second.close()
+
+
+@pytest.mark.parametrize("preset", ["paper-prototype", "figure-eight", "planar-reading",
+                                    "quick-return"])
+def test_every_number_box_shows_its_whole_value_and_sliders_fit_hands(chromium, preset):
+    with public_lab(SharedDesign(PRESETS[preset])) as (base, viewer):
+        errors: list[str] = []
+        page = open_lab(chromium, base, viewer, errors)
+        page.wait_for_timeout(2500)
+        cut = page.evaluate("""() => [...document.querySelectorAll(
+            'input.mantine-NumberInput-input')].filter(i => i.offsetWidth > 0
+            && i.scrollWidth > i.clientWidth).map(i => i.value)""")
+        assert cut == []
+        width = slider(page, viewer.gui.params["crank_radius_mm"]).evaluate(
+            "t => t.closest('.mantine-Slider-root').getBoundingClientRect().width")
+        steps = (5.0 - 0.2) / 0.05
+        assert width / steps >= 2.0, f"{width / steps:.2f} px per step"
+        assert errors == []
+        page.close()
