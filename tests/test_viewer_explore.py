@@ -277,6 +277,7 @@ def test_jacobian_follows_the_scrubbed_angle_and_the_design(viewer):
     viewer.gui.crank_angle.value = 90.0
     assert viewer.jacobian.job.wait_idle(WAIT_S)
     assert viewer.gui.jacobian.content == jacobian_markdown(jacobian_at(BASE, 90.0))
+    assert viewer.gui.jacobian.content.startswith("**Jacobian at crank angle 90°**")
     viewer.gui.params["crank_radius_mm"].value = 2.0
     assert viewer.jacobian.job.wait_idle(WAIT_S)
     report = jacobian_at(viewer.shared.design, 90.0)

@@ -34,15 +34,19 @@ def proposal_markdown(result: Proposal | DesignError, current_value: float,
             f"from {how}. **Apply** to use it.")
 
 
-def jacobian_markdown(report: JacobianReport | DesignError) -> str:
-    """Velocity ratio, the 6 x 4 Jacobian as a table, manipulability and slide conditioning."""
+def jacobian_markdown(report: JacobianReport | DesignError, crank_deg: float | None = None
+                      ) -> str:
+    """The crank angle it is at, the velocity ratio, the 6 x 4 Jacobian as a table,
+    manipulability and slide conditioning; or why there is none at `crank_deg`."""
     if isinstance(report, DesignError):
-        return f"**No Jacobian ({report.reason})**: {report.message}"
+        at = f" at crank angle {crank_deg:.0f}°" if crank_deg is not None else ""
+        return f"**No Jacobian{at} ({report.reason})**: {report.message}"
     header = "| | " + " | ".join(JOINTS) + " |\n|---|" + "---:|" * len(JOINTS)
     rows = ["| " + name + " | " + " | ".join(_entry(v) for v in row) + " |"
             for name, row in zip(ROWS, report.jacobian)]
     return "\n\n".join([
-        f"At crank angle **{report.crank_deg:.0f}°**",
+        f"**Jacobian at crank angle {report.crank_deg:.0f}°** (the angle shown when the "
+        "animation was last paused or scrubbed)",
         f"Velocity ratio d(flap)/d(crank) **{report.velocity_ratio:+.4f}**",
         "\n".join([header, *rows]),
         f"Manipulability √det(JᵀJ) **{report.manipulability:.4g}**",

@@ -213,8 +213,8 @@ class JacobianPanel:
         self._asked = (design, crank_deg)
         self.job.submit(self._asked)
 
-    def _deliver(self, _, report) -> None:
-        self.handle.content = jacobian_markdown(report)
+    def _deliver(self, request: tuple[Design, float], report) -> None:
+        self.handle.content = jacobian_markdown(report, request[1])
         self._flush()     # now, not at the end of viser's send window
 
     def stop(self) -> None:

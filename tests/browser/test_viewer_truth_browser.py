@@ -26,22 +26,35 @@ WAIT_MS = 30_000
 SMALL = {"width": 640, "height": 480}
 
 
+class Lab:
+    """FlapLab as `python -m app` serves it, and the pages opened on it (closed at the end;
+    a page error fails the test)."""
+
+    def __init__(self, chromium, base: str, viewer):
+        self.chromium, self.base, self.viewer = chromium, base, viewer
+        self.pages, self.errors = [], []
+
+    def open(self, size: dict | None = None):
+        page = self.chromium.new_page()
+        if size is not None:
+            page.set_viewport_size(size)
+        page.on("pageerror", lambda e: self.errors.append(str(e)))
+        page.goto(self.base + "/viewer/", wait_until="domcontentloaded")
+        page.wait_for_selector(
+            f'[id="{self.viewer.gui.params["crank_radius_mm"]._impl.uuid}"]',
+            state="attached", timeout=WAIT_MS)
+        self.pages.append(page)
+        return page
+
+
 @pytest.fixture
-def lab():
-    """FlapLab as `python -m app` serves it: (base URL, viewer)."""
-    with public_lab(SharedDesign(PRESETS["paper-prototype"])) as pair:
-        yield pair
-
-
-def open_lab(chromium, base: str, viewer, errors: list[str], size: dict | None = None):
-    page = chromium.new_page()
-    if size is not None:
-        page.set_viewport_size(size)
-    page.on("pageerror", lambda e: errors.append(str(e)))
-    page.goto(base + "/viewer/", wait_until="domcontentloaded")
-    page.wait_for_selector(f'[id="{viewer.gui.params["crank_radius_mm"]._impl.uuid}"]',
-                           state="attached", timeout=WAIT_MS)
-    return page
+def lab(chromium):
+    with public_lab(SharedDesign(PRESETS["paper-prototype"])) as (base, viewer):
+        opened = Lab(chromium, base, viewer)
+        yield opened
+        for page in opened.pages:
+            page.close()
+        assert opened.errors == []
 
 
 def slider(page, handle):
@@ -79,15 +92,15 @@ def disagreements(page, viewer) -> list[str]:
 
 
 def canvas(page) -> np.ndarray:
-    shot = page.locator("canvas").first.screenshot()
+    """The 3-D view's pixels (viser's three.js canvas, not a plot's)."""
+    shot = page.locator('canvas[data-engine^="three.js"]').first.screenshot()
     return np.asarray(Image.open(io.BytesIO(shot)).convert("RGB"), dtype=float)
 
 
-def test_three_pages_storming_keys_end_on_the_design_within_a_second(chromium, lab):
-    base, viewer = lab
-    errors: list[str] = []
+def test_three_pages_storming_keys_end_on_the_design_within_a_second(lab):
+    viewer = lab.viewer
     viewer.gui.playing.value = False       # three software-rendered pages: keep them light
-    pages = [open_lab(chromium, base, viewer, errors, SMALL) for _ in range(3)]
+    pages = [lab.open(SMALL) for _ in range(3)]
     g = viewer.gui.params
     targets = [g["crank_radius_mm"], g["crank_radius_mm"], g["wing_span_mm"]]   # two on one
     for page, handle in zip(pages, targets):
@@ -98,26 +111,20 @@ def test_three_pages_storming_keys_end_on_the_design_within_a_second(chromium, l
             page.keyboard.press(rng.choice(["ArrowRight", "ArrowRight", "ArrowLeft"]))
         time.sleep(0.03)
     last_key = time.monotonic()
-    deadline, pending = last_key + 1.0, None
-    while time.monotonic() < deadline:
-        pending = [f"page {i}: {d}" for i, p in enumerate(pages) for d in disagreements(p,
-                                                                                      viewer)]
-        if not pending:
-            break
-        time.sleep(0.05)
-    agreed_after = time.monotonic() - last_key
-    assert not pending, pending
+    pending = ["not read yet"]
+    while pending and time.monotonic() < last_key + 1.0:
+        pending = [f"page {i}: {d}" for i, p in enumerate(pages)
+                   for d in disagreements(p, viewer)]
+    agreed_after = time.monotonic() - last_key       # when the agreeing read had finished
+    assert not pending and agreed_after <= 1.0, (agreed_after, pending)
     assert viewer.shared.design.crank_radius_mm != 1.5 or viewer.shared.design.wing_span_mm != 36
     print(f"all three pages on the design {agreed_after:.2f} s after the last key")
-    assert errors == []
-    for page in pages:
-        page.close()
+    time.sleep(2.0)                        # and they stay there
+    assert [d for p in pages for d in disagreements(p, viewer)] == []
 
 
-def test_arrow_keys_on_a_slider_move_the_slider_and_not_the_camera(chromium, lab):
-    base, viewer = lab
-    errors: list[str] = []
-    page = open_lab(chromium, base, viewer, errors)
+def test_arrow_keys_on_a_slider_move_the_slider_and_not_the_camera(lab):
+    viewer, page = lab.viewer, lab.open()
     viewer.gui.playing.value = False
     page.wait_for_timeout(2500)            # the scene fades in, then stands still
     before = canvas(page)
@@ -132,22 +139,18 @@ def test_arrow_keys_on_a_slider_move_the_slider_and_not_the_camera(chromium, lab
     after = canvas(page)
     assert np.abs(after - before).max() < 1.0, "the camera moved"
     # The same keys away from a slider do turn the camera (so the check above can fail).
-    page.locator("canvas").first.click(position={"x": 30, "y": 300})
+    page.evaluate("document.activeElement.blur()")
     for _ in range(5):
         page.keyboard.press("ArrowRight")
         page.wait_for_timeout(60)
     page.wait_for_timeout(800)
     assert np.abs(canvas(page) - after).max() > 30.0
-    assert errors == []
-    page.close()
 
 
-def test_the_preset_box_follows_an_api_change_and_reset_goes_there(chromium, lab):
-    base, viewer = lab
-    errors: list[str] = []
-    page = open_lab(chromium, base, viewer, errors)
+def test_the_preset_box_follows_an_api_change_and_reset_goes_there(lab):
+    viewer, page = lab.viewer, lab.open()
     box = page.locator(f'[id="{viewer.gui.preset._impl.uuid}"]')
-    api = httpx.Client(base_url=base, timeout=10)
+    api = httpx.Client(base_url=lab.base, timeout=10)
     assert api.put("/api/design", json={"preset": "figure-eight"}).status_code == 200
     wait_for(lambda: box.input_value() == "figure-eight", what="the preset box")
     wait_for(lambda: page.title() == "FlapLab - figure-eight", what="the tab title")
@@ -159,15 +162,12 @@ def test_the_preset_box_follows_an_api_change_and_reset_goes_there(chromium, lab
     wait_for(lambda: viewer.shared.design == PRESETS["figure-eight"], what="the reset")
     wait_for(lambda: box.input_value() == "figure-eight", what="the preset box after reset")
     wait_for(lambda: not disagreements(page, viewer), what="the sliders after reset")
-    assert errors == []
-    page.close()
 
 
-def test_table_1_animates_the_frame_shuttling_without_turning(chromium, lab):
-    base, viewer = lab
-    errors: list[str] = []
-    page = open_lab(chromium, base, viewer, errors)
-    page.locator(f'[id="{viewer.gui.preset._impl.uuid}"]').select_option("table-1-literal")
+def test_table_1_animates_the_frame_shuttling_without_turning(lab):
+    viewer, page = lab.viewer, lab.open()
+    page.locator(f'[id="{viewer.gui.preset._impl.uuid}"]').click()     # a Mantine select
+    page.get_by_role("option", name="table-1-literal", exact=True).click()
     wait_for(lambda: viewer.shared.design == PRESETS["table-1-literal"], what="table-1")
     status = page.locator(".flaplab-error").first
     status.wait_for(timeout=WAIT_MS)
@@ -186,14 +186,10 @@ def test_table_1_animates_the_frame_shuttling_without_turning(chromium, lab):
     assert np.abs(frames[1] - frames[0]).max() > 30.0, "the scene does not move"
     for wxyz in rotations:
         assert np.allclose(np.abs(wxyz), [1.0, 0.0, 0.0, 0.0], atol=1e-9)   # never turns
-    assert errors == []
-    page.close()
 
 
-def test_a_refused_value_snaps_back_in_the_page_that_typed_it(chromium, lab):
-    base, viewer = lab
-    errors: list[str] = []
-    page = open_lab(chromium, base, viewer, errors)
+def test_a_refused_value_snaps_back_in_the_page_that_typed_it(lab):
+    viewer, page = lab.viewer, lab.open()
     handle = viewer.gui.params["twist_c1_c2_deg"]
     viewer.shared.propose(twist_c1_c2_deg=45.0, source="test")
     wait_for(lambda: not disagreements(page, viewer), what="the page on the design")
@@ -206,14 +202,11 @@ def test_a_refused_value_snaps_back_in_the_page_that_typed_it(chromium, lab):
              what="the refusal in the page")
     wait_for(lambda: not disagreements(page, viewer), what="the box back at 90")
     assert handle.value == 45.0 and viewer.shared.design.twist_c2_c3_deg == 90.0
-    assert errors == []
-    page.close()
 
 
-def test_view_controls_are_each_pages_own(chromium, lab):
-    base, viewer = lab
-    errors: list[str] = []
-    first, second = (open_lab(chromium, base, viewer, errors) for _ in range(2))
+def test_view_controls_are_each_pages_own(lab):
+    viewer = lab.viewer
+    first, second = lab.open(), lab.open()
     viewer.gui.playing.value = False
     wait_for(lambda: len(viewer.views) == 2, what="both pages' view controls")
     first.wait_for_timeout(2500)
@@ -226,25 +219,26 @@ def test_view_controls_are_each_pages_own(chromium, lab):
     assert np.abs(canvas(first) - first_before).max() > 30.0       # its trails went
     assert np.abs(canvas(second) - second_before).max() < 1.0     # the other's stayed
     assert sorted(v.show_trails.value for v in viewer.views.values()) == [False, True]
-    assert errors == []
-    first.close()
-    second.close()
+    # An open panel is each page's own too: closing one page's Readouts leaves the other's.
+    flapping = "Flapping"
+    first.get_by_text("Readouts", exact=True).click()
+    wait_for(lambda: not first.get_by_text(flapping, exact=True).is_visible(),
+             what="the first page's readouts to close")
+    second.wait_for_timeout(500)
+    assert second.get_by_text(flapping, exact=True).is_visible()
 
 
-@pytest.mark.parametrize("preset", ["paper-prototype", "figure-eight", "planar-reading",
-                                    "quick-return"])
-def test_every_number_box_shows_its_whole_value_and_sliders_fit_hands(chromium, preset):
-    with public_lab(SharedDesign(PRESETS[preset])) as (base, viewer):
-        errors: list[str] = []
-        page = open_lab(chromium, base, viewer, errors)
-        page.wait_for_timeout(2500)
+def test_every_number_box_shows_its_whole_value_and_sliders_fit_hands(lab):
+    viewer, page = lab.viewer, lab.open()
+    for design in PRESETS.values():
+        viewer.shared.propose(design, source="test", require=False)
+        wait_for(lambda: not disagreements(page, viewer), what="the page on the preset")
         cut = page.evaluate("""() => [...document.querySelectorAll(
             'input.mantine-NumberInput-input')].filter(i => i.offsetWidth > 0
             && i.scrollWidth > i.clientWidth).map(i => i.value)""")
-        assert cut == []
-        width = slider(page, viewer.gui.params["crank_radius_mm"]).evaluate(
-            "t => t.closest('.mantine-Slider-root').getBoundingClientRect().width")
-        steps = (5.0 - 0.2) / 0.05
-        assert width / steps >= 2.0, f"{width / steps:.2f} px per step"
-        assert errors == []
-        page.close()
+        assert cut == [], design
+    width = slider(page, viewer.gui.params["crank_radius_mm"]).evaluate(
+        "t => t.closest('.mantine-Slider-root').getBoundingClientRect().width")
+    steps = (5.0 - 0.2) / 0.05
+    print(f"crank radius slider {width:.0f} px: {width / steps:.2f} px per step")
+    assert width / steps >= 2.0
