@@ -176,13 +176,13 @@ def _dress_page(page: str, cycle: Cycle) -> str:
     name = design_label(cycle.design)
     title = html.escape(f"FlapLab - {name}")
     panel = (
-        '<div id="flaplab-readouts" style="position:fixed;top:8px;right:8px;z-index:1000;'
-        "max-width:460px;background:rgba(255,255,255,0.92);border:1px solid #ccc;"
-        'border-radius:6px;padding:6px 8px;font:12px system-ui,sans-serif">'
-        f"<b>{title}</b>"
-        f'<pre style="margin:4px 0;white-space:pre-wrap">'
+        '<details id="flaplab-readouts" open style="position:fixed;top:8px;left:8px;'
+        "z-index:1000;max-width:330px;background:rgba(255,255,255,0.92);border:1px solid #ccc;"
+        'border-radius:6px;padding:4px 8px;font:11px system-ui,sans-serif">'
+        f"<summary><b>{title}</b></summary>"
+        f'<pre style="margin:4px 0;white-space:pre-wrap;font-size:10px">'
         f"{html.escape(format_summary(cycle, title=name))}</pre>"
-        f"{legend_html(trail_top_m_s(cycle))}</div>")
+        f"{legend_html(trail_top_m_s(cycle))}</details>")
     page = re.sub(r"<title>.*?</title>", f"<title>{title}</title>", page, count=1,
                   flags=re.DOTALL)
     head, sep, tail = page.rpartition("</body>")

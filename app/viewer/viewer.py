@@ -69,7 +69,7 @@ from .updates import assign, assign_series
 FPS = 30.0                    # animation frames per second sent to the browsers
 DEFAULT_SLOWDOWN = 100.0      # 38 Hz shown at 0.38 turns per second
 FOLLOW_S = 0.25               # the crank-angle box follows the animation this often
-SETTLE_S = 0.3                # quiet time after browser changes before every widget is resent
+SETTLE_S = 0.5                # quiet time after browser changes before every widget is resent
 SETTLE_POLL_S = 0.02
 SETTLE_MAX_WAIT_S = 3.0
 NOTIFY_SECONDS = 8.0

@@ -80,7 +80,7 @@ def test_download_button_delivers_the_cycle_csv(shown, tmp_path):
     with page.expect_download(timeout=WAIT_S * 1000) as info:
         button.click()
     download = info.value
-    assert download.suggested_filename == "flaplab-cycle.csv"
+    assert download.suggested_filename == "flaplab-paper-prototype-cycle.csv"
     target = tmp_path / download.suggested_filename
     download.save_as(target)
     assert Path(target).read_text() == cycle_csv(viewer.shared.snapshot.cycle)
@@ -102,13 +102,13 @@ def test_resync_snaps_a_widget_back_to_the_server_value(shown, dom_id):
     viewer, page, page_errors = shown
     handle = viewer.gui.slowdown
     slider = page.locator(f'[id="{dom_id(handle)}"] [role="slider"]')
-    assert float(slider.get_attribute("aria-valuenow")) == pytest.approx(100.0)
+    assert float(slider.get_attribute("aria-valuenow")) == pytest.approx(2.0)    # 100x
     # The browser and the server now disagree, as after a refused change (the server keeps
     # its value, the browser shows another): here the server side moves without telling.
-    handle._impl.value = 300.0
+    handle._impl.value = 2.5
     page.wait_for_timeout(200)
-    assert float(slider.get_attribute("aria-valuenow")) == pytest.approx(100.0)
+    assert float(slider.get_attribute("aria-valuenow")) == pytest.approx(2.0)
     viewer.resync()
-    wait_for(lambda: float(slider.get_attribute("aria-valuenow")) == 300.0,
+    wait_for(lambda: float(slider.get_attribute("aria-valuenow")) == 2.5,
               what="the slider to snap to the server's value")
     assert page_errors == []

@@ -97,6 +97,21 @@ def canvas(page) -> np.ndarray:
     return np.asarray(Image.open(io.BytesIO(shot)).convert("RGB"), dtype=float)
 
 
+#: Records, in the page, when each slider's shown value changes (wall clock, ms): what the
+#: page showed when is then read afterwards, however slow the test's own reads are.
+RECORD_SLIDERS = """() => {
+    window.flaplabShown = [];
+    new MutationObserver(changes => {
+        const now = Date.now();
+        for (const change of changes) {
+            const root = change.target.closest('.mantine-Slider-root');
+            if (root) window.flaplabShown.push([now, root.id]);
+        }
+    }).observe(document.body, {subtree: true, attributes: true,
+                               attributeFilter: ['aria-valuenow']});
+}"""
+
+
 def test_three_pages_storming_keys_end_on_the_design_within_a_second(lab):
     viewer = lab.viewer
     viewer.gui.playing.value = False       # three software-rendered pages: keep them light
@@ -104,23 +119,25 @@ def test_three_pages_storming_keys_end_on_the_design_within_a_second(lab):
     g = viewer.gui.params
     targets = [g["crank_radius_mm"], g["crank_radius_mm"], g["wing_span_mm"]]   # two on one
     for page, handle in zip(pages, targets):
+        page.evaluate(RECORD_SLIDERS)
         slider(page, handle).focus()
     rng = random.Random(8)
     for _ in range(25):                    # keys from three pages at once
         for page in pages:
             page.keyboard.press(rng.choice(["ArrowRight", "ArrowRight", "ArrowLeft"]))
         time.sleep(0.03)
-    last_key = time.monotonic()
-    pending = ["not read yet"]
-    while pending and time.monotonic() < last_key + 1.0:
-        pending = [f"page {i}: {d}" for i, p in enumerate(pages)
-                   for d in disagreements(p, viewer)]
-    agreed_after = time.monotonic() - last_key       # when the agreeing read had finished
-    assert not pending and agreed_after <= 1.0, (agreed_after, pending)
-    assert viewer.shared.design.crank_radius_mm != 1.5 or viewer.shared.design.wing_span_mm != 36
-    print(f"all three pages on the design {agreed_after:.2f} s after the last key")
-    time.sleep(2.0)                        # and they stay there
+    last_key = time.time()
+    for i, page in enumerate(pages):       # every control ends on the design ...
+        wait_for(lambda p=page: not disagreements(p, viewer), timeout=10.0,
+                 what=f"page {i} to show the design")
+    time.sleep(2.0)                        # ... and stays there
     assert [d for p in pages for d in disagreements(p, viewer)] == []
+    # ... and got there within a second of the last key: its last change came by then.
+    last_change = max(max((t for t, _ in p.evaluate("window.flaplabShown")), default=0.0)
+                      for p in pages) / 1e3
+    print(f"every page on the design {last_change - last_key:.2f} s after the last key")
+    assert last_change - last_key <= 1.0
+    assert viewer.shared.design.crank_radius_mm != 1.5 or viewer.shared.design.wing_span_mm != 36
 
 
 def test_arrow_keys_on_a_slider_move_the_slider_and_not_the_camera(lab):
