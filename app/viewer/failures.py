@@ -20,7 +20,7 @@ from ..meshes import PARTS, SLEEVE_OUTER, part_meshes
 
 FAILURE_RED = (214, 30, 40)
 STOP_COLOR = (20, 20, 20)
-BAR_CLEARANCE_MM = SLEEVE_OUTER + 0.35     # beside the sleeve, not inside it
+BAR_CLEARANCE_MM = SLEEVE_OUTER + 0.6      # beside the sleeve, not inside it
 STOP_HALF_MM = 0.45
 JOINTS = ("c1", "c2", "c3")
 #: The body each joint's axis rides on (the outer body of the sliding pair).
@@ -115,8 +115,8 @@ def travel_segments(cycle: Cycle, joint: str) -> tuple[np.ndarray, np.ndarray]:
     axis = design.joint_axes()[joint]
     u = np.asarray(axis.direction, float)
     centre = part_meshes(design)[f"{joint}_sleeve"].vertices.mean(axis=0)
-    side = np.cross(u, [0.0, 0.0, 1.0])
-    if np.linalg.norm(side) < 1e-6:            # an axis along z: step aside along x
+    side = np.array([0.0, 0.0, 1.0]) - u[2] * u     # above the sleeve, across its axis
+    if np.linalg.norm(side) < 0.3:                  # a steep axis: step aside instead
         side = np.cross(u, [1.0, 0.0, 0.0])
     side /= np.linalg.norm(side)
     origin = centre + BAR_CLEARANCE_MM * side

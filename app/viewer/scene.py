@@ -127,8 +127,9 @@ def camera_view(cycle: Cycle) -> tuple[np.ndarray, np.ndarray]:
 
 
 def tips_view(cycle: Cycle) -> tuple[np.ndarray, np.ndarray]:
-    """(camera position, look-at point), mm: close to the tip trails, looking at them face on
-    (from outside the cylinder about c3 that they lie on, so both u and w show)."""
+    """(camera position, look-at point), mm: close to the tip trails, from half-way between
+    the usual view and face on (from outside the cylinder about c3 they lie on, where both
+    u and w show), so the trails fill the view."""
     points = np.concatenate([cycle.wing_tip_mm, cycle.lever_tip_mm])
     centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
     c3 = cycle.design.joint_axes()["c3"]
@@ -137,7 +138,8 @@ def tips_view(cycle: Cycle) -> tuple[np.ndarray, np.ndarray]:
     out -= (out @ axis) * axis
     if np.linalg.norm(out) < 1e-9:
         out = np.array([0.0, -1.0, 0.0])
-    return fit_view(points, out)
+    usual = VIEW_DIRECTION / np.linalg.norm(VIEW_DIRECTION)
+    return fit_view(points, out / np.linalg.norm(out) + usual)
 
 
 def client_visibility(client: viser.ClientHandle, names: tuple[str, ...], visible: bool
