@@ -269,6 +269,7 @@ def test_an_older_design_never_rewrites_a_widget_with_a_newer_value_pending(lab)
         assert handle.value == 1.8             # left for its own callback
     finally:
         viewer.guard.started(handle)
+        viewer.guard.finished()
     viewer.propose("crank_radius_mm", 1.8)     # its callback
     assert viewer.shared.design.crank_radius_mm == 1.8
     assert_screen_is_the_design(viewer)

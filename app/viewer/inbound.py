@@ -61,6 +61,7 @@ class InboundGuard:
         self._check, self._refused, self._received = check, refused, received
         self._lock = threading.Lock()
         self._arrivals: dict[str, deque[float]] = defaultdict(deque)
+        self._busy = 0          # callbacks running, refusals being told
         interface = self._gui._websock_interface       # viser has no public hook here
         self._viser_handler = self._gui._handle_gui_updates
         interface.unregister_handler(GuiUpdateMessage, self._viser_handler)
@@ -76,14 +77,25 @@ class InboundGuard:
             return len(arrivals) if arrivals else 0
 
     def started(self, handle: viser.GuiInputHandle) -> None:
-        """The callback for one browser value of `handle` starts (call it first thing)."""
+        """The callback for one browser value of `handle` starts (call it first thing, and
+        `finished` when it ends)."""
         with self._lock:
             arrivals = self._arrivals.get(handle._impl.uuid)
             if arrivals:
                 arrivals.popleft()
+            self._busy += 1
+
+    def finished(self) -> None:
+        """A callback begun with `started` has ended."""
+        with self._lock:
+            self._busy -= 1
 
     def any_pending(self) -> bool:
+        """Whether any browser value is still being handled (waiting for its callback, in
+        it, or being told refused)."""
         with self._lock:
+            if self._busy:
+                return True
             uuids = [u for u, a in self._arrivals.items() if a]
         handles = self._gui._gui_input_handle_from_uuid
         return any(self.pending(handles[u]) for u in uuids if u in handles)
@@ -97,7 +109,9 @@ class InboundGuard:
         err = self._check(handle, value) or input_error(handle, value)
         client = self._server.get_clients().get(client_id)
         if err is not None:
-            self._server._thread_executor.submit(self._refused, client, handle, value, err)
+            with self._lock:
+                self._busy += 1
+            self._server._thread_executor.submit(self._refuse, client, handle, value, err)
             self._received()
             return
         if client is not None and _changes(handle, value):
@@ -105,6 +119,14 @@ class InboundGuard:
                 self._arrivals[handle._impl.uuid].append(time.monotonic())
         await self._viser_handler(client_id, message)
         self._received()
+
+
+    def _refuse(self, client: viser.ClientHandle | None, handle: viser.GuiInputHandle,
+                value: Any, err: DesignError) -> None:
+        try:
+            self._refused(client, handle, value, err)
+        finally:
+            self.finished()
 
 
 def input_error(handle: viser.GuiInputHandle, value: Any) -> DesignError | None:

@@ -173,9 +173,14 @@ class Viewer:
     def _from_browser(self, callback: Callable[[Any], Any]) -> Callable[[Any], None]:
         """A design widget's callback: it tells the guard a browser value is taken up."""
         def run(event: Any) -> None:
-            if event.client is not None:
-                self.guard.started(event.target)
-            callback(event)
+            if event.client is None:
+                callback(event)
+                return
+            self.guard.started(event.target)
+            try:
+                callback(event)
+            finally:
+                self.guard.finished()
         return run
 
     def _wire_explore(self) -> None:
