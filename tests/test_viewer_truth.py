@@ -81,8 +81,9 @@ def assert_screen_is_the_design(viewer, refused: str | None = None) -> None:
 def assert_page_shows_the_design(viewer, page) -> None:
     """The socket page's widgets end on the server's values (the design), sender included."""
     handles = [*viewer.gui.params.values(), viewer.gui.preset]
-    wait_for(lambda: all(page.shows(h) == h.value for h in handles),
-             what="the page's widgets to show the design", timeout=WAIT_S)
+    wait_for(lambda: all(page.shows(h) == h.value for h in handles), timeout=WAIT_S)
+    wrong = [(h.label, page.shows(h), h.value) for h in handles if page.shows(h) != h.value]
+    assert wrong == [], "the page shows another value than the design"
 
 
 def settle(viewer, since: float) -> None:

@@ -107,7 +107,9 @@ class SocketBrowser:
         self._ws.send(camera_message())
 
     def send(self, handle, value) -> None:
-        """What the page sends when the user sets `handle` to `value`."""
+        """What the page sends when the user sets `handle` to `value` (which it then shows,
+        as a page does, until the server tells it otherwise)."""
+        self.values[handle._impl.uuid] = value
         self._ws.send(gui_update_message(handle._impl.uuid, value=value))
 
     def shows(self, handle):

@@ -13,6 +13,13 @@ goes wrong twice:
    while a newer value from a browser waits for its callback. The guard counts, per widget,
    the browser values received whose callback has not started (`pending`), so the viewer
    leaves such a widget alone; its own callback brings it in line.
+3. viser echoes a browser's change to every browser but that one. A browser whose widget was
+   set by someone else (another browser, the server) while its own newer value was on the
+   way ends up showing the other value while the server holds its own. The guard notes such
+   a browser and widget (`take_suspects`): it keeps the recent changes of every widget and
+   their source, and a browser whose value arrives within `CROSSING_S` of a change it did
+   not make is sent the widget again once things are quiet. A browser that alone moves a
+   widget is never sent its value back (that could undo a newer step still on its way).
 
 The guard replaces viser's handler for `GuiUpdateMessage` on the shared GUI and calls it
 for every value it lets through (viser keeps its semantics: cast, broadcast, callbacks).
@@ -34,6 +41,10 @@ from ..kinematics import DesignError
 
 #: A pending count older than this is taken as lost (its callback never ran).
 STALE_S = 2.0
+#: A browser's value arriving this soon after another source changed the widget may have
+#: crossed that change on the way (the browser then shows the other value).
+CROSSING_S = 2.0
+SERVER = -1              # the source of a change the server made
 MAX_TEXT = 2000          # characters a text box accepts from a browser
 
 #: check(handle, value) -> why the value is refused, or None.
@@ -62,6 +73,8 @@ class InboundGuard:
         self._lock = threading.Lock()
         self._arrivals: dict[str, deque[float]] = defaultdict(deque)
         self._busy = 0          # callbacks running, refusals being told
+        self._recent: dict[str, deque[tuple[float, int]]] = defaultdict(deque)  # (t, source)
+        self._suspects: set[tuple[int, str]] = set()          # (client id, uuid) to resend
         interface = self._gui._websock_interface       # viser has no public hook here
         self._viser_handler = self._gui._handle_gui_updates
         interface.unregister_handler(GuiUpdateMessage, self._viser_handler)
@@ -90,6 +103,29 @@ class InboundGuard:
         with self._lock:
             self._busy -= 1
 
+    def changed(self, handle: viser.GuiInputHandle) -> None:
+        """The server set `handle` to a new value (every browser is told it)."""
+        self._note_change(handle._impl.uuid, SERVER)
+
+    def take_suspects(self) -> set[tuple[int, str]]:
+        """(client id, widget uuid) of the browsers that may show another value than the
+        server's for that widget (see 3. above); the set is emptied."""
+        with self._lock:
+            out, self._suspects = self._suspects, set()
+        return out
+
+    def _note_change(self, uuid: str, source: int) -> None:
+        """A change of widget `uuid` by `source` (a client id, or `SERVER`); a browser's
+        change that may have crossed another source's makes that browser a suspect."""
+        now = time.monotonic()
+        with self._lock:
+            recent = self._recent[uuid]
+            while recent and now - recent[0][0] > CROSSING_S:
+                recent.popleft()
+            if source != SERVER and any(s != source for _, s in recent):
+                self._suspects.add((source, uuid))
+            recent.append((now, source))
+
     def any_pending(self) -> bool:
         """Whether any browser value is still being handled (waiting for its callback, in
         it, or being told refused)."""
@@ -117,6 +153,7 @@ class InboundGuard:
         if client is not None and _changes(handle, value):
             with self._lock:
                 self._arrivals[handle._impl.uuid].append(time.monotonic())
+            self._note_change(handle._impl.uuid, client_id)
         await self._viser_handler(client_id, message)
         self._received()
 

@@ -14,8 +14,9 @@ newest generation only. The screen never disagrees with the design:
   (viser echoes a change to the others only). Either way the status banner says what was
   tried and why, until the next change.
 - After every burst of browser changes, once they have all been handled and a moment has
-  passed, every widget's value is sent to every browser again, so a browser whose throttled
-  widget moved on meanwhile ends on the design too.
+  passed, a widget is sent again to each browser that may show another value (one whose
+  own value arrived after changes it did not make, see `app.viewer.inbound`), so every
+  browser ends on the design.
 - Designs that turn but fail a requirement are proposed with `require=False`: the room holds
   them, and the screen shows how they really move, with the failure drawn and told.
 """
@@ -424,6 +425,7 @@ class Viewer:
                 return
             self._sync_inputs(self.scene.cycle.design)
             resend_value(handle)
+            self.guard.changed(handle)
 
     def _settle_when_quiet(self, _: float, check: Callable[[], None]) -> None:
         """Once browser changes stop (and are all handled), send every widget again."""
@@ -436,7 +438,18 @@ class Viewer:
                 break
             time.sleep(SETTLE_POLL_S)
             waited += SETTLE_POLL_S
-        self.resync()
+        self._resend_to_suspects()
+
+    def _resend_to_suspects(self) -> None:
+        """Send each widget a browser may show wrongly to that browser (its server value)."""
+        clients = self.server.get_clients()
+        handles = self.server.gui._gui_input_handle_from_uuid
+        with self._apply_lock:
+            for client_id, uuid in self.guard.take_suspects():
+                if client_id in clients and uuid in handles:
+                    resend_value(handles[uuid], clients[client_id])
+        for client in clients.values():
+            client.flush()
 
     def _settled(self, received_at: float, _: None) -> None:
         self.settled_at = max(self.settled_at, received_at)
@@ -490,17 +503,23 @@ class Viewer:
         try:
             for name, handle in g.params.items():
                 if not self.guard.pending(handle):
-                    assign(handle, value=to_gui(name, getattr(design, name)))
+                    self._set_widget(handle, to_gui(name, getattr(design, name)))
                 assign(handle, disabled=name not in active)
             value, options = preset_box(design)
             if not self.guard.pending(g.preset):
                 if g.preset.options != options:
                     g.preset.options = options
-                assign(g.preset, value=value)
+                self._set_widget(g.preset, value)
             target = reset_target(design)
             assign(g.reset, label=f"Reset to {target}", disabled=PRESETS[target] == design)
         finally:
             self._syncing.active = False
+
+    def _set_widget(self, handle: viser.GuiInputHandle, value: Any) -> None:
+        """Set a widget for every browser (counted by the guard when it changes)."""
+        if handle.value != value:
+            handle.value = value
+            self.guard.changed(handle)
 
     def _show_speed_note(self) -> None:
         assign(self.gui.speed_note, content=speed_note(self.scene.cycle.design,
