@@ -9,8 +9,17 @@ from pathlib import Path
 
 from .export.files import mesh_files
 from .export.report import format_forces, format_summary, write_csv, write_json
+from .export.share import differences
 from .forces import forces_of
-from .kinematics import DESCRIPTIONS, METHODS, PRESETS, Design, DesignError, solve
+from .kinematics import (
+    DESCRIPTIONS,
+    METHODS,
+    PRESETS,
+    Design,
+    DesignError,
+    parameter_words,
+    solve,
+)
 from .kinematics.design import parameter_choices, parameter_names, parameter_range
 from .rooms.registry import DEFAULT_MAX_BROWSERS, DEFAULT_MAX_BROWSERS_PER_ROOM, DEFAULT_MAX_ROOMS
 
@@ -105,7 +114,7 @@ def _solve(args: argparse.Namespace) -> int:
         print(f"rejected ({err.reason}): {err.message}", file=sys.stderr)
         return 2
     forces = forces_of(cycle)
-    print(format_summary(cycle, title=args.preset))
+    print(format_summary(cycle, title=solve_title(args.preset, design)))
     print(format_forces(forces))
     if args.csv:
         write_csv(cycle, args.csv, forces)
@@ -131,6 +140,18 @@ def _meshes(args: argparse.Namespace) -> int:
           f"{args.preset} as <part>.stl and <part>.glb, the whole as mechanism.stl and "
           "mechanism.glb")
     return 0
+def solve_title(preset: str, design: Design) -> str:
+    """The preset's name, and what `--set` changed in it when anything was."""
+    changed = differences(design, PRESETS[preset])
+    if not changed:
+        return preset
+    items = ", ".join(f"{parameter_words(n)} {_value_text(n, v)}" for n, v in changed.items())
+    return f"{preset} modified by --set ({items})"
+
+
+def _value_text(name: str, value) -> str:
+    rng = parameter_range(name)
+    return f"{value:g} {rng.unit}" if rng else str(value)
 
 
 def _parse_sets(items: list[str]) -> dict:
@@ -151,14 +172,14 @@ def _parse_value(name: str, text: str):
         for choice in choices:
             if str(choice) == text or (isinstance(choice, int) and text in (f"+{choice}",)):
                 return choice
-        raise DesignError("invalid-parameter", f"{name} must be one of "
+        raise DesignError("invalid-parameter", f"The {parameter_words(name)} must be one of "
                           f"{', '.join(map(str, choices))}, not {text!r}.", name)
     try:
         return float(text)
     except ValueError:
         unit = parameter_range(name).unit
-        raise DesignError("invalid-parameter", f"{name} must be a number in {unit}, "
-                          f"not {text!r}.", name) from None
+        raise DesignError("invalid-parameter", f"The {parameter_words(name)} must be a number "
+                          f"in {unit}, not {text!r}.", name) from None
 
 
 def _presets(args: argparse.Namespace) -> int:

@@ -20,6 +20,14 @@ settings.load_profile("default")
 BASE_URL = "http://127.0.0.1"
 
 
+def pytest_configure(config):
+    """`solve(..., require=False)` for the shared design until the core offers it (the
+    fake in failing_fake.py stands in for INTERFACES.md item 1 only while it is missing)."""
+    from failing_fake import install_if_missing
+
+    install_if_missing(pytest.MonkeyPatch())
+
+
 @pytest.fixture
 def shared() -> Room:
     """A fresh default room on the paper prototype."""
@@ -54,3 +62,4 @@ def client(shared):
     """The web app whose default room is `shared`, without viewers behind it."""
     with TestClient(create_app(shared), base_url=BASE_URL) as c:
         yield c
+

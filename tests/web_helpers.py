@@ -262,3 +262,75 @@ def start_app(*options: str):
         if proc.poll() is None:
             proc.kill()
             proc.wait(DEADLINE_S)
+class SocketBrowser:
+    """A browser stand-in on viser's own websocket: it sends widget values as the page does
+    and keeps the value of every widget as the server last told it (its "screen").
+
+        with SocketBrowser(viewer.address) as page:
+            page.send(handle, 1.7)
+            page.values[handle._impl.uuid]
+    """
+
+    def __init__(self, address: str):
+        from websockets.sync.client import unix_connect
+
+        self._ws = unix_connect(address, uri="ws://flaplab.internal/",
+                                additional_headers=door_header(), subprotocols=[SUBPROTOCOL],
+                                open_timeout=DEADLINE_S, max_size=None)
+        self.values: dict[str, object] = {}
+        self._closed = threading.Event()
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+        self._ws.send(camera_message())
+
+    def send(self, handle, value) -> None:
+        """What the page sends when the user sets `handle` to `value` (which it then shows,
+        as a page does, until the server tells it otherwise)."""
+        self.values[handle._impl.uuid] = value
+        self._ws.send(gui_update_message(handle._impl.uuid, value=value))
+
+    def shows(self, handle):
+        return self.values.get(handle._impl.uuid)
+
+    def _read(self) -> None:
+        from websockets.exceptions import ConnectionClosed
+
+        try:
+            while not self._closed.is_set():
+                frame = self._ws.recv()
+                if isinstance(frame, bytes):
+                    for message in frame_messages(frame):
+                        self._take(message)
+        except (ConnectionClosed, OSError):
+            pass
+
+    def _take(self, message: dict) -> None:
+        uuid = message.get("uuid")
+        if message.get("type") == "GuiUpdateMessage":
+            if "value" in message.get("updates", {}):
+                self.values[uuid] = message["updates"]["value"]
+        elif "value" in message and isinstance(uuid, str) and \
+                str(message.get("type", "")).startswith("Gui"):
+            self.values[uuid] = message["value"]
+
+    def close(self) -> None:
+        self._closed.set()
+        self._ws.close()
+        self._reader.join(DEADLINE_S)
+
+    def __enter__(self) -> SocketBrowser:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+@contextlib.contextmanager
+def public_lab(design=None):
+    """The whole lab as `python -m app` serves it, in a thread; yields (base URL, the default
+    room's viewer): `/api/design` changes that room, whose page is `/r/<room id>/`."""
+    with running_lab() as lab:
+        room = lab.rooms.default
+        if design is not None:
+            room.propose(design, source="test")
+        yield lab.url, room.face

@@ -29,6 +29,8 @@ CHUNK_VALUES = 4096     # numbers per piece (about 80 kB of JSON, a few ms of wo
 _AXES = ("x", "y", "z")
 #: Force arrays named after a joint (the reactions), kept apart in the JSON.
 JOINT_PREFIXES = ("crank_", "c1_", "c2_", "c3_")
+#: Significant digits of every CSV number: far below the solver's accuracy, and short.
+CSV_DIGITS = 10
 _COLUMN_NAMES = {
     "joint_angles_deg": ("crank", "c1", "c2", "c3"),
     "slides_mm": ("c1", "c2", "c3"),
@@ -44,6 +46,7 @@ def cycle_document(cycle: Cycle, arrays: bool = True) -> dict[str, Any]:
         "design": cycle.design.as_dict(),
         "summary": cycle.summary.as_dict(),
         "warnings": [w.as_dict() for w in cycle.warnings],
+        "failures": [e.as_dict() for e in getattr(cycle, "failures", ())],
         "joint_axes": {k: a.as_dict() for k, a in cycle.design.joint_axes().items()},
     }
     if arrays:
@@ -120,7 +123,8 @@ def json_chunks(value: Any) -> Iterator[bytes]:
 
 def cycle_csv(cycle: Cycle, forces: ForceCycle | None = None) -> str:
     """One row per sample; vector fields split into named columns (e.g. wing_tip_mm_x): the
-    kinematic columns, then the forces' (motor torque and power, lift, reactions...)."""
+    kinematic columns, then the forces' (motor torque and power, lift, reactions...); numbers
+    to `CSV_DIGITS` significant digits."""
     return "".join(cycle_csv_chunks(cycle, forces))
 
 
@@ -144,7 +148,8 @@ def cycle_csv_chunks(cycle: Cycle, forces: ForceCycle | None = None) -> Iterator
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow(header)
     for start in range(0, len(table), rows):
-        writer.writerows([[f"{x:.12g}" for x in row] for row in table[start:start + rows]])
+        writer.writerows([[f"{x:.{CSV_DIGITS}g}" for x in row]
+                          for row in table[start:start + rows]])
         yield buf.getvalue()
         buf.seek(0)
         buf.truncate()

@@ -137,7 +137,7 @@ class RoomRegistry:
 
     def check(self, design: Design) -> None:
         """Raise the `DesignError` a new room would raise for `design` (nothing is opened)."""
-        room_cycle(design, self.samples)
+        room_cycle(design, self.samples, require=False)
 
     @property
     def default(self) -> Room:

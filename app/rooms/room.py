@@ -67,14 +67,20 @@ class Face(Protocol):
         which a read-only browser may press."""
 
 
-def room_cycle(design: Design, samples: int = DEFAULT_SAMPLES) -> Cycle:
+def room_cycle(design: Design, samples: int = DEFAULT_SAMPLES, require: bool = True) -> Cycle:
     """The cycle a room shows for `design`: the one place that decides which designs a room
     accepts.
+
+    Args:
+        require: reject a design that fails a requirement (the default, as the API does); with
+            False (the viewer's choice), a design that turns through a full cycle but fails
+            one (no flapping, a slide beyond its stroke, an output that spins) is accepted and
+            its cycle shows how it really moves, with `cycle.failures` saying why it fails.
 
     Raises:
         DesignError: the design is rejected.
     """
-    return solve(design, samples)
+    return solve(design, samples) if require else solve(design, samples, require=False)
 
 
 def new_room_id() -> str:
@@ -111,7 +117,11 @@ class Room:
         self.samples = samples
         self._lock = threading.RLock()
         self._listeners: list[Listener] = []
-        self._snapshot = Snapshot(0, design, room_cycle(design, samples), "start")
+        try:
+            cycle = room_cycle(design, samples)
+        except DesignError:      # one that moves but fails (`--preset table-1-literal`) is
+            cycle = room_cycle(design, samples, require=False)       # shown failing
+        self._snapshot = Snapshot(0, design, cycle, "start")
 
     def __repr__(self) -> str:
         kind = "review room" if self.review else "room"
@@ -153,9 +163,13 @@ class Room:
             if listener in self._listeners:
                 self._listeners.remove(listener)
 
-    def propose(self, design: Design | None = None, source: str = "",
+    def propose(self, design: Design | None = None, source: str = "", require: bool = True,
                 **changes: Any) -> Snapshot:
         """Make `design` (or the current design with `changes`) this room's design.
+
+        Args:
+            require: see `room_cycle` (the viewer proposes with False: failing designs that
+                can move are shown failing).
 
         Raises:
             DesignError: the design is rejected; the room's design is unchanged.
@@ -165,7 +179,7 @@ class Room:
             candidate = base.replace(**changes) if changes else base
             if candidate == self._snapshot.design:
                 return self._snapshot
-            cycle = room_cycle(candidate, self.samples)
+            cycle = room_cycle(candidate, self.samples, require)
             snap = Snapshot(self._snapshot.generation + 1, candidate, cycle, source)
             self._snapshot = snap
             listeners = list(self._listeners)
@@ -173,10 +187,10 @@ class Room:
                 listener(snap)
             return snap
 
-    def try_propose(self, design: Design | None = None, source: str = "",
+    def try_propose(self, design: Design | None = None, source: str = "", require: bool = True,
                     **changes: Any) -> tuple[Snapshot, DesignError | None]:
         """Like `propose`, but returns the rejection instead of raising it."""
         try:
-            return self.propose(design, source, **changes), None
+            return self.propose(design, source, require, **changes), None
         except DesignError as err:
             return self._snapshot, err

@@ -14,17 +14,19 @@ Scene tree (mm, z up = the crank axis):
 
 from __future__ import annotations
 
+import math
 import threading
 from typing import NamedTuple
 
 import numpy as np
 import viser
 import viser.transforms as tf
+from viser import _messages
 
+from ..export.speed_scale import speed_colors, trail_top_m_s
 from ..kinematics import BODIES, Cycle, Design
 from ..meshes import PartMesh, UnitShape, axis_segments, part_meshes
-from .text import speed_colors
-from .updates import assign_array
+from .updates import assign_array, same_array
 
 AXIS_COLORS = {"crank": (30, 30, 30), "c1": (200, 50, 150), "c2": (0, 140, 170),
                "c3": (150, 90, 20)}
@@ -39,7 +41,10 @@ GHOST_RADIUS_MM = {"wing": 0.35, "lever": 0.25}
 GHOST_SIDES = 6
 TRAIL_SEGMENTS = 180          # at most this many segments per trail (see trail_samples)
 VIEW_DIRECTION = np.array([0.9, -1.0, 0.6])   # from the look-at point towards the camera
-VIEW_DISTANCE = 2.1   # bounding radii: fits the 3D area left between the two side panels
+VIEW_FOV_DEG = 75.0   # viser's vertical field of view
+VIEW_ASPECT = 0.6     # width / height of the 3D area between the two side panels (narrowest)
+VIEW_MARGIN = 1.12    # room around what is framed
+VIEW_POSES = 12       # crank angles whose poses the framing covers
 
 
 def pose_table(cycle: Cycle) -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -132,14 +137,79 @@ def ghost_tube(points: np.ndarray, radius: float, sides: int = GHOST_SIDES
     return rings.reshape(-1, 3), faces
 
 
-def camera_view(design: Design) -> tuple[np.ndarray, np.ndarray]:
-    """(camera position, look-at point), mm: the whole mechanism in a 75 deg field of view."""
-    vertices = np.concatenate([p.vertices for p in part_meshes(design).values()])
-    lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+def mechanism_points(cycle: Cycle, poses: int = VIEW_POSES) -> np.ndarray:
+    """Points (M, 3) mm the whole mechanism passes through: every part's vertices posed at
+    `poses` crank angles over the cycle, and both tip trails."""
+    n = cycle.samples
+    ks = np.unique(np.linspace(0, n, poses, endpoint=False).astype(int))
+    out = [cycle.wing_tip_mm, cycle.lever_tip_mm]
+    for part in part_meshes(cycle.design).values():
+        if part.body == "ground":
+            out.append(part.vertices)
+            continue
+        T = cycle.poses[part.body][ks]                        # (K, 4, 4)
+        moved = np.einsum("kij,vj->kvi", T[:, :3, :3], part.vertices) + T[:, None, :3, 3]
+        out.append(moved.reshape(-1, 3))
+    return np.concatenate(out)
+
+
+def fit_view(points: np.ndarray, direction: np.ndarray, up=(0.0, 0.0, 1.0)
+             ) -> tuple[np.ndarray, np.ndarray]:
+    """(camera position, look-at point), mm: looking along -`direction` at the centre of
+    `points` (M, 3) from just far enough that every point is in view (vertical field of view
+    `VIEW_FOV_DEG`, width / height `VIEW_ASPECT`, with `VIEW_MARGIN`)."""
+    back = direction / np.linalg.norm(direction)          # from the look-at point to the eye
+    right = np.cross(np.asarray(up, float), back)
+    if np.linalg.norm(right) < 1e-9:
+        right = np.cross([0.0, 1.0, 0.0], back)
+    right /= np.linalg.norm(right)
+    upward = np.cross(back, right)
+    lo, hi = points.min(axis=0), points.max(axis=0)
     centre = 0.5 * (lo + hi)
-    radius = 0.5 * float(np.linalg.norm(hi - lo))
-    direction = VIEW_DIRECTION / np.linalg.norm(VIEW_DIRECTION)
-    return centre + VIEW_DISTANCE * radius * direction, centre
+    rel = points - centre
+    tan_v = math.tan(math.radians(VIEW_FOV_DEG) / 2.0) / VIEW_MARGIN
+    tan_h = tan_v * VIEW_ASPECT
+    # A point at depth (distance - rel . back) must have |x| <= tan_h depth, |y| <= tan_v depth.
+    need = np.maximum(np.abs(rel @ right) / tan_h, np.abs(rel @ upward) / tan_v) + rel @ back
+    distance = max(float(need.max()), 1.0)
+    return centre + distance * back, centre
+
+
+def camera_view(cycle: Cycle) -> tuple[np.ndarray, np.ndarray]:
+    """(camera position, look-at point), mm: the whole mechanism over its cycle, trails
+    included, in view from the front, a little above."""
+    return fit_view(mechanism_points(cycle), VIEW_DIRECTION)
+
+
+def tips_view(cycle: Cycle) -> tuple[np.ndarray, np.ndarray]:
+    """(camera position, look-at point), mm: close to the tip trails, from half-way between
+    the usual view and face on (from outside the cylinder about c3 they lie on, where both
+    u and w show), so the trails fill the view."""
+    points = np.concatenate([cycle.wing_tip_mm, cycle.lever_tip_mm])
+    centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
+    c3 = cycle.design.joint_axes()["c3"]
+    axis = np.asarray(c3.direction, float)
+    out = centre - np.asarray(c3.point, float)
+    out -= (out @ axis) * axis
+    if np.linalg.norm(out) < 1e-9:
+        out = np.array([0.0, -1.0, 0.0])
+    usual = VIEW_DIRECTION / np.linalg.norm(VIEW_DIRECTION)
+    return fit_view(points, out / np.linalg.norm(out) + usual)
+
+
+def client_visibility(client: viser.ClientHandle, names: tuple[str, ...], visible: bool
+                      ) -> None:
+    """Show or hide shared scene nodes (and their children) in one browser only.
+
+    viser's `handle.visible` is the same for every browser; its visibility message, sent on
+    one browser's connection with the shared scene's owner id (""), changes that browser's
+    copy of the node and nothing else.
+    """
+    for name in names:
+        message = _messages.SetSceneNodeVisibilityMessage(name, visible)
+        message.owner = ""      # the server-wide scene: the node every browser shares
+        client._websock_connection.queue_message(message)
+    client.flush()
 
 
 class MechanismScene:
@@ -156,7 +226,6 @@ class MechanismScene:
         self.meshes: dict[tuple[str, str], viser.BatchedMeshHandle] = {
             key: self._add_mesh(key, inst) for key, inst in part_instances(self.parts).items()}
         self.axes = self._add_axes(cycle.design)
-        self._axes_shown = False
         self.trails = {tip: scene.add_line_segments(
             f"/trails/{tip}", np.zeros((1, 2, 3)), (0, 0, 0), thickness=width,
             thickness_units="screen") for tip, (_, _, width, _) in TIPS.items()}
@@ -165,7 +234,6 @@ class MechanismScene:
             for tip, (_, _, _, radius) in TIPS.items()}
         self.ghosts: dict[str, viser.MeshHandle] = {}
         self.reference: Cycle | None = None
-        self._trails_shown = True
         self.cycle = cycle
         self._poses = pose_table(cycle)
         self.speed_top_m_s = 1.0
@@ -221,8 +289,7 @@ class MechanismScene:
             assign_array(handle, "batched_scales", inst.scales)
         for key in [k for k in self.meshes if k not in wanted]:   # a piece the part lost
             self.meshes.pop(key).remove()
-        if self._axes_shown:
-            self._place_axes(design)
+        self._place_axes(design)       # each browser shows or hides them itself
 
     def _place_axes(self, design: Design) -> None:
         for joint, (start, end) in axis_segments(design).items():
@@ -231,16 +298,25 @@ class MechanismScene:
             assign_array(label, "position", np.asarray(end, float))
 
     def _set_trails(self, cycle: Cycle) -> None:
-        """Trails on one speed scale: 0 to the fastest wing-tip speed of the cycle."""
-        self.speed_top_m_s = max(cycle.summary.wing_tip_speed_max_m_s,
-                                 cycle.summary.lever_tip_speed_max_m_s, 1e-9)
+        """Trails on one speed scale: 0 to the fastest tip speed of the cycle, drawn through
+        `trail_samples` of its samples.
+
+        A changed trail is added again, points and colours in one message: updated one
+        property at a time, a page could draw new points with the old colours (or none,
+        grey) and, opened meanwhile, start from such a mix.
+        """
+        self.speed_top_m_s = trail_top_m_s(cycle)
         every = trail_samples(cycle.samples)
-        for tip, (points_field, velocity_field, _, _) in TIPS.items():
+        for tip, (points_field, velocity_field, width, _) in TIPS.items():
             points = getattr(cycle, points_field)[every]
             speed = np.linalg.norm(getattr(cycle, velocity_field)[every], axis=1)
-            assign_array(self.trails[tip], "points", trail_segments(points))
-            assign_array(self.trails[tip], "colors",
-                         trail_segments(speed_colors(speed, self.speed_top_m_s)))
+            segments = trail_segments(points)
+            colors = trail_segments(speed_colors(speed, self.speed_top_m_s))
+            handle = self.trails[tip]
+            if not (same_array(handle.points, segments) and same_array(handle.colors, colors)):
+                self.trails[tip] = self._server.scene.add_line_segments(
+                    f"/trails/{tip}", segments, colors, thickness=width,
+                    thickness_units="screen")
             assign_array(self.markers[tip], "position", points[0])
 
     def show_sample(self, sample: int, flush: bool = True) -> None:
@@ -254,22 +330,15 @@ class MechanismScene:
         if flush:
             self._server.flush()
 
-    def show_axes(self, visible: bool) -> None:
-        """Show or hide the joint axes (hidden ones are not kept up to date)."""
-        with self._lock, self._server.atomic():
-            self._axes_shown = visible
-            if visible:
-                self._place_axes(self.cycle.design)
-            for line, label in self.axes.values():
-                line.visible = visible
-                label.visible = visible
+    def show_axes(self, visible: bool, client: viser.ClientHandle) -> None:
+        """Show or hide the joint axis lines and labels in one browser."""
+        names = tuple(h.name for pair in self.axes.values() for h in pair)
+        client_visibility(client, names, visible)
 
-    def show_trails(self, visible: bool) -> None:
-        with self._lock, self._server.atomic():
-            self._trails_shown = visible
-            for handle in (*self.trails.values(), *self.markers.values()):
-                handle.visible = visible
-            self._show_ghosts()
+    def show_trails(self, visible: bool, client: viser.ClientHandle) -> None:
+        """Show or hide the tip trails, the tip balls and a reference's ghost in one browser."""
+        names = ("/trails", *(h.name for h in self.markers.values()))
+        client_visibility(client, names, visible)
 
     def set_reference(self, cycle: Cycle | None) -> None:
         """Show `cycle`'s tip paths as a grey ghost (None: no ghost)."""
@@ -280,7 +349,6 @@ class MechanismScene:
             self.ghosts = {} if cycle is None else {
                 tip: self._add_ghost(tip, getattr(cycle, points_field))
                 for tip, (points_field, _, _, _) in TIPS.items()}
-            self._show_ghosts()
 
     def _add_ghost(self, tip: str, points: np.ndarray) -> viser.MeshHandle:
         vertices, faces = ghost_tube(points, GHOST_RADIUS_MM[tip])
@@ -288,6 +356,3 @@ class MechanismScene:
             f"/trails/reference_{tip}", vertices, faces, color=GHOST_COLOR,
             opacity=GHOST_OPACITY, side="double")
 
-    def _show_ghosts(self) -> None:
-        for ghost in self.ghosts.values():
-            ghost.visible = self._trails_shown and self.reference is not None

@@ -27,6 +27,11 @@ def assign(handle: Any, **props: Any) -> None:
             setattr(handle, name, value)
 
 
+def same_array(stored: np.ndarray, value: np.ndarray) -> bool:
+    """Whether a stored array already holds `value` at its stored precision."""
+    return stored.shape == value.shape and np.array_equal(stored, value.astype(stored.dtype))
+
+
 def assign_array(handle: Any, name: str, value: np.ndarray) -> bool:
     """Set array property `name` unless it already holds `value` at its stored precision.
 

@@ -22,7 +22,7 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.routing import Match, Mount
 from starlette.staticfiles import StaticFiles
 
-from ..kinematics import DesignError, parameter_range
+from ..kinematics import DesignError, parameter_range, parameter_words
 from ..kinematics.design import parameter_names
 from .heavy import Busy
 
@@ -121,8 +121,9 @@ def validation_sentence(error: dict[str, Any]) -> dict[str, Any]:
     rng = parameter_range(name) if name in parameter_names() else None
     if rng is not None and kind in ("greater_than_equal", "less_than_equal", "finite_number",
                                     "float_type", "float_parsing"):
-        return error_body("invalid-parameter", f"{name} must be a number from {rng.min:g} to "
-                          f"{rng.max:g} {rng.unit}, not {_shown(error)}.", name)
+        return error_body("invalid-parameter", f"The {parameter_words(name)} must be a number "
+                          f"from {rng.min:g} to {rng.max:g} {rng.unit}, not {_shown(error)}.",
+                          name)
     bound = _bound_sentence(name, kind, error)
     if bound:
         return error_body("invalid-parameter", bound, name)

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import asyncio
 import functools
+import re
 from pathlib import Path
 
 import viser
@@ -47,10 +48,28 @@ def room_path(room_id: str) -> str:
     return f"{ROOM_PREFIX}{room_id}/"
 
 
+#: What FlapLab adds to viser's page: its icon, and its assets under static/ (arrow keys on
+#: a slider move the slider only; the tab title names the design; number boxes fit values).
+PAGE_ICON = '<link rel="icon" href="/favicon.ico" type="image/svg+xml" />'
+PAGE_ASSETS = ('<link rel="stylesheet" href="/static/viewer.css">\n'
+               '<script src="/static/viewer-keys.js"></script>\n'
+               '<script src="/static/viewer-title.js"></script>\n')
+
+
 @functools.cache
 def viewer_page() -> bytes:
-    """viser's client page, from the installed package (the same version as the server)."""
-    return (Path(viser.__file__).parent / "client" / "build" / "index.html").read_bytes()
+    """viser's client page, from the installed package (the same version as the server),
+    with FlapLab's icon, title and page assets."""
+    page = (Path(viser.__file__).parent / "client" / "build" / "index.html").read_text()
+    page = re.sub(r'<link\s+rel="icon"\s+href="[^"]*"\s*/>', PAGE_ICON, page, count=1)
+    page = page.replace("<title>Viser</title>", "<title>FlapLab</title>", 1)
+    head, body_end, tail = page.rpartition("</body>")
+    return (head + PAGE_ASSETS + body_end + tail).encode()
+
+
+def favicon(request: Request) -> FileResponse:
+    """The lab's icon (static/favicon.svg), where browsers look for it."""
+    return FileResponse(request.app.state.static_dir / "favicon.svg", media_type="image/svg+xml")
 
 
 def rooms_of(request: Request) -> RoomRegistry:
@@ -191,6 +210,7 @@ def build_router() -> APIRouter:
     router = APIRouter(tags=["pages"], include_in_schema=False)
     router.add_api_route("/", entrance, methods=["GET"])
     router.add_api_route(ABOUT_PATH, about, methods=["GET"])
+    router.add_api_route("/favicon.ico", favicon, methods=["GET"])
     router.add_api_route(VIEWER_PATH, old_viewer, methods=["GET"])
     router.add_api_route(ROOM_PREFIX + "{room_id}/", room, methods=["GET"])
     router.add_api_route(SHARE_PATH, share_page, methods=["GET"])

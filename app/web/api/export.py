@@ -16,6 +16,7 @@ from fastapi import APIRouter, Depends, Response
 from pydantic import BaseModel
 
 from ...export.files import TurnRecorder, mechanism_glb, mechanism_stl
+from ...export.names import export_filename
 from ...export.report import cycle_csv_chunks, cycle_json_chunks
 from ...forces import forces_of
 from ...kinematics import Design, DesignError, solve
@@ -57,18 +58,20 @@ def _rejected(build: Callable[[], T]) -> T:
 @heavy
 def export_csv(query: CycleArgs, shared: Shared) -> Response:
     """The cycle's arrays, one row per sample (`app.export.report.cycle_csv`), streamed."""
-    cycle = _rejected(lambda: solve(query_design(query, shared), query.samples))
+    design = query_design(query, shared)
+    cycle = _rejected(lambda: solve(design, query.samples))
     return HeavyStream((piece.encode() for piece in cycle_csv_chunks(cycle)),
-                       "text/csv; charset=utf-8", _download("flaplab-cycle.csv"))
+                       "text/csv; charset=utf-8", _download(export_filename("csv", design)))
 
 
 @heavy
 def export_json(query: CycleArgs, shared: Shared) -> Response:
     """The whole cycle as JSON (`app.export.report.cycle_json`: what POST /api/solve returns,
     with the forces as "forces"), streamed."""
-    cycle = _rejected(lambda: solve(query_design(query, shared), query.samples))
+    design = query_design(query, shared)
+    cycle = _rejected(lambda: solve(design, query.samples))
     return HeavyStream(cycle_json_chunks(cycle, forces=forces_of(cycle)),
-                       "application/json", _download("flaplab-cycle.json"))
+                       "application/json", _download(export_filename("json", design)))
 
 
 @heavy
@@ -86,8 +89,9 @@ def export_glb(query: PoseArgs, shared: Shared) -> Response:
 def _mechanism(build: Callable[[Design, float], bytes], query: BaseModel,
                shared: Room, media_type: str, ext: str) -> Response:
     """The mechanism file from `build(design, crank_deg)`, or 422 if the design is rejected."""
-    data = _rejected(lambda: build(query_design(query, shared), query.crank_deg))
-    return _attachment(data, media_type, f"flaplab-{query.crank_deg:05.1f}deg.{ext}")
+    design = query_design(query, shared)
+    data = _rejected(lambda: build(design, query.crank_deg))
+    return _attachment(data, media_type, export_filename(ext, design, query.crank_deg))
 
 
 @heavy
@@ -95,8 +99,9 @@ def export_html(query: TurnArgs, shared: Shared,
                 recorder: Annotated[TurnRecorder, Depends(get_recorder)]) -> Response:
     """One turn as a self-contained HTML page (viser's player, 30 frames/s, `seconds` long)
     that plays from file:// with no server."""
-    page = _rejected(lambda: recorder.html(query_design(query, shared), query.seconds, fps=30))
-    return _attachment(page, "text/html; charset=utf-8", "flaplab-cycle.html")
+    design = query_design(query, shared)
+    page = _rejected(lambda: recorder.html(design, query.seconds, fps=30))
+    return _attachment(page, "text/html; charset=utf-8", export_filename("html", design))
 
 
 ROUTES = (("/export/cycle.csv", export_csv, CycleQuery, "Cycle as CSV"),
