@@ -23,7 +23,7 @@ WAIT_MS = 30_000
 
 @pytest.fixture(scope="module")
 def host():
-    with serving(create_app(SharedDesign(), viewer_port=1)) as address:
+    with serving(create_app(SharedDesign())) as address:
         yield address
 
 
