@@ -39,7 +39,7 @@ def _viewer_update(repeats: int, clock) -> None:
     from app.state import SharedDesign
     from app.viewer import start_viewer
 
-    viewer = start_viewer(SharedDesign(), port=0)
+    viewer = start_viewer(SharedDesign())
     try:
         viewer.gui.playing.value = False
         handle = viewer.gui.params["crank_radius_mm"]

@@ -21,7 +21,7 @@ from app.meshes import part_meshes
 from app.state import SharedDesign
 from app.viewer import start_viewer
 from app.viewer.plots import PLOTS
-from app.viewer.scene import pose_table, trail_samples, trail_segments
+from app.viewer.scene import instance_color, pose_table, trail_samples, trail_segments
 
 
 def _expected(viewer, **changes):
@@ -109,11 +109,17 @@ def test_a_stroke_beyond_the_limit_is_shown_moving_with_the_joint_in_red(viewer)
     assert failure.reason == "stroke-exceeded"
     assert "cannot flap" in viewer.gui.status.content
     assert viewer.failure.joints == (failure.joint,)
-    assert tuple(viewer.scene.meshes[f"{failure.joint}_sleeve"].color) == (214, 30, 40)
+    assert _sleeve_colors(viewer, failure.joint) == {tuple(instance_color((214, 30, 40)))}
     assert np.allclose(_plot(viewer, "flap")[1], snap.cycle.flap_deg)
     viewer.gui.params["crank_radius_mm"].value = 1.5
     assert viewer.failure.joints == ()
-    assert tuple(viewer.scene.meshes[f"{failure.joint}_sleeve"].color) != (214, 30, 40)
+    assert tuple(instance_color((214, 30, 40))) not in _sleeve_colors(viewer, failure.joint)
+
+
+def _sleeve_colors(viewer, joint: str) -> set[tuple[int, ...]]:
+    """The colours of every mesh of a joint's sleeve."""
+    return {tuple(np.asarray(h.batched_colors).reshape(-1, 3)[0])
+            for (name, _), h in viewer.scene.meshes.items() if name == f"{joint}_sleeve"}
 
 
 def test_external_change_updates_every_widget_without_echo(viewer):

@@ -170,13 +170,36 @@ def test_a_pick_sets_both_parameters_to_the_cells_values(viewer):
         sm.x_values[ix], sm.y_values[iy])
 
 
-def test_a_pick_of_a_rejected_cell_says_why_and_keeps_the_design(viewer):
-    sm = _compute(viewer)
-    iy, ix = np.argwhere(sm.reason != "")[0]
+def test_a_pick_of_a_cell_the_lab_cannot_show_says_why_and_keeps_the_design(viewer):
+    m = viewer.gui.map
+    m.live.value = False
+    m.x.param.value, m.y.param.value = label("twist_c2_c3_deg"), label("twist_c1_c2_deg")
+    m.x.low.value, m.x.high.value = 30.0, 150.0
+    m.y.low.value, m.y.high.value = 30.0, 150.0
+    m.x.cells.value, m.y.cells.value = CELLS
+    click(m.compute)
+    assert viewer.map_panel.job.wait_idle(WAIT_S)
+    sm = viewer.map_panel.map
+    moving = ("", "stroke-exceeded", "output-rotates", "no-flapping")
+    cannot_turn = np.argwhere(~np.isin(sm.reason, moving))
+    assert len(cannot_turn), "the map has a design that cannot turn"
+    iy, ix = cannot_turn[0]
     before = viewer.shared.design
     viewer.gui.map.pick.value = f"cell {viewer.map_panel.request.grid} {ix} {iy} 5"
     assert viewer.shared.design == before
-    assert f"Rejected ({sm.reason[iy, ix]})" in viewer.gui.status.content
+    assert f"({sm.reason[iy, ix]})" in viewer.gui.status.content
+    assert "Refused: the map cell" in viewer.gui.status.content
+
+
+def test_a_pick_of_a_cell_that_turns_but_fails_shows_it_failing(viewer):
+    sm = _compute(viewer)
+    moving = np.argwhere(np.isin(sm.reason, ("stroke-exceeded", "output-rotates", "no-flapping")))
+    assert len(moving), "the map has a design that turns but fails"
+    iy, ix = moving[0]
+    viewer.gui.map.pick.value = f"cell {viewer.map_panel.request.grid} {ix} {iy} 6"
+    failures = viewer.shared.snapshot.cycle.failures
+    assert [f.reason for f in failures][:1] == [sm.reason[iy, ix]]
+    assert "cannot flap" in viewer.gui.status.content
 
 
 @pytest.mark.parametrize("text", ["", "cell", "cell 1 2", "cell x 1 2 3", "cell 9 0 0 1",

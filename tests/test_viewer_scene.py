@@ -27,7 +27,7 @@ TOL_MM = 1e-4          # viser stores placements as float32
 
 @pytest.fixture(scope="module")
 def viewer():
-    v = start_viewer(SharedDesign(), port=0)
+    v = start_viewer(SharedDesign())
     v.gui.playing.value = False
     try:
         yield v

@@ -30,7 +30,7 @@ from app.viewer.compare import chart_data
 from app.viewer.gui import preset_box, reset_target, to_gui
 from app.viewer.lessons import lesson
 from app.viewer.plots import PLOTS
-from app.viewer.scene import trail_segments
+from app.viewer.scene import trail_samples, trail_segments
 from app.viewer.text import readouts, status, tried_words
 
 PROTOTYPE = PRESETS["paper-prototype"]
@@ -40,7 +40,7 @@ WAIT_S = 10.0
 
 @pytest.fixture(scope="module")
 def lab():
-    viewer = start_viewer(SharedDesign(PROTOTYPE), port=0)
+    viewer = start_viewer(SharedDesign(PROTOTYPE))
     viewer.settle_s = SETTLE_S
     page = SocketBrowser(viewer.address)
     wait_for(lambda: viewer.server.get_clients(), what="the socket page to connect")
@@ -73,8 +73,9 @@ def assert_screen_is_the_design(viewer, refused: str | None = None) -> None:
     for key, spec in PLOTS.items():
         for got, want in zip(g.plots[key].data, chart_data(spec, cycle, None)):
             assert np.allclose(got, want), key
-    assert np.allclose(viewer.scene.trails["wing"].points, trail_segments(cycle.wing_tip_mm),
-                       atol=1e-3)
+    every = trail_samples(cycle.samples)
+    assert np.allclose(viewer.scene.trails["wing"].points,
+                       trail_segments(cycle.wing_tip_mm[every]), atol=1e-3)
     assert viewer.scene.cycle is cycle
 
 

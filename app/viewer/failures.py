@@ -16,7 +16,9 @@ import numpy as np
 import viser
 
 from ..kinematics import Cycle, DesignError
-from ..meshes import PARTS, SLEEVE_OUTER, part_meshes
+from ..meshes import PARTS, part_meshes
+from ..parts import SLEEVE_OUTER
+from .scene import instance_color
 
 FAILURE_RED = (214, 30, 40)
 STOP_COLOR = (20, 20, 20)
@@ -60,9 +62,10 @@ def shown_sentence(err: DesignError, cycle: Cycle) -> str:
 class FailureOverlay:
     """The red marks of a failing design on the scene; `show(cycle)` after each new cycle."""
 
-    def __init__(self, server: viser.ViserServer, meshes: dict[str, viser.MeshHandle]):
+    def __init__(self, server: viser.ViserServer,
+                 meshes: dict[tuple[str, str], viser.BatchedMeshHandle]):
         self._server = server
-        self._meshes = meshes          # the scene's part handles, by part name (shared dict)
+        self._meshes = meshes          # the scene's handles by (part, shape) (shared dict)
         self._nodes: list[viser.SceneNodeHandle] = []
         self._red: list[str] = []
         self.joints: tuple[str, ...] = ()
@@ -81,15 +84,20 @@ class FailureOverlay:
             node.remove()
         self._nodes = []
         for name in self._red:
-            if name in self._meshes:
-                self._meshes[name].color = PARTS[name][2]
+            self._paint(name, PARTS[name][2])
         self._red, self.joints = [], ()
+
+    def _paint(self, part: str, color: tuple[int, int, int]) -> bool:
+        """Colour every mesh of `part`; whether it has any."""
+        handles = [h for (name, _), h in self._meshes.items() if name == part]
+        for handle in handles:
+            handle.batched_colors = instance_color(color)
+        return bool(handles)
 
     def _mark(self, joint: str, cycle: Cycle) -> None:
         design = cycle.design
         sleeve = f"{joint}_sleeve"
-        if sleeve in self._meshes:
-            self._meshes[sleeve].color = FAILURE_RED
+        if self._paint(sleeve, FAILURE_RED):
             self._red.append(sleeve)
         travel, stops = travel_segments(cycle, joint)
         base = f"/mechanism/{AXIS_BODY[joint]}/failure_{joint}"
