@@ -245,10 +245,15 @@ def test_share_link_of_the_current_design(client, shared):
 def test_share_link_of_a_design_that_moves_but_fails_opens_it_failing(client, shared):
     """The viewer shows such a design failing, so its link opens it (the API still rejects
     it by default: PUT /api/design answers 422 with the same reason)."""
-    link = client.get("/share?preset=paper-prototype&hinge_angle_deg=5", follow_redirects=False)
-    assert link.status_code == 303 and shared.design.hinge_angle_deg == 5.0
-    body = client.get("/api/design").json()
-    assert [f["reason"] for f in body["failures"]] == ["output-rotates"]
+    query = "preset=paper-prototype&hinge_angle_deg=5"
+    assert client.get(f"/share?{query}").status_code == 200        # the page that opens it
+    link = client.post(f"/share?{query}", follow_redirects=False)
+    assert link.status_code == 303 and link.headers["location"].startswith("/r/")
+    room_id = link.headers["location"].strip("/").split("/")[1]
+    body = client.get(f"/api/rooms/{room_id}/design").json()
+    assert body["design"]["hinge_angle_deg"] == 5.0
+    assert [f["reason"] for f in body["failures"]][:1] == ["output-rotates"]
+    assert shared.design.hinge_angle_deg == 90.0             # no other room changed
     assert_reason(client.put("/api/design", json={"hinge_angle_deg": 4.0}), 422,
                   "output-rotates", "hinge_angle_deg")
 

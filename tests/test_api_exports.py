@@ -111,7 +111,7 @@ def test_the_offline_page_is_titled_and_carries_readouts_legend_and_trail(record
     assert "Tip trails coloured by speed" in readouts
     assert f"{trail_top_m_s(cycle):.2f} m/s" in readouts
     for tip, points in (("wing", cycle.wing_tip_mm), ("lever", cycle.lever_tip_mm)):
-        trail = recorder._server.scene.get_handle_by_name(f"/trails/{tip}")
+        trail = recorder._server.viser.scene.get_handle_by_name(f"/trails/{tip}")
         assert trail is not None and trail.points.shape == (TRAIL_SAMPLES, 2, 3)
         assert np.allclose(trail.points[:, 0], points * 1e-3, atol=1e-7)      # metres
         assert len({tuple(c) for c in trail.colors[:, 0]}) > 10               # by speed

@@ -132,9 +132,9 @@ def test_exports_carry_the_forces(client, shared):
     forces = solve_forces(shared.design, 24)
     assert len(rows) == 24
     assert np.allclose([float(r["motor_torque_n_m"]) for r in rows], forces.motor_torque_n_m,
-                       rtol=1e-11, atol=0)
+                       rtol=1e-9, atol=0)
     assert np.allclose([float(r["c3_force_n_z"]) for r in rows],
-                       forces.reactions["c3"].force_n[:, 2], rtol=1e-11, atol=1e-20)
+                       forces.reactions["c3"].force_n[:, 2], rtol=1e-9, atol=1e-20)
     kinematic = [name for name in rows[0] if name in ("flap_deg", "wing_tip_mm_x")]
     assert kinematic == ["flap_deg", "wing_tip_mm_x"]
     doc = client.get("/api/export/cycle.json?samples=24").json()

@@ -5,6 +5,7 @@ answers only allowed Host names (DNS rebinding), takes state changes only from i
 from __future__ import annotations
 
 import asyncio
+import concurrent.futures
 import os
 import socket
 import stat
@@ -74,9 +75,16 @@ async def websocket_refusal(path: str) -> int:
         return err.response.status_code
 
 
+def run_async(coro):
+    """`asyncio.run(coro)` in a thread of its own (the test thread may have a loop already:
+    Playwright's sync API leaves one running for the session's browser)."""
+    with concurrent.futures.ThreadPoolExecutor(1) as pool:
+        return pool.submit(asyncio.run, coro).result()
+
+
 def assert_refuses(path: str) -> None:
     """An internal socket refuses a websocket without the secret and any HTTP GET."""
-    assert asyncio.run(websocket_refusal(path)) == 403
+    assert run_async(websocket_refusal(path)) == 403
     for headers in ({}, guarded_viser.door_header()):      # even with the secret: no page
         answer = unix_http_get(path, headers)
         assert answer.startswith(b"HTTP/1.1 403"), answer[:80]
@@ -115,7 +123,7 @@ def test_the_proxy_side_opens_it(internal):
         async with guarded_viser.connect(internal.address, [SUBPROTOCOL]) as ws:
             return await ws.recv()
 
-    assert frame_messages(asyncio.run(first_frame()))
+    assert frame_messages(run_async(first_frame()))
 
 
 def test_other_viser_servers_of_the_process_are_not_changed(internal):
@@ -381,7 +389,7 @@ def test_a_burst_of_sockets_never_passes_the_caps(capped):
         return await asyncio.gather(*(one() for _ in range(12)))
 
     room_id = new_room_id()
-    codes = asyncio.run(burst())
+    codes = run_async(burst())
     assert codes.count(0) == 2 and codes.count(1013) == 10, codes
     time.sleep(0.1)
 

@@ -38,7 +38,7 @@ def test_the_entrance_leads_each_visit_to_a_fresh_room_and_makes_none(lab_client
 def test_a_room_page_is_viser_client_and_makes_nothing(lab_client, rooms):
     before = len(rooms)
     page = lab_client.get(f"/r/{new_room_id()}/")
-    assert page.status_code == 200 and "<title>Viser</title>" in page.text
+    assert page.status_code == 200 and "<title>FlapLab</title>" in page.text
     assert len(page.content) > 100_000 and viser.__version__ == "1.1.1"
     assert page.headers["cache-control"] == "no-cache" and len(rooms) == before
 
@@ -106,9 +106,8 @@ def test_posting_a_share_link_to_a_full_lab_says_so(lab_client, rooms):
 
 
 @pytest.mark.parametrize("query, reason, words", [
-    ("preset=paper-prototype&hinge_angle_deg=5", "output-rotates", "hinge"),
     ("preset=unknown", "invalid-parameter", "preset"),
-    ("crank_radius_mm=big", "invalid-parameter", "crank_radius_mm"),
+    ("crank_radius_mm=big", "invalid-parameter", "crank radius"),
     ("crank_radius_mm=1&crank_radius_mm=2", "invalid-parameter", "twice"),
     ("colour=red", "invalid-parameter", "colour"),
 ])

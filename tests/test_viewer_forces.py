@@ -146,6 +146,6 @@ def test_map_colours_by_lift_to_weight(viewer):
 
 def test_a_rejected_change_keeps_the_last_forces(viewer):
     data = viewer.gui.forces.plots["power"].data[1].copy()
-    viewer.gui.params["crank_radius_mm"].value = 4.9          # stroke-exceeded
+    viewer.propose("crank_radius_mm", 1e9)                    # no slider holds it
     assert viewer.shared.design.crank_radius_mm == 1.5
     assert np.array_equal(viewer.gui.forces.plots["power"].data[1], data)

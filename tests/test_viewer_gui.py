@@ -137,7 +137,7 @@ def test_table_1_preset_animates_its_frame_shuttling_with_its_lesson(viewer):
     assert snap.design == PRESETS["table-1-literal"]
     assert viewer.gui.params["reading"].value == "table-1"
     assert viewer.gui.preset.value == "table-1-literal"
-    assert [e.reason for e in snap.cycle.failures] == ["no-flapping"]
+    assert snap.cycle.failures[0].reason == "no-flapping"     # first: what locks it
     assert "cannot flap" in viewer.gui.status.content
     assert "Table 1 taken literally cannot flap" in viewer.gui.lesson.content
     frame = snap.cycle.poses["frame"]

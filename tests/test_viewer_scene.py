@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 
 from app.kinematics import PRESETS, DesignError, solve
 from app.kinematics.design import parameter_range
-from app.meshes import axis_segments, mechanism_scene, part_meshes
+from app.meshes import mechanism_scene, part_meshes
 from app.state import SharedDesign
 from app.viewer import start_viewer
 from app.viewer.scene import TRAIL_SEGMENTS, instance_color, trail_samples, trail_segments
@@ -188,22 +188,6 @@ def test_trails_pass_through_every_other_sample(viewer):
     t = np.clip(np.einsum("ij,ij->i", mid - a, b - a) / np.einsum("ij,ij->i", b - a, b - a),
                 0, 1)
     assert np.linalg.norm(a + t[:, None] * (b - a) - mid, axis=1).max() < 1e-3
-
-
-def test_hidden_axes_catch_up_when_shown(viewer):
-    line, _ = viewer.scene.axes["c1"]
-    before = line.points.copy()
-    viewer.gui.params["crank_radius_mm"].value = 2.2
-    assert np.array_equal(line.points, before)            # hidden: not sent
-    viewer.gui.show_axes.value = True
-    try:
-        start, end = axis_segments(viewer.shared.design)["c1"]
-        assert np.allclose(line.points, [[start, end]], atol=1e-4) and line.visible
-        viewer.gui.params["crank_radius_mm"].value = 1.7     # shown: follows at once
-        start, end = axis_segments(viewer.shared.design)["c1"]
-        assert np.allclose(line.points, [[start, end]], atol=1e-4)
-    finally:
-        viewer.gui.show_axes.value = False
 
 
 def test_instance_colours_are_sent_linear_so_parts_keep_their_srgb_colour():

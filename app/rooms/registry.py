@@ -135,9 +135,10 @@ class RoomRegistry:
                 return True
             return len(self._rooms) < self.max_rooms or self._victim() is not None
 
-    def check(self, design: Design) -> None:
-        """Raise the `DesignError` a new room would raise for `design` (nothing is opened)."""
-        room_cycle(design, self.samples, require=False)
+    def check(self, design: Design, require: bool = True) -> None:
+        """Raise the `DesignError` a new room would raise for `design` (nothing is opened);
+        with `require=False`, only for designs that cannot turn (see `room_cycle`)."""
+        room_cycle(design, self.samples, require)
 
     @property
     def default(self) -> Room:

@@ -197,7 +197,7 @@ def _shared_design(request: Request) -> Design | Response:
             links=[("Follow the presenter", room_path(rooms.default.id))], reason="read-only")
     try:
         design = design_from_query(request.query_params.multi_items(), ignore=("websocket",))
-        rooms.check(design)
+        rooms.check(design, require=False)      # a copy that moves is shown, failing
         return design
     except DesignError as err:
         return notice_page("This share link cannot open", [

@@ -63,6 +63,7 @@ def build_router() -> APIRouter:
         design = body_design(body, get_rooms(request).default)
         token = new_token() if body.review else None
         try:
+            get_rooms(request).check(design)     # the API rejects failing designs (422)
             room = await asyncio.to_thread(get_rooms(request).create, design,
                                            editor_token=token)
         except DesignError as err:
