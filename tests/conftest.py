@@ -49,7 +49,7 @@ def lab_client(rooms):
 
 @pytest.fixture
 def viewer():
-    """A viewer of a fresh paper-prototype design on a free loopback port."""
+    """A viewer of a fresh paper-prototype room (its viser server on a private socket)."""
     v = start_viewer(SharedDesign())
     try:
         yield v

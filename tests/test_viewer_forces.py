@@ -3,30 +3,18 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
 import viser
 
 from app.forces import JOINTS, solve_forces
 from app.forces.sweep import force_sweep
 from app.forces.synthesis import synthesize_lift
 from app.kinematics import PRESETS
-from app.state import SharedDesign
-from app.viewer import start_viewer
 from app.viewer.forces import arrow_scales, arrow_table, nice_ceil
 from app.viewer.forcetext import FORCE_PLOTS, PENDING, headline
 from app.viewer.gui import label
 
 WAIT_S = 20.0
 BASE = PRESETS["paper-prototype"]
-
-
-@pytest.fixture
-def viewer():
-    v = start_viewer(SharedDesign())
-    try:
-        yield v
-    finally:
-        v.stop()
 
 
 def _shown(viewer):
