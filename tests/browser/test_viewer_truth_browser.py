@@ -138,7 +138,7 @@ def test_three_pages_storming_keys_end_on_the_design_within_a_second(lab):
     last_change = max(max((t for t, _ in p.evaluate("window.flaplabShown")), default=0.0)
                       for p in pages) / 1e3
     print(f"every page on the design {last_change - last_key:.2f} s after the last key")
-    # The goal is 1 s (about 0.3 s measured on an idle machine); three software-rendered
+    # The goal is 1 s (the test prints the figure it measured); three software-rendered
     # pages (SwiftShader, ~9 fps) on 2 shared cores are allowed a margin, so a loaded CI
     # machine does not fail a screen that is right.
     assert last_change - last_key <= SETTLE_S
