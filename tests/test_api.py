@@ -216,9 +216,12 @@ def test_viewer_page_is_viser_client_of_the_installed_package(client):
 
     page = client.get("/", follow_redirects=True)       # a room of its own
     assert page.status_code == 200 and "<title>FlapLab</title>" in page.text
-    assert len(page.content) > 100_000 and viser.__version__ == "1.1.1"
-    # FlapLab's page scripts come last, after viser's own; its icon replaces viser's.
+    assert viser.__version__ == "1.1.1"
+    # viser's client is served as files (app.web.viser_client), its loader last, after
+    # FlapLab's page scripts; its icon replaces viser's.
     tail = page.text[page.text.rindex("</head>"):]
+    assert tail.rindex("/viser-client/1.1.1/boot.js") > tail.rindex("/static/viewer-title.js")
+    assert len(client.get("/viser-client/1.1.1/client.js").content) > 1_000_000
     for script in ("/static/viewer-keys.js", "/static/viewer-title.js"):
         assert f'<script src="{script}"></script>' in tail
         assert client.get(script).status_code == 200

@@ -35,7 +35,8 @@ def references(page: str) -> list[str]:
 def test_docs_pages_reference_only_assets_of_this_server(client, path, script):
     page = client.get(path)
     assert page.status_code == 200 and "text/html" in page.headers["content-type"]
-    assert page.headers["content-security-policy"] == CONTENT_SECURITY_POLICY
+    assert page.headers["content-security-policy"] == \
+        CONTENT_SECURITY_POLICY + "; frame-ancestors 'self'"   # app.web.headers adds it
     urls = references(page.text)
     assert f"{ASSETS_URL}/{script}" in urls and "/openapi.json" in urls
     assert not re.search(r"https?:|//[a-z]", page.text), "the page names another host"

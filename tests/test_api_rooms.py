@@ -76,7 +76,10 @@ def test_a_review_room_returns_its_editor_token_once(lab_client, rooms):
     assert ok.status_code == 200 and rooms.get(room_id).design.crank_radius_mm == 2.0
     login = lab_client.get(made["editor_url"].removeprefix(BASE), follow_redirects=False)
     assert login.status_code == 303 and editor_cookie(room_id) in login.headers["set-cookie"]
-    assert lab_client.get(f"/api/rooms/{room_id}").json()["editor"] is True
+    # The cookie belongs to the room's page and socket (/r/<id>): the API never receives it.
+    assert lab_client.get(f"/api/rooms/{room_id}").json()["editor"] is False
+    assert lab_client.get(f"/api/rooms/{room_id}", headers={
+        "Authorization": f"Bearer {token}"}).json()["editor"] is True
 
 
 def test_an_unknown_room_is_404(lab_client):

@@ -39,12 +39,17 @@ def test_a_room_page_is_viser_client_and_makes_nothing(lab_client, rooms):
     before = len(rooms)
     page = lab_client.get(f"/r/{new_room_id()}/")
     assert page.status_code == 200 and "<title>FlapLab</title>" in page.text
-    assert len(page.content) > 100_000 and viser.__version__ == "1.1.1"
+    assert f"/viser-client/{viser.__version__}/boot.js" in page.text
     assert page.headers["cache-control"] == "no-cache" and len(rooms) == before
 
 
-def test_a_room_page_ignores_viser_websocket_parameter(lab_client, rooms):
-    assert lab_client.get(f"/r/{new_room_id()}/?websocket=ws://x/r/y").status_code == 200
+@pytest.mark.parametrize("query", ["websocket=ws://x/r/y", "playbackPath=http://x/a.viser",
+                                   "websocket=ws://x/&websocket=ws://y/"])
+def test_a_room_link_to_another_server_goes_to_the_room_itself(lab_client, rooms, query):
+    room_id = new_room_id()
+    page = lab_client.get(f"/r/{room_id}/?{query}&darkMode=1", follow_redirects=False)
+    assert page.status_code == 303 and page.headers["location"] == f"/r/{room_id}/?darkMode=1"
+    assert lab_client.get(f"/r/{room_id}/?{query}").status_code == 200
     assert rooms.default.snapshot.generation == 0
 
 

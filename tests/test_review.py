@@ -116,9 +116,14 @@ def test_editor_link_sets_a_strict_httponly_room_cookie_and_redirects(client, sh
     assert response.status_code == 303 and response.headers["location"] == f"/r/{shared.id}/"
     cookie = response.headers["set-cookie"]
     assert cookie.startswith(f"{editor_cookie(shared.id)}={TOKEN};")
-    assert "HttpOnly" in cookie and "samesite=strict" in cookie.lower() and "Path=/" in cookie
-    assert client.get("/api/session").json() == {"review": True, "editor": True}
-    assert client.put("/api/design", json={"crank_radius_mm": 2.0}).status_code == 200
+    assert "HttpOnly" in cookie and "samesite=strict" in cookie.lower()
+    # Scoped to the room's page and socket: a script on any other path of the lab (or a page
+    # that got into the origin) does not send it to the API.
+    assert f"Path=/r/{shared.id};" in cookie
+    assert client.get("/api/session").json() == {"review": True, "editor": False}
+    assert client.put("/api/design", json={"crank_radius_mm": 2.0}).status_code == 403
+    assert client.put("/api/design", json={"crank_radius_mm": 2.0},
+                      headers={"Authorization": f"Bearer {TOKEN}"}).status_code == 200
     assert shared.design.crank_radius_mm == 2.0
 
 

@@ -288,6 +288,9 @@ def test_python_m_app_review_prints_both_links_and_refuses_others(running_review
     with httpx.Client(timeout=30) as browser:
         login = browser.get(editor.group(1), follow_redirects=False)
         assert login.status_code == 303 and login.headers["location"] == f"/r/{room_id}/"
-        assert browser.get(f"{url}/api/session").json() == {"review": True, "editor": True}
+        (cookie,) = browser.cookies.jar
+        assert cookie.path == f"/r/{room_id}"          # the room's page and socket only
+        assert browser.get(f"{url}/api/session", headers={
+            "Authorization": f"Bearer {token}"}).json() == {"review": True, "editor": True}
     assert httpx.get(f"{url}/api/session", timeout=30).json() == {"review": True,
                                                                    "editor": False}

@@ -15,7 +15,7 @@ from fastapi.staticfiles import StaticFiles
 
 from ..export.files import TurnRecorder
 from ..rooms import DEFAULT_MAX_BROWSERS, DEFAULT_MAX_BROWSERS_PER_ROOM, Room, RoomRegistry
-from . import pages, proxy
+from . import pages, proxy, viser_client
 from .api import (
     analysis,
     design,
@@ -32,6 +32,7 @@ from .api import rooms as rooms_api
 from .docs import install_docs
 from .doors import Doors, allowed_hosts
 from .errors import install_error_handlers
+from .headers import SecurityHeaders
 from .heavy import HeavyPool
 from .jobs import SweepService
 from .limits import MAX_BODY_BYTES, BodyLimit
@@ -114,11 +115,13 @@ def create_app(rooms: RoomRegistry | Room, static_dir: Path = STATIC_DIR,
                    sweep, analysis):
         app.include_router(module.build_router(), prefix="/api")
     app.include_router(pages.build_router())
+    app.include_router(viser_client.build_router())
     install_docs(app)
     app.include_router(proxy.build_router())
     app.mount("/static", StaticFiles(directory=static_dir), name="static")
     app.add_middleware(BodyLimit, limit=max_body_bytes)
     app.add_middleware(Doors, allowed=app.state.allowed_hosts)
+    app.add_middleware(SecurityHeaders)
     return app
 
 

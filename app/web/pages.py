@@ -25,18 +25,19 @@ from __future__ import annotations
 import asyncio
 import functools
 import re
-from pathlib import Path
+from urllib.parse import urlencode
 
-import viser
 from fastapi import APIRouter, Request
 from fastapi.responses import FileResponse, HTMLResponse, RedirectResponse, Response
 
 from ..kinematics import Design, DesignError
 from ..rooms import RoomRegistry, RoomsBusy, RoomsFull, new_room_id, valid_room_id
+from .headers import VIEWER_POLICY
 from .html import notice_page, post_page
 from .proxy import SocketBook
 from .review import EDITOR_QUERY, editor_cookie, is_editor
 from .share import SHARE_PATH, design_from_query, has_design_parameters, share_query
+from .viser_client import FOREIGN_SOURCE_QUERIES, client_files
 
 VIEWER_PATH = "/viewer/"
 ROOM_PREFIX = "/r/"
@@ -58,13 +59,17 @@ PAGE_ASSETS = ('<link rel="stylesheet" href="/static/viewer.css">\n'
 
 @functools.cache
 def viewer_page() -> bytes:
-    """viser's client page, from the installed package (the same version as the server),
-    with FlapLab's icon, title and page assets."""
-    page = (Path(viser.__file__).parent / "client" / "build" / "index.html").read_text()
-    page = re.sub(r'<link\s+rel="icon"\s+href="[^"]*"\s*/>', PAGE_ICON, page, count=1)
-    page = page.replace("<title>Viser</title>", "<title>FlapLab</title>", 1)
-    head, body_end, tail = page.rpartition("</body>")
-    return (head + PAGE_ASSETS + body_end + tail).encode()
+    """viser's client page (the installed package's, the same version as the server), its
+    script served as files the page's Content-Security-Policy allows
+    (`app.web.viser_client`), with FlapLab's icon, title and page assets."""
+    files = client_files()
+    head = re.sub(r'<link\s+rel="icon"\s+href="[^"]*"\s*/>', PAGE_ICON, files.head, count=1)
+    head = head.replace("<title>Viser</title>", "<title>FlapLab</title>", 1)
+    return (f'<!doctype html>\n<html lang="en">\n  <head>{head}'
+            f'<link rel="stylesheet" href="{files.path("client.css")}">\n  </head>\n'
+            '  <body>\n    <noscript>You need to enable JavaScript to run this app.</noscript>\n'
+            '    <div id="root"></div>\n' + PAGE_ASSETS
+            + f'<script src="{files.path("boot.js")}"></script>\n  </body>\n</html>\n').encode()
 
 
 def favicon(request: Request) -> FileResponse:
@@ -108,6 +113,8 @@ def old_viewer(request: Request) -> Response:
 def room(request: Request, room_id: str) -> Response:
     """The lab in room `room_id` (viser's page; its websocket joins the room)."""
     query = request.query_params
+    if any(name in query for name in FOREIGN_SOURCE_QUERIES) and valid_room_id(room_id):
+        return _without_foreign_source(request, room_id)
     if EDITOR_QUERY in query:
         return editor_login(request, room_id, query[EDITOR_QUERY])
     if not valid_room_id(room_id):
@@ -124,7 +131,18 @@ def room(request: Request, room_id: str) -> Response:
     if full:
         return notice_page("The lab is full", [full], 503, links=[("Try again", room_path(
             room_id))], reason="lab-full", headers={"Retry-After": "30"})
-    return HTMLResponse(viewer_page(), headers={"Cache-Control": "no-cache"})
+    return HTMLResponse(viewer_page(), headers={"Cache-Control": "no-cache",
+                                                "Content-Security-Policy": VIEWER_POLICY})
+
+
+def _without_foreign_source(request: Request, room_id: str) -> Response:
+    """A link that would point the room's page at another server (`?websocket=...`) or
+    recording: 303 to the same room without those parameters (its page only ever connects
+    to its own room)."""
+    kept = urlencode([(k, v) for k, v in request.query_params.multi_items()
+                      if k not in FOREIGN_SOURCE_QUERIES])
+    return RedirectResponse(room_path(room_id) + (f"?{kept}" if kept else ""), status_code=303,
+                            headers={"Cache-Control": "no-store"})
 
 
 def _full_reason(request: Request, room_id: str) -> str | None:
@@ -148,8 +166,10 @@ def editor_login(request: Request, room_id: str, token: str) -> Response:
             "time FlapLab starts in review mode."], 403,
             links=[("Follow the presenter", room_path(room_id))], reason="invalid-token")
     response = RedirectResponse(room_path(room_id), status_code=303)
+    # Scoped to the room's page and socket (/r/<id>, /r/<id>/): no other path of the lab, and
+    # so no script on another page, sends it.
     response.set_cookie(editor_cookie(room_id), token, httponly=True, samesite="strict",
-                        path="/")
+                        path=ROOM_PREFIX + room_id)
     return response
 
 
