@@ -36,10 +36,10 @@ def _median_ms(times: list[float]) -> float:
 
 def _viewer_update(repeats: int, clock) -> None:
     """Slider updates with and without the Forces panel's part, alternating."""
-    from app.state import SharedDesign
+    from app.rooms import Room
     from app.viewer import start_viewer
 
-    viewer = start_viewer(SharedDesign())
+    viewer = start_viewer(Room())
     try:
         viewer.gui.playing.value = False
         handle = viewer.gui.params["crank_radius_mm"]

@@ -51,7 +51,7 @@ from websockets.sync.client import connect, unix_connect
 # rest of the app is imported where it is used.
 from app.kinematics import PRESETS, solve
 from app.kinematics.sweep import sweep
-from app.state import SharedDesign
+from app.rooms import Room
 from app.viewer import start_viewer
 
 #: The viewer before issue 11's work (rebuilt meshes, float64 charts, a still map): its slider
@@ -397,7 +397,7 @@ def slider_figures(viewer, pages: list[Page], repeats: int, forces: bool = True)
 
 def sliders_only(repeats: int) -> None:
     """Print the slider figures of the `app` on the path as one JSON line (baseline runs)."""
-    viewer = start_viewer(SharedDesign())
+    viewer = start_viewer(Room())
     viewer.gui.playing.value = False
     pages = [Page(viewer_address(viewer))]
     try:
@@ -438,7 +438,7 @@ def main() -> None:
         return
     load = os.getloadavg()[0]
     baseline = baseline_figures(args.baseline, args.repeats)
-    viewer = start_viewer(SharedDesign())
+    viewer = start_viewer(Room())
     viewer.gui.playing.value = False        # only our updates on the wire
     pages = [Page(viewer.address)]
     try:

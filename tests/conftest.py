@@ -7,7 +7,6 @@ from hypothesis import HealthCheck, settings
 
 from app.kinematics import PRESETS
 from app.rooms import Room, RoomRegistry
-from app.state import SharedDesign
 from app.viewer import start_viewer
 from app.web import create_app
 
@@ -18,14 +17,6 @@ settings.load_profile("default")
 
 #: The test client's base URL: an allowed host (TestClient's own "testserver" is not one).
 BASE_URL = "http://127.0.0.1"
-
-
-def pytest_configure(config):
-    """`solve(..., require=False)` for the shared design until the core offers it (the
-    fake in failing_fake.py stands in for INTERFACES.md item 1 only while it is missing)."""
-    from failing_fake import install_if_missing
-
-    install_if_missing(pytest.MonkeyPatch())
 
 
 @pytest.fixture
@@ -50,7 +41,7 @@ def lab_client(rooms):
 @pytest.fixture
 def viewer():
     """A viewer of a fresh paper-prototype room (its viser server on a private socket)."""
-    v = start_viewer(SharedDesign())
+    v = start_viewer(Room())
     try:
         yield v
     finally:

@@ -18,7 +18,7 @@ from app.forces import solve_forces
 from app.forces.sweep import force_sweep
 from app.forces.synthesis import synthesize_lift
 from app.kinematics import PRESETS, solve
-from app.state import SharedDesign
+from app.rooms import Room
 from app.web import create_app
 
 PROTOTYPE = PRESETS["paper-prototype"]
@@ -61,7 +61,7 @@ def test_rejections_are_those_of_solve(client, payload):
 
 @pytest.fixture(scope="module")
 def fuzz_client():
-    with TestClient(create_app(SharedDesign(PROTOTYPE, samples=32)),
+    with TestClient(create_app(Room(PROTOTYPE, samples=32)),
                     raise_server_exceptions=False, base_url="http://127.0.0.1") as c:
         yield c
 

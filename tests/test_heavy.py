@@ -18,7 +18,7 @@ from web_helpers import assert_reason, serving, wait_for
 
 from app.export.report import CHUNK_VALUES, cycle_csv, cycle_json_chunks, cycle_to_dict
 from app.kinematics import PRESETS, solve
-from app.state import SharedDesign
+from app.rooms import Room
 from app.web import create_app, heavy
 from app.web.api import export as export_api
 from app.web.api import solve as solve_api
@@ -49,7 +49,7 @@ class Gate:
 @pytest.fixture
 def served():
     """The app under uvicorn; yields (base URL, app)."""
-    app = create_app(SharedDesign(PRESETS["paper-prototype"], samples=32))
+    app = create_app(Room(PRESETS["paper-prototype"], samples=32))
     with serving(app) as host:
         yield f"http://{host}", app
 

@@ -1,6 +1,6 @@
 """The layers run one way: every import of every module, lazy ones included, read with ast.
 
-app/kinematics (pure numpy) is the bottom; app/forces, app/meshes.py, app/export/, app/state.py
+app/kinematics (pure numpy) is the bottom; app/forces, app/meshes.py, app/export/
 and app/rooms/ sit above it; the two faces, app/viewer and app/web, sit side by side on top and
 never import each other. Only the modules in `MOUNTS` (the server that starts the viewer and
 puts the web service in front of it) may import both faces.
@@ -97,7 +97,7 @@ def test_every_face_and_the_core_exist():
     ("app.web.api.export", "app.viewer", "the other face"),
     ("app.web.pages", "app.server", "the other face"),
     ("app.export.files", "app.viewer.scene", "a face from below"),
-    ("app.state", "app.web", "a face from below"),
+    ("app.rooms.room", "app.web", "a face from below"),
     ("app.kinematics.solver", "trimesh", "the core is pure numpy"),
     ("app.kinematics.design", "app.meshes", "the core is pure numpy"),
 ])

@@ -18,9 +18,8 @@ from web_helpers import serving
 
 from app.export.files import TurnRecorder
 from app.kinematics import PRESETS
-from app.rooms import RoomRegistry
+from app.rooms import Room, RoomRegistry
 from app.server import bind_socket, serve
-from app.state import SharedDesign
 from app.web import create_app
 from app.web.limits import (
     BODY_TIMEOUT_S,
@@ -36,7 +35,7 @@ GUARD_S = 15        # a connection the server never closes would hang the test; 
 
 @pytest.fixture(scope="module")
 def host():
-    with serving(create_app(SharedDesign()), header_timeout_s=SHORT_S) as h:
+    with serving(create_app(Room()), header_timeout_s=SHORT_S) as h:
         yield h
 
 
@@ -59,7 +58,7 @@ def answer(data: bytes) -> tuple[int, dict]:
 
 
 def test_the_public_server_config_has_the_timeouts():
-    config = uvicorn_config(create_app(SharedDesign()))
+    config = uvicorn_config(create_app(Room()))
     assert config.header_timeout_s == HEADER_TIMEOUT_S and config.timeout_keep_alive > 0
     assert config.ws_ping_interval and config.ws_ping_timeout
     assert 0 < HEADER_TIMEOUT_S <= 30 and 0 < BODY_TIMEOUT_S <= 30

@@ -75,12 +75,6 @@ def test_concurrent_proposals_are_serialised():
     assert room.snapshot.cycle.design == room.design
 
 
-def test_the_old_name_is_the_room():
-    from app.state import SharedDesign
-
-    assert SharedDesign is Room
-
-
 # ---------------------------------------------------------------- ids and rights
 
 

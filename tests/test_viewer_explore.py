@@ -18,7 +18,7 @@ from app.export.report import cycle_csv
 from app.kinematics import PRESETS, DesignError, solve
 from app.kinematics.analysis import jacobian_at, synthesize
 from app.kinematics.sweep import sweep
-from app.state import SharedDesign
+from app.rooms import Room
 from app.viewer import start_viewer
 from app.viewer.analysis import jacobian_markdown, proposal_markdown
 from app.viewer.compare import compare_markdown, differences
@@ -51,7 +51,7 @@ def click(button, client=None):
 
 @pytest.fixture
 def viewer():
-    v = start_viewer(SharedDesign(), public_url="http://127.0.0.1:8000/")
+    v = start_viewer(Room(), public_url="http://127.0.0.1:8000/")
     try:
         yield v
     finally:
@@ -76,7 +76,7 @@ def test_share_link_is_put_back_after_an_edit(viewer):
 
 
 def test_share_link_without_public_url_is_the_path():
-    v = start_viewer(SharedDesign())
+    v = start_viewer(Room())
     try:
         assert v.gui.share.link.value == share_path(BASE)
     finally:

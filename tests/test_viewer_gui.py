@@ -18,7 +18,7 @@ from web_helpers import visiting
 
 from app.kinematics import PRESETS, solve
 from app.meshes import part_meshes
-from app.state import SharedDesign
+from app.rooms import Room
 from app.viewer import start_viewer
 from app.viewer.plots import PLOTS
 from app.viewer.scene import instance_color, pose_table, trail_samples, trail_segments
@@ -202,6 +202,6 @@ def test_animation_turns_the_crank_while_playing(viewer):
 
 
 def test_stop_ends_the_animation_thread():
-    v = start_viewer(SharedDesign())
+    v = start_viewer(Room())
     v.stop()
     assert not v._thread.is_alive()

@@ -7,7 +7,6 @@ import math
 import re
 
 import pytest
-from failing_fake import fake_solve
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -16,7 +15,7 @@ from app.viewer.lessons import lesson
 
 
 def shown(design):
-    return fake_solve(design, require=False)
+    return solve(design, require=False)
 
 
 def numbers_after(text: str, label: str) -> float:

@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from app.kinematics import PRESETS, DesignError, solve
 from app.kinematics.design import parameter_range
 from app.meshes import mechanism_scene, part_meshes
-from app.state import SharedDesign
+from app.rooms import Room
 from app.viewer import start_viewer
 from app.viewer.scene import TRAIL_SEGMENTS, instance_color, trail_samples, trail_segments
 
@@ -27,7 +27,7 @@ TOL_MM = 1e-4          # viser stores placements as float32
 
 @pytest.fixture(scope="module")
 def viewer():
-    v = start_viewer(SharedDesign())
+    v = start_viewer(Room())
     v.gui.playing.value = False
     try:
         yield v

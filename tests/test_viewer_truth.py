@@ -1,6 +1,6 @@
 """The screen never disagrees with the design (issue 8, point 2), in the headless GUI.
 
-A viewer on a fresh `SharedDesign`, with a browser stand-in on viser's websocket
+A viewer on a fresh `Room`, with a browser stand-in on viser's websocket
 (`SocketBrowser`: it sends values as the page does and keeps what the server tells it).
 Random sequences of the actions a person takes (a slider from the page or from Python, a
 preset, Reset, the reading, a share link, an API change, a synthesis), valid and invalid,
@@ -24,7 +24,7 @@ from web_helpers import SocketBrowser, wait_for
 from app.export.names import design_label
 from app.kinematics import PRESETS, READINGS, DesignError, parameter_range
 from app.kinematics.design import numeric_names
-from app.state import SharedDesign
+from app.rooms import Room
 from app.viewer import start_viewer
 from app.viewer.compare import chart_data
 from app.viewer.gui import preset_box, reset_target, to_gui
@@ -40,7 +40,7 @@ WAIT_S = 10.0
 
 @pytest.fixture(scope="module")
 def lab():
-    viewer = start_viewer(SharedDesign(PROTOTYPE))
+    viewer = start_viewer(Room(PROTOTYPE))
     viewer.settle_s = SETTLE_S
     page = SocketBrowser(viewer.address)
     wait_for(lambda: viewer.server.get_clients(), what="the socket page to connect")

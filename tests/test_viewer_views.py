@@ -7,7 +7,6 @@ import re
 
 import numpy as np
 import pytest
-from failing_fake import fake_solve
 from viser import _messages
 
 from app.kinematics import PRESETS, solve
@@ -37,7 +36,7 @@ def in_view(points, position, look_at, up=(0.0, 0.0, 1.0)) -> np.ndarray:
 
 @pytest.mark.parametrize("name", list(PRESETS))
 def test_the_camera_frames_the_whole_mechanism_over_its_cycle(name):
-    cycle = fake_solve(PRESETS[name], require=False)
+    cycle = solve(PRESETS[name], require=False)
     points = mechanism_points(cycle)
     position, look_at = camera_view(cycle)
     assert in_view(points, position, look_at).all()
@@ -114,6 +113,6 @@ def test_unrolled_paths_are_the_stroke_plane_coordinates():
 def test_a_plain_arc_and_table_1_are_drawn_without_a_fake_magnification():
     arc = stroke_plane_html(solve(PRESETS["planar-reading"]))
     assert "magnified" not in arc and "plain arc" in arc
-    table = stroke_plane_html(fake_solve(PRESETS["table-1-literal"], require=False))
+    table = stroke_plane_html(solve(PRESETS["table-1-literal"], require=False))
     (box,) = re.findall(r'viewBox="([^"]*)"', table)
     assert float(box.split()[3]) < 300                       # scaled to fit, not 10 m tall

@@ -14,7 +14,7 @@ from urllib.parse import urlsplit
 import pytest
 from web_helpers import serving
 
-from app.state import SharedDesign
+from app.rooms import Room
 from app.web import create_app
 
 pytestmark = pytest.mark.browser
@@ -23,7 +23,7 @@ WAIT_MS = 30_000
 
 @pytest.fixture(scope="module")
 def host():
-    with serving(create_app(SharedDesign())) as address:
+    with serving(create_app(Room())) as address:
         yield address
 
 
