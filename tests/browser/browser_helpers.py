@@ -1,12 +1,28 @@
 """Helpers for the browser tests: open the lab in a page, find its room, read and move its
-sliders."""
+sliders, keep a screenshot.
+
+Set FLAPLAB_SCREENSHOTS=DIR to keep the screenshots the tests take (`keep_screenshot`); unset,
+none is written.
+"""
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
 from urllib.parse import urlsplit
 
 WAIT_MS = 30_000
 KEY_GAP_MS = 120      # > 50 ms: viser's page sends at most one GUI update per 50 ms
+#: The one environment variable naming the folder for the tests' screenshots.
+SCREENSHOTS_ENV = "FLAPLAB_SCREENSHOTS"
+
+
+def keep_screenshot(page, name: str) -> None:
+    """Save a screenshot of `page` as DIR/name (PNG) when FLAPLAB_SCREENSHOTS=DIR is set."""
+    folder = os.environ.get(SCREENSHOTS_ENV)
+    if folder:
+        Path(folder).mkdir(parents=True, exist_ok=True)
+        page.screenshot(path=str(Path(folder) / name))
 
 
 def open_lab(context, url: str, errors: list[str] | None = None,

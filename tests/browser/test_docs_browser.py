@@ -7,11 +7,11 @@ Set FLAPLAB_SCREENSHOTS=DIR to keep a screenshot of each page.
 
 from __future__ import annotations
 
-import os
 import re
 from urllib.parse import urlsplit
 
 import pytest
+from browser_helpers import keep_screenshot
 from web_helpers import serving
 
 from app.rooms import Room
@@ -59,12 +59,6 @@ def console_error(message, errors: list[str], refused: list[str]) -> None:
         refused.append(blocked.group(1))
     else:
         errors.append(message.text)
-
-
-def keep_screenshot(page, name: str) -> None:
-    folder = os.environ.get("FLAPLAB_SCREENSHOTS")
-    if folder:
-        page.screenshot(path=os.path.join(folder, name), full_page=False)
 
 
 def test_swagger_ui_is_interactive_offline(offline_page, host):

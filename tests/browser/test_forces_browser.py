@@ -2,16 +2,14 @@
 
 What a person sees: the tab shows the lift-to-weight, what hover would take and the motor's
 numbers; moving a slider in the page changes them to what `solve_forces` gives; the force
-arrows appear in the 3D view when ticked. Set FLAPLAB_SHOTS to a directory to keep
+arrows appear in the 3D view when ticked. Set FLAPLAB_SCREENSHOTS to a directory to keep
 screenshots of the tab (before and after the slider).
 """
 
 from __future__ import annotations
 
-import os
-from pathlib import Path
-
 import pytest
+from browser_helpers import keep_screenshot
 from web_helpers import wait_for
 
 from app.forces import solve_forces
@@ -19,13 +17,8 @@ from app.forces.synthesis import synthesize_lift
 
 pytestmark = pytest.mark.browser
 
-SHOTS = os.environ.get("FLAPLAB_SHOTS")
-
-
 def _shot(page, name: str) -> None:
-    if SHOTS:
-        Path(SHOTS).mkdir(parents=True, exist_ok=True)
-        page.screenshot(path=str(Path(SHOTS) / f"forces-{name}.png"))
+    keep_screenshot(page, f"forces-{name}.png")
 
 
 def _text_shown(page, text: str) -> bool:

@@ -3,18 +3,17 @@
 What a person does: points at a cell (the read-out shows its design and values), clicks it
 (it becomes the design, the ring moves there), and drags the crank-radius slider with the
 Live map open (the map repaints while the mouse button is still down). The drag's frames are
-saved under /work/wt/shots/live-drag-*.png when that folder exists (for people to look at).
+saved as live-drag-*.png under FLAPLAB_SCREENSHOTS when it is set (for people to look at).
 """
 
 from __future__ import annotations
 
 import io
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest
-from browser_helpers import open_lab
+from browser_helpers import keep_screenshot, open_lab
 from PIL import Image
 from web_helpers import running_lab, wait_for
 
@@ -24,7 +23,6 @@ from app.viewer.mapview import map_quantities
 pytestmark = pytest.mark.browser
 
 WAIT_S = 30.0
-SHOTS = Path("/work/wt/shots")
 
 
 @pytest.fixture(scope="module")
@@ -130,8 +128,7 @@ def test_dragging_crank_radius_repaints_the_live_map(shown):
             src = image.get_attribute("src")
             if src != seen[-1]:
                 seen.append(src)
-            if SHOTS.is_dir():
-                page.screenshot(path=str(SHOTS / f"live-drag-{i}.png"))
+            keep_screenshot(page, f"live-drag-{i}.png")
     finally:
         page.mouse.up()
     assert len(seen) >= 3, "the map repainted fewer than twice during the drag"
