@@ -1,6 +1,6 @@
 """The layers run one way: every import of every module, lazy ones included, read with ast.
 
-app/kinematics (pure numpy) is the bottom; app/forces, app/meshes.py, app/export/
+app/kinematics (pure numpy) is the bottom; app/forces, app/meshes/, app/export/
 and app/rooms/ sit above it; the two faces, app/viewer and app/web, sit side by side on top and
 never import each other. Only the modules in `MOUNTS` (the server that starts the viewer and
 puts the web service in front of it) may import both faces.
