@@ -7,7 +7,6 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from .export.files import mesh_files
 from .export.report import format_forces, format_summary, write_csv, write_json
 from .export.share import differences
 from .forces import forces_of
@@ -126,6 +125,8 @@ def _solve(args: argparse.Namespace) -> int:
 
 
 def _meshes(args: argparse.Namespace) -> int:
+    from .export.files import mesh_files  # trimesh: loaded by this command only
+
     try:
         files = mesh_files(PRESETS[args.preset].replace(**_parse_sets(args.set)))
     except DesignError as err:

@@ -21,7 +21,6 @@ from collections.abc import Iterable
 
 import uvicorn
 
-from .export.files import TurnRecorder
 from .kinematics import PRESETS
 from .rooms import (
     DEFAULT_MAX_BROWSERS,
@@ -31,6 +30,7 @@ from .rooms import (
     RoomRegistry,
     new_token,
 )
+from .turn_recorder import TurnRecorder
 from .web.doors import WILDCARDS, allowed_hosts
 from .web.pages import room_path
 from .web.review import EDITOR_QUERY

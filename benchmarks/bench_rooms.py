@@ -78,10 +78,10 @@ def has_replay_done(frame: bytes) -> bool:
 
 
 def bench_memory(counts: list[int]) -> None:
-    from app.export.files import TurnRecorder
     from app.kinematics import PRESETS
     from app.rooms import RoomRegistry
     from app.server import viewer_factory
+    from app.turn_recorder import TurnRecorder
 
     recorder = TurnRecorder()
     rooms = RoomRegistry(PRESETS["paper-prototype"], viewer_factory("http://x/", recorder),

@@ -12,9 +12,6 @@ import trimesh
 
 from app.export.files import (
     EXPORT_SAMPLES,
-    HTML_MAX_FRAMES,
-    TRAIL_SAMPLES,
-    TurnRecorder,
     _stl_name,
     mechanism_stl,
     sample_at,
@@ -24,6 +21,7 @@ from app.export.names import FILES
 from app.export.report import CSV_DIGITS, cycle_csv
 from app.export.speed_scale import trail_top_m_s
 from app.kinematics import ARRAY_FIELDS, PRESETS, DesignError, solve
+from app.turn_recorder import HTML_MAX_FRAMES, TRAIL_SAMPLES, TurnRecorder
 from app.viewer.downloads import DOWNLOADS
 
 PROTOTYPE = PRESETS["paper-prototype"]

@@ -20,6 +20,15 @@ def test_module_entry_point_prints_the_prototype_summary():
     assert "peak-to-peak 17.945 deg" in out and "leaf" in out
 
 
+def test_solve_loads_neither_viser_nor_trimesh():
+    """`flaplab solve` is a document command: the 3D libraries stay unloaded (quick start)."""
+    script = ("import sys\nfrom app.cli import main\nassert main(['solve']) == 0\n"
+              "print(sorted({'viser', 'trimesh', 'fastapi', 'uvicorn'} & set(sys.modules)))")
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         timeout=60, check=True).stdout
+    assert out.splitlines()[-1] == "[]"
+
+
 def test_set_changes_a_parameter(capsys):
     assert main(["solve", "--set", "crank_radius_mm=2.0"]) == 0
     expected = solve(PRESETS["paper-prototype"].replace(crank_radius_mm=2.0)).summary

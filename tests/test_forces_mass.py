@@ -9,7 +9,12 @@ from hypothesis import given, settings
 from kin_helpers import designs
 
 from app.forces import mass_properties
-from app.forces.mass import batch_mass, mesh_mass_properties
+from app.forces.mass import (
+    UNIT_BALL_MOMENT,
+    UNIT_BALL_VOLUME,
+    batch_mass,
+    mesh_mass_properties,
+)
 from app.kinematics import PRESETS, DesignError
 from app.kinematics.design import batch_of
 from app.kinematics.geometry import build_geometry
@@ -96,3 +101,17 @@ def test_no_reference_assembly_is_the_kinematic_rejection():
     with pytest.raises(DesignError) as info:
         mass_properties(bad)
     assert info.value.reason in ("not-assemblable", "jams")
+
+
+def test_the_ball_figures_are_those_of_the_drawn_icosphere():
+    """The unit ball's volume and moment the masses use are trimesh's integration of the
+    icosphere `app.meshes` draws balls with (so solving forces need not load trimesh)."""
+    import trimesh
+
+    from app.meshes import unit_sphere
+
+    ball = trimesh.Trimesh(*unit_sphere(), process=False)
+    assert ball.is_volume
+    assert ball.volume == pytest.approx(UNIT_BALL_VOLUME, rel=1e-12)
+    assert np.trace(ball.moment_inertia) / 3.0 == pytest.approx(UNIT_BALL_MOMENT, rel=1e-12)
+    assert ball.volume < 4.0 / 3.0 * np.pi          # inscribed in the true unit sphere

@@ -75,6 +75,9 @@ def violations(module: str, found: list[tuple[int, str]]) -> list[str]:
         bad += [f"{line}: {name} (the core is pure numpy)" for line, name in found
                 if any(within(name, f) for f in NOT_IN_KINEMATICS)
                 or (within(name, "app") and not within(name, "app.kinematics"))]
+    if within(module, "app.export"):
+        bad += [f"{line}: {name} (documents do not import viser)" for line, name in found
+                if within(name, "viser")]
     return bad
 
 
@@ -100,6 +103,7 @@ def test_every_face_and_the_core_exist():
     ("app.rooms.room", "app.web", "a face from below"),
     ("app.kinematics.solver", "trimesh", "the core is pure numpy"),
     ("app.kinematics.design", "app.meshes", "the core is pure numpy"),
+    ("app.export.files", "viser", "documents do not import viser"),
 ])
 def test_each_rule_catches_its_breach(module, name, rule):
     assert violations(module, [(7, name)]) == [f"7: {name} ({rule})"]

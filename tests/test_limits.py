@@ -16,10 +16,10 @@ import pytest
 import uvicorn
 from web_helpers import serving
 
-from app.export.files import TurnRecorder
 from app.kinematics import PRESETS
 from app.rooms import Room, RoomRegistry
 from app.server import bind_socket, serve
+from app.turn_recorder import TurnRecorder
 from app.web import create_app
 from app.web.limits import (
     BODY_TIMEOUT_S,

@@ -22,11 +22,11 @@ import zstandard
 from fastapi import FastAPI
 from viser import _messages
 
-from app.export.files import TurnRecorder
 from app.guarded_viser import InternalServer, door_header, start_server
 from app.kinematics import PRESETS
 from app.rooms import Room, RoomRegistry
 from app.server import bind_socket, public_url, viewer_factory
+from app.turn_recorder import TurnRecorder
 from app.web import create_app
 from app.web.limits import uvicorn_config
 

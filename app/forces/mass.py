@@ -15,7 +15,6 @@ in mm, inertia about the centre of mass in kg m^2, masses in kg.
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass
 
@@ -256,13 +255,13 @@ def _combine(parts) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return mass, com, inertia
 
 
-@functools.cache
+#: Volume and moment of inertia (about any axis through its centre, unit density) of the
+#: icosphere of radius 1 that `app.meshes` draws balls with (trimesh's icosphere, subdivisions
+#: 2): kept as numbers so solving forces does not load trimesh; tests/test_forces_mass.py
+#: checks them against trimesh's integration of `app.meshes.unit_sphere()`.
+UNIT_BALL_VOLUME = 4.047044679978849
+UNIT_BALL_MOMENT = 1.5821694678278224
+
+
 def _unit_ball() -> tuple[float, float]:
-    """Volume and moment of inertia (about any axis through its centre, unit density) of the
-    icosphere of radius 1 that `app.meshes` draws balls with (trimesh, once)."""
-    import trimesh
-
-    from ..meshes import unit_sphere
-
-    ball = trimesh.Trimesh(*unit_sphere(), process=False)
-    return float(ball.volume), float(np.trace(ball.moment_inertia) / 3.0)
+    return UNIT_BALL_VOLUME, UNIT_BALL_MOMENT

@@ -9,10 +9,11 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from ..export.files import TurnRecorder, cycle_html, mechanism_glb, mechanism_stl
+from ..export.files import mechanism_glb, mechanism_stl
 from ..export.names import export_filename
 from ..export.report import cycle_csv, cycle_json
 from ..kinematics import Cycle, Design
+from ..turn_recorder import TurnRecorder, cycle_html
 
 
 @dataclass(frozen=True)

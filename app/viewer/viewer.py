@@ -30,12 +30,12 @@ from typing import Any
 
 import viser
 
-from ..export.files import TurnRecorder
 from ..export.names import design_label
 from ..export.share import share_path
 from ..guarded_viser import InternalServer, start_server
 from ..kinematics import PRESETS, Cycle, Design, DesignError
 from ..rooms import Room, Snapshot
+from ..turn_recorder import TurnRecorder
 from .compare import chart_data, chart_series, compare_markdown
 from .downloads import DOWNLOADS
 from .explore import JacobianPanel, MapPanel, SynthesisPanel

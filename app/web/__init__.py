@@ -3,7 +3,8 @@
     app = create_app(rooms)     # a RoomRegistry; app.server.run does this and serves it
 
 Public helpers: `share_query(design)` / `share_path(design)` give a design's link,
-`design_from_query(params)` reads one back; `app.export.files` makes the STL / GLB / HTML files.
+`design_from_query(params)` reads one back; `app.export.files` makes the STL / GLB files,
+`app.turn_recorder` the HTML turn.
 """
 
 from .app import create_app

@@ -13,8 +13,8 @@ from pathlib import Path
 from fastapi import FastAPI
 from fastapi.staticfiles import StaticFiles
 
-from ..export.files import TurnRecorder
 from ..rooms import DEFAULT_MAX_BROWSERS, DEFAULT_MAX_BROWSERS_PER_ROOM, Room, RoomRegistry
+from ..turn_recorder import TurnRecorder
 from . import pages, proxy
 from .api import (
     analysis,

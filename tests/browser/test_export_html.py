@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from app.export.files import cycle_html
 from app.kinematics import PRESETS
+from app.turn_recorder import cycle_html
 
 pytestmark = pytest.mark.browser
 WAIT_MS = 30_000

@@ -6,9 +6,9 @@ from __future__ import annotations
 from fastapi import HTTPException, Request
 from pydantic import BaseModel
 
-from ...export.files import TurnRecorder
 from ...kinematics import PRESETS, Design, DesignError
 from ...rooms import Room, RoomRegistry
+from ...turn_recorder import TurnRecorder
 from ..doors import link_base
 from ..errors import bad_parameter, design_rejected, error_body
 from ..jobs import SweepService

@@ -15,12 +15,13 @@ from typing import Annotated, TypeVar
 from fastapi import APIRouter, Depends, Response
 from pydantic import BaseModel
 
-from ...export.files import TurnRecorder, mechanism_glb, mechanism_stl
+from ...export.files import mechanism_glb, mechanism_stl
 from ...export.names import export_filename
 from ...export.report import cycle_csv_chunks, cycle_json_chunks
 from ...forces import forces_of
 from ...kinematics import Design, DesignError, solve
 from ...rooms import Room
+from ...turn_recorder import TurnRecorder
 from ..errors import design_rejected
 from ..heavy import HeavyStream, heavy
 from ..query import export_query_model, query_dependency, query_parameters
