@@ -25,6 +25,7 @@ import atexit
 import contextlib
 import hmac
 import io
+import logging
 import os
 import shutil
 import tempfile
@@ -58,13 +59,15 @@ class InternalServer:
 
     def stop(self) -> None:
         """Stop the server and remove its socket file."""
+        _SERVERS.pop(self.address, None)
         self.viser.stop()
         with contextlib.suppress(FileNotFoundError):
             os.unlink(self.address)
 
 
 def start_server(label: str | None = None) -> InternalServer:
-    """A viser server on a fresh private Unix socket, taking only the proxy's connections.
+    """A viser server on a fresh private Unix socket, taking only the proxy's connections,
+    with viser's uploads and share tunnel shut (`_shut_unused_doors`).
 
     viser's banner (whose URL is not one to open) is not printed.
     """
@@ -72,7 +75,82 @@ def start_server(label: str | None = None) -> InternalServer:
         bound: list[str] = []
         with _unix_listener(bound), contextlib.redirect_stdout(io.StringIO()):
             server = viser.ViserServer(host="127.0.0.1", port=0, label=label, verbose=False)
-    return InternalServer(server, bound[-1])
+    _shut_unused_doors(server)
+    internal = InternalServer(server, bound[-1])
+    _SERVERS[internal.address] = internal
+    return internal
+
+
+#: Browser messages no FlapLab server handles: uploads (FlapLab has no upload widget; viser
+#: would buffer a never-ending upload whole and then set any widget's value to the file) and
+#: the share tunnel (viser would dial its public relay, past every door of the lab).
+UNHANDLED_MESSAGES = ("FileTransferStartUpload", "FileTransferPart", "ShareUrlRequest",
+                      "ShareUrlDisconnect")
+_SERVERS: dict[str, InternalServer] = {}    # by address, until stopped
+log = logging.getLogger(__name__)
+
+
+class _NoTunnel:
+    """Stands in for viser's share tunnel in this process: it never opens."""
+
+    def __init__(self, *args: Any, **kwargs: Any):
+        raise RuntimeError("FlapLab does not open viser's share tunnel")
+
+
+def _no_share_url(*args: Any, **kwargs: Any) -> None:
+    log.warning("viewer: a request for viser's share tunnel was refused")
+    return None
+
+
+def _shut_unused_doors(server: viser.ViserServer) -> None:
+    """Unregister viser's handlers of `UNHANDLED_MESSAGES` and disable its share tunnel (the
+    proxy also drops these messages: two locks on the same door)."""
+    from viser import _messages
+
+    handlers = server._websock_server._incoming_handlers
+    for name in UNHANDLED_MESSAGES:
+        handlers.pop(getattr(_messages, name), None)
+    server.request_share_url = _no_share_url            # type: ignore[method-assign]
+    server.disconnect_share_url = lambda *a, **k: None  # type: ignore[method-assign]
+
+
+def disable_share_tunnel() -> None:
+    """No viser server of this process can open a share tunnel (called at import)."""
+    import viser._viser as viser_module
+
+    viser_module.ViserTunnel = _NoTunnel    # type: ignore[attr-defined,misc]
+
+
+disable_share_tunnel()
+
+
+def widget(address: str, uuid: str) -> dict[str, Any] | None:
+    """What one GUI input of the server at `address` holds and accepts: {"value": v} and, for
+    a dropdown, "options"; {"button": True} for a button; with "personal": True when it
+    belongs to one browser's own GUI (`client.gui`). None when `uuid` is no input of that
+    server (a removed one, or none at all)."""
+    internal = _SERVERS.get(address)
+    if internal is None:
+        return None
+    server = internal.viser
+    handle = server.gui._gui_input_handle_from_uuid.get(uuid)
+    personal = handle is None
+    if handle is None:
+        for client in list(server.get_clients().values()):
+            handle = client.gui._gui_input_handle_from_uuid.get(uuid)
+            if handle is not None:
+                break
+    if handle is None or handle._impl.removed:
+        return None
+    return _described(handle._impl) | ({"personal": True} if personal else {})
+
+
+def _described(state: Any) -> dict[str, Any]:
+    if state.is_button:
+        return {"button": True}
+    options = getattr(state.props, "options", None)
+    return {"value": state.value} if options is None else \
+        {"value": state.value, "options": tuple(options)}
 
 
 def connect(address: str, subprotocols: Sequence[str] | None = None,

@@ -39,7 +39,7 @@ from app.kinematics import PRESETS
 from app.rooms import RoomRegistry, new_room_id
 from app.web import create_app, pages
 from app.web.doors import allowed_hosts, link_base, normal_host, same_origin
-from app.web.proxy import SocketBook
+from app.web.sockets import SocketBook
 
 PROTOTYPE = PRESETS["paper-prototype"]
 EVIL = "rebind.evil.example"

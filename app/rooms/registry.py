@@ -7,8 +7,9 @@
 
 Bounds: at most `max_rooms` rooms. A room without browsers for `idle_s` seconds is closed
 (`expire`, run periodically by the service). When a new room is needed and the limit is
-reached, the empty room idle the longest is reclaimed; if every room has browsers,
-`RoomsFull` is raised and nothing changes. A pinned room (the API's default room, the
+reached, the empty room idle the longest is reclaimed; else, if a `reclaimer` is set, a room
+whose browsers have all been idle for a while (it judges, and tells them); else `RoomsFull`
+is raised and nothing changes. A pinned room (the API's default room, the
 presenter's room) is never expired or reclaimed.
 
 Opening a room attaches its face (`open_face(room)`, e.g. a viewer with its viser server);
@@ -26,6 +27,7 @@ import time
 from collections import OrderedDict
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from typing import Protocol
 
 from ..kinematics import Design
 from .room import DEFAULT_SAMPLES, Face, Room, new_room_id, room_cycle
@@ -42,6 +44,16 @@ CREATE_WAIT_S = 5.0          # a room takes about 0.1 s to build; past this wait
 log = logging.getLogger(__name__)
 
 FaceFactory = Callable[[Room], Face]
+
+
+class Reclaimer(Protocol):
+    """Who knows which rooms are held by sockets nobody uses (the web face's socket book)."""
+
+    def idle_room(self, candidates: list[str]) -> str | None:
+        """Of these room ids, one whose browsers have all been idle long enough, or None."""
+
+    def evict(self, room_id: str) -> None:
+        """Tell the browsers of a reclaimed room why, and let them go."""
 
 
 class RoomsBusy(Exception):
@@ -101,6 +113,9 @@ class RoomRegistry:
         self._presence: dict[str, _Presence] = {}
         self._closed: OrderedDict[str, None] = OrderedDict()
         self._default: Room | None = None
+        #: Asked for an idle room with browsers when the limit is reached and no room is
+        #: empty (set by the web face); None: rooms with browsers are never reclaimed.
+        self.reclaimer: Reclaimer | None = None
 
     # ------------------------------------------------------------------ reading
 
@@ -133,7 +148,8 @@ class RoomRegistry:
         with self._lock:
             if room_id is not None and room_id in self._rooms:
                 return True
-            return len(self._rooms) < self.max_rooms or self._victim() is not None
+            return len(self._rooms) < self.max_rooms or self._victim() is not None \
+                or self._idle_victim() is not None
 
     def check(self, design: Design, require: bool = True) -> None:
         """Raise the `DesignError` a new room would raise for `design` (nothing is opened);
@@ -282,14 +298,19 @@ class RoomRegistry:
         with self._lock:
             if room_id in self._rooms:
                 raise ValueError(f"room {room_id} is already open")
-            victim = None
+            victim, held = None, False
             if len(self._rooms) >= self.max_rooms:
                 victim_id = self._victim()
+                if victim_id is None:
+                    victim_id, held = self._idle_victim(), True
                 if victim_id is None:
                     raise RoomsFull(self.max_rooms)
                 victim = self._forget(victim_id)
         if victim is not None:
-            log.info("rooms: reclaimed empty room %s for a new one", victim.id)
+            if held and self.reclaimer is not None:
+                self.reclaimer.evict(victim.id)
+            log.info("rooms: reclaimed %s room %s for a new one",
+                     "idle" if held else "empty", victim.id)
             _stop_face(victim)
         if self._open_face is not None:
             room.face = self._open_face(room)
@@ -304,6 +325,14 @@ class RoomRegistry:
         empty = [(p.idle_since, rid) for rid, p in self._presence.items()
                  if p.browsers == 0 and not p.pinned]
         return min(empty)[1] if empty else None
+
+    def _idle_victim(self) -> str | None:
+        """An unpinned room with browsers that have all been idle a while, as the reclaimer
+        judges (the caller holds `_lock`)."""
+        if self.reclaimer is None:
+            return None
+        held = [rid for rid, p in self._presence.items() if p.browsers > 0 and not p.pinned]
+        return self.reclaimer.idle_room(held) if held else None
 
     def _forget(self, room_id: str) -> Room:
         """Drop a room from the books and remember its id (the caller holds `_lock`)."""
@@ -325,6 +354,6 @@ def _stop_face(room: Room) -> None:
         log.exception("rooms: stopping the viewer of room %s failed", room.id)
 
 
-__all__ = ["CREATE_WAIT_S", "DEFAULT_IDLE_S", "DEFAULT_MAX_BROWSERS",
+__all__ = ["CREATE_WAIT_S", "Reclaimer", "DEFAULT_IDLE_S", "DEFAULT_MAX_BROWSERS",
            "DEFAULT_MAX_BROWSERS_PER_ROOM", "DEFAULT_MAX_ROOMS", "FaceFactory", "RoomRegistry",
            "RoomsBusy", "RoomsFull", "new_room_id"]

@@ -36,7 +36,8 @@ from .headers import SecurityHeaders
 from .heavy import HeavyPool
 from .jobs import SweepService
 from .limits import MAX_BODY_BYTES, BodyLimit
-from .proxy import SocketBook
+from .proxy import DEFAULT_FIRST_CAMERA_S
+from .sockets import DEFAULT_IDLE_RECLAIM_S, SocketBook
 
 #: The pages' assets: package data of `app` (the repository's static/ folder, linked into the
 #: package as app/static), so a wheel serves the same files as a checkout.
@@ -65,7 +66,9 @@ def create_app(rooms: RoomRegistry | Room, static_dir: Path = STATIC_DIR,
                max_body_bytes: int = MAX_BODY_BYTES, recorder: TurnRecorder | None = None,
                hosts: Iterable[str] | None = None, public_url: str = "http://127.0.0.1/",
                review_mode: bool = False, max_viewers: int = DEFAULT_MAX_BROWSERS,
-               max_viewers_per_room: int = DEFAULT_MAX_BROWSERS_PER_ROOM) -> FastAPI:
+               max_viewers_per_room: int = DEFAULT_MAX_BROWSERS_PER_ROOM,
+               first_camera_s: float = DEFAULT_FIRST_CAMERA_S,
+               idle_reclaim_s: float = DEFAULT_IDLE_RECLAIM_S) -> FastAPI:
     """The service: the rooms' pages and viewer proxy, /api routes and /docs.
 
     Args:
@@ -82,6 +85,9 @@ def create_app(rooms: RoomRegistry | Room, static_dir: Path = STATIC_DIR,
         review_mode: `/` leads to the default room, the presenter's (a review room), and
             rooms are opened by the presenter only.
         max_viewers, max_viewers_per_room: caps on proxied viewer sockets.
+        first_camera_s: a viewer socket without a camera message by then is closed.
+        idle_reclaim_s: when the lab is full, a room whose sockets have all been silent this
+            long is reclaimed before anyone is turned away.
     """
     registry = rooms if isinstance(rooms, RoomRegistry) else _single(rooms)
     registry.open_default()
@@ -101,7 +107,10 @@ def create_app(rooms: RoomRegistry | Room, static_dir: Path = STATIC_DIR,
     app = FastAPI(title="FlapLab", version="0.1.0", description=DESCRIPTION,
                   lifespan=lifespan, docs_url=None, redoc_url=None)
     app.state.rooms = registry
-    app.state.sockets = SocketBook(max_viewers_per_room, max_viewers)
+    app.state.sockets = SocketBook(max_viewers_per_room, max_viewers,
+                                   idle_reclaim_s=idle_reclaim_s)
+    app.state.first_camera_s = first_camera_s
+    registry.reclaimer = app.state.sockets
     app.state.review_mode = review_mode
     app.state.refusal_listeners = []
     app.state.allowed_hosts = frozenset(hosts) if hosts is not None else allowed_hosts()

@@ -34,9 +34,9 @@ from ..kinematics import Design, DesignError
 from ..rooms import RoomRegistry, RoomsBusy, RoomsFull, new_room_id, valid_room_id
 from .headers import VIEWER_POLICY
 from .html import notice_page, post_page
-from .proxy import SocketBook
 from .review import EDITOR_QUERY, editor_cookie, is_editor
 from .share import SHARE_PATH, design_from_query, has_design_parameters, share_query
+from .sockets import SocketBook
 from .viser_client import FOREIGN_SOURCE_QUERIES, client_files
 
 VIEWER_PATH = "/viewer/"

@@ -1,4 +1,4 @@
-"""The viewer websockets, each proxied to its room's internal viser server.
+"""The viewer websockets, each relayed to its room's internal viser server.
 
 viser's page derives its websocket URL from its own address: the page `/r/<id>/` opens
 `ws://<host>/r/<id>`. This endpoint accepts that socket, brings the browser into room <id>
@@ -7,23 +7,21 @@ being), opens a socket to the room's viser server through its door (`app.guarded
 offering the same `viser-v<version>` subprotocol, and copies frames both ways until either
 side closes. `ws://<host>/viewer` (pages opened before rooms existed) joins the default room.
 
-Before anything is opened, the `Doors` middleware has checked Host and Origin. Then the
-bounds: new sockets are admitted at `ADMISSIONS_PER_S` on average (a burst of
-`ADMISSION_BURST`; beyond, 429 `busy` at the handshake, the cheapest answer to a flood), and
-`OPENING_AT_ONCE` are set up at a time; at most `max_per_room` sockets are in a room and
-`max_total` in all: past either, and when no room can be opened (`RoomsFull`), the socket is
-accepted, shown a notification that says why, and closed with code 1013 and the same reason
-(viser's page then retries).
+Before anything is opened, the `Doors` middleware has checked Host and Origin, and
+`app.web.sockets` admits the socket (rates, caps, reclaiming idle rooms). Review rooms are
+filtered by `app.web.review_gate`.
 
-Review rooms (`app.web.review`): a socket without the room's editor cookie (or bearer token)
-is read-only. Its browser's messages pass only if `viser_wire.allowed_read_only` says so
-(camera and replies) or they press a button that acts for that browser only
-(`Face.personal_ids`: its downloads); a dropped GUI update is answered, to that browser
-only, with the current state of the element (`Face.gui_state`) and a notification that
-says why, and the app's refusal listeners run. Each browser of a review room sees the
-shared GUI through its own `GuiRewrite`: the room's controls arrive disabled for a read-only
-browser, and the notice line says "view only, following the presenter", or to the editor,
-"presenting, N following".
+What one browser's socket may cost (the relay's own bounds):
+- its first camera message (viser's page sends one as soon as it connects) must arrive
+  within `first_camera_s`, else the socket is closed: it does not act like a page;
+- each frame at most `MAX_FRAME_BYTES`, and at most `BYTES_PER_S` / `FRAMES_PER_S` on
+  average (bursts of `BYTES_BURST` / `FRAMES_BURST`), else it is closed (1008): no buffer
+  of the relay grows with what a browser sends;
+- every frame is screened (`viser_wire.screen_client_message`): uploads and share-tunnel
+  requests never pass, a widget's value must fit the widget;
+- its GUI updates are paced, newest-wins (`app.web.pacing.InputPacer`);
+- a browser that reads nothing for `SEND_TIMEOUT_S` is closed, so frames for it do not pile
+  up.
 """
 
 from __future__ import annotations
@@ -36,56 +34,41 @@ from dataclasses import dataclass, field
 
 import websockets
 from fastapi import APIRouter, WebSocket, WebSocketDisconnect
-from fastapi.responses import JSONResponse
 from websockets.asyncio.client import ClientConnection
 
 from .. import guarded_viser
-from ..rooms import (
-    DEFAULT_MAX_BROWSERS,
-    DEFAULT_MAX_BROWSERS_PER_ROOM,
-    Room,
-    RoomRegistry,
-    RoomsBusy,
-    RoomsFull,
-    valid_room_id,
+from ..rooms import Room, RoomRegistry, RoomsBusy, RoomsFull, valid_room_id
+from .pacing import InputPacer, TokenBucket
+from .review import is_editor
+from .review_gate import admit_read_only, refresh_banners, review_rewrite
+from .sockets import (
+    TRY_AGAIN,
+    SocketBook,
+    TurnedAway,
+    close_reason,
+    deny,
+    turn_away,
+    viser_subprotocols,
 )
-from .errors import error_body
-from .review import Refusal, is_editor
-from .viser_frames import GuiRewrite, markdown_props, notification_frame
-from .viser_wire import (
-    allowed_read_only,
-    gui_update_frame,
-    read_client_message,
-    screen_client_message,
-)
+from .viser_frames import GuiRewrite, notification_frame
+from .viser_wire import read_client_message, screen_client_message
 
 ROOM_SOCKET_PATH = "/r/{room_id}"
 LEGACY_SOCKET_PATH = "/viewer"
-TRY_AGAIN = 1013                 # websocket close code: try again later
-#: New viewer sockets: at most this many per second on average, in bursts of at most
-#: ADMISSION_BURST (a class opening the presenter's link at once), and OPENING_AT_ONCE being
-#: set up (room opened, viewer connected) at a time; beyond the rate, 429 at the handshake.
-ADMISSIONS_PER_S = 20.0
-ADMISSION_BURST = 40
-OPENING_AT_ONCE = 4
-REFUSAL_NOTE_EVERY_S = 4.0       # at most one "view only" notification per browser per 4 s
-FOLLOWER_NOTICE = ("**View only**, following the presenter: the design and the playback "
-                   "are the presenter's, so these controls are disabled.")
+TOO_MUCH = 1008                  # websocket close code: policy violation
+DEFAULT_FIRST_CAMERA_S = 10.0
+MAX_FRAME_BYTES = 64 * 1024
+BYTES_PER_S, BYTES_BURST = 256 * 1024, 1024 * 1024
+FRAMES_PER_S, FRAMES_BURST = 120.0, 240
+SEND_TIMEOUT_S = 30.0
 REOPENED_NOTE = ("This room had closed (no browser was in it for a while): this is a new "
                  "room with the start design.")
 log = logging.getLogger(__name__)
 
 
-def presenter_notice(followers: int) -> str:
-    """The editor's line in a review room."""
-    who = "nobody follows yet" if followers == 0 else \
-        f"{followers} following" if followers > 1 else "1 following"
-    return f"**Presenting**: {who} (view only). Your changes show in every browser here."
-
-
 @dataclass(eq=False)
 class Conn:
-    """One browser's proxied socket."""
+    """One browser's relayed socket."""
 
     ws: WebSocket
     room: Room
@@ -94,87 +77,31 @@ class Conn:
     lock: asyncio.Lock = field(default_factory=asyncio.Lock)   # pumps and notes both send
     noted_at: float = -1e9
     replayed: bool = False          # the browser has the GUI (viser's first frame holds it)
+    last_input: float = field(default_factory=time.monotonic)
+    bytes_in: TokenBucket = field(default_factory=lambda: TokenBucket(BYTES_PER_S, BYTES_BURST))
+    frames_in: TokenBucket = field(
+        default_factory=lambda: TokenBucket(FRAMES_PER_S, FRAMES_BURST))
 
     async def send(self, frame: bytes) -> None:
         async with self.lock:
-            await self.ws.send_bytes(frame)
+            await asyncio.wait_for(self.ws.send_bytes(frame), SEND_TIMEOUT_S)
 
     def widget_state(self, uuid: str) -> dict | None:
-        """The server's current properties of one of the room's GUI elements (or None)."""
+        """What one of the room's GUI inputs holds and accepts (or None)."""
         face = self.room.face
-        return None if face is None else _state_of(face, uuid)
+        return None if face is None else guarded_viser.widget(face.address, uuid)
 
 
-class SocketBook:
-    """The proxied viewer sockets, per room and in all (used on the event loop only).
+class _Closed(Exception):
+    """The relay closes a browser's socket: `code`, `reason`."""
 
-    A socket is counted from `reserve` (before the room is opened, so that concurrent
-    handshakes cannot pass a cap together) until `release`.
-    """
-
-    def __init__(self, max_per_room: int = DEFAULT_MAX_BROWSERS_PER_ROOM,
-                 max_total: int = DEFAULT_MAX_BROWSERS, rate: float = ADMISSIONS_PER_S,
-                 burst: int = ADMISSION_BURST, clock=time.monotonic):
-        self.max_per_room = max_per_room
-        self.max_total = max_total
-        self.total = 0
-        self.rate, self.burst, self._clock = rate, burst, clock
-        self._tokens, self._stamp = float(burst), clock()
-        self.opening = asyncio.Semaphore(OPENING_AT_ONCE)
-        self._counts: dict[str, int] = {}
-        self._conns: dict[str, dict[Conn, None]] = {}
-
-    def count(self, room_id: str) -> int:
-        return self._counts.get(room_id, 0)
-
-    def admit(self) -> bool:
-        """Whether a new socket may be looked at now (a token bucket of `rate` per second,
-        `burst` deep)."""
-        now = self._clock()
-        self._tokens = min(self.burst, self._tokens + (now - self._stamp) * self.rate)
-        self._stamp = now
-        if self._tokens < 1.0:
-            return False
-        self._tokens -= 1.0
-        return True
-
-    def refusal(self, room_id: str) -> str | None:
-        """Why another socket for `room_id` may not open now (None: it may)."""
-        if self.total >= self.max_total:
-            return (f"FlapLab is at its limit of {self.max_total} connected browsers. "
-                    "Try again in a moment.")
-        if self.count(room_id) >= self.max_per_room:
-            return (f"This room is full: {self.max_per_room} browsers are in it, its limit. "
-                    "Open FlapLab's address for a room of your own.")
-        return None
-
-    def reserve(self, room_id: str) -> None:
-        self.total += 1
-        self._counts[room_id] = self.count(room_id) + 1
-
-    def release(self, room_id: str) -> None:
-        self.total -= 1
-        left = self.count(room_id) - 1
-        if left > 0:
-            self._counts[room_id] = left
-        else:
-            self._counts.pop(room_id, None)
-
-    def add(self, conn: Conn) -> None:
-        self._conns.setdefault(conn.room.id, {})[conn] = None
-
-    def discard(self, conn: Conn) -> None:
-        conns = self._conns.get(conn.room.id, {})
-        conns.pop(conn, None)
-        if not conns:
-            self._conns.pop(conn.room.id, None)
-
-    def conns(self, room_id: str) -> list[Conn]:
-        return list(self._conns.get(room_id, ()))
+    def __init__(self, code: int, reason: str):
+        super().__init__(reason)
+        self.code, self.reason = code, reason
 
 
 async def room_socket(ws: WebSocket, room_id: str) -> None:
-    """Proxy one browser's viser websocket to room `room_id`'s viewer."""
+    """Relay one browser's viser websocket to room `room_id`'s viewer."""
     await _serve(ws, room_id)
 
 
@@ -184,33 +111,26 @@ async def legacy_socket(ws: WebSocket) -> None:
     await _serve(ws, rooms.default.id)
 
 
-class _TurnedAway(Exception):
-    """A socket that cannot go on: closed with `code` after a notification of `reason`."""
-
-    def __init__(self, code: int, reason: str):
-        super().__init__(reason)
-        self.code, self.reason = code, reason
-
-
 async def _serve(ws: WebSocket, room_id: str) -> None:
     book: SocketBook = ws.app.state.sockets
+    book.loop = asyncio.get_running_loop()
     if not book.admit():
-        await _deny(ws, 429, "busy", "Many viewer pages are opening at once; this page "
-                    "connects again in a moment.")
+        await deny(ws, 429, "busy", "Many viewer pages are opening at once; this page "
+                   "connects again in a moment.")
         return
     try:
         if not valid_room_id(room_id):
-            raise _TurnedAway(1008, "This is not the address of a FlapLab room.")
+            raise TurnedAway(1008, "This is not the address of a FlapLab room.")
         reason = book.refusal(room_id) or _review_refusal(ws, room_id)
         if reason:
-            raise _TurnedAway(TRY_AGAIN, reason)
+            raise TurnedAway(TRY_AGAIN, reason)
         book.reserve(room_id)
         try:
             await _enter(ws, room_id)
         finally:
             book.release(room_id)
-    except _TurnedAway as away:
-        await _turn_away(ws, away.code, away.reason)
+    except TurnedAway as away:
+        await turn_away(ws, away.code, away.reason)
 
 
 def _review_refusal(ws: WebSocket, room_id: str) -> str | None:
@@ -243,7 +163,7 @@ async def _join(rooms: RoomRegistry, room_id: str) -> tuple[Room, bool]:
     try:
         room, _, reopened = await asyncio.to_thread(rooms.join, room_id)
     except (RoomsFull, RoomsBusy) as err:
-        raise _TurnedAway(TRY_AGAIN, str(err)) from None
+        raise TurnedAway(TRY_AGAIN, str(err)) from None
     return room, reopened
 
 
@@ -251,132 +171,98 @@ async def _upstream(room: Room, ws: WebSocket) -> ClientConnection:
     """A websocket to the room's viser server, through its door."""
     face = room.face
     if face is None:
-        raise _TurnedAway(1011, "The viewer of this room is not available.")
+        raise TurnedAway(1011, "The viewer of this room is not available.")
     try:
-        return await guarded_viser.connect(face.address, _viser_subprotocols(ws))
+        return await guarded_viser.connect(face.address, viser_subprotocols(ws))
     except (OSError, asyncio.TimeoutError, websockets.WebSocketException) as err:
         log.warning("viewer of room %s unreachable: %s", room.id, err)
-        raise _TurnedAway(1011, "The viewer of this room is not available.") from None
+        raise TurnedAway(1011, "The viewer of this room is not available.") from None
 
 
 async def _run(ws: WebSocket, room: Room, upstream: ClientConnection, reopened: bool) -> None:
     """The accepted socket: banners, the reopened note, then frames both ways."""
     conn = Conn(ws, room, is_editor(room, ws.cookies, ws.headers))
     if room.review and room.face is not None:
-        conn.rewrite = _review_rewrite(conn, room.face)
+        conn.rewrite = review_rewrite(conn.editor, room.face)
     book: SocketBook = ws.app.state.sockets
     book.add(conn)
     try:
-        await _refresh_banners(book, room)
+        await refresh_banners(book, room)
         if reopened:
             await conn.send(notification_frame("A new room", REOPENED_NOTE, "blue"))
         await _pump_both(conn, upstream)
     finally:
         book.discard(conn)
         with contextlib.suppress(Exception):
-            await _refresh_banners(book, room)
-
-
-def _review_rewrite(conn: Conn, face) -> GuiRewrite:
-    """This browser's view of a review room's GUI: its notice line, and for a read-only
-    browser every control disabled."""
-    text = presenter_notice(0) if conn.editor else FOLLOWER_NOTICE
-    disabled = () if conn.editor else face.control_ids()
-    return GuiRewrite(disabled, {face.notice_id: markdown_props(text)})
-
-
-async def _refresh_banners(book: SocketBook, room: Room) -> None:
-    """Tell the editors of a review room how many browsers follow them."""
-    if not room.review or room.face is None:
-        return
-    conns = book.conns(room.id)
-    props = markdown_props(presenter_notice(sum(not c.editor for c in conns)))
-    for conn in conns:
-        if conn.editor and conn.rewrite is not None:
-            conn.rewrite.override(room.face.notice_id, props)   # for the replay, if to come
-            if conn.replayed:
-                with contextlib.suppress(Exception):
-                    await conn.send(gui_update_frame(room.face.notice_id, props))
+            await refresh_banners(book, room)
 
 
 async def _pump_both(conn: Conn, upstream: ClientConnection) -> None:
     """Copy frames both ways; a read-only browser's frames are filtered."""
-    tasks = [asyncio.create_task(_browser_to_viser(conn, upstream)),
+    pacer = InputPacer(upstream.send, conn.ws.app.state.sockets.room_pace(conn.room.id))
+    tasks = [asyncio.create_task(_browser_to_viser(conn, upstream, pacer)),
              asyncio.create_task(_viser_to_browser(upstream, conn))]
     try:
-        await asyncio.wait(tasks, return_when=asyncio.FIRST_COMPLETED)
+        done, _ = await asyncio.wait(tasks, return_when=asyncio.FIRST_COMPLETED)
     finally:
         for task in tasks:
             task.cancel()
         await asyncio.gather(*tasks, return_exceptions=True)
-        with contextlib.suppress(Exception):
+        await pacer.close()
+    closed = next((t.exception() for t in done if not t.cancelled()
+                   and isinstance(t.exception(), _Closed)), None)
+    with contextlib.suppress(Exception):
+        if isinstance(closed, _Closed):
+            log.warning("viewer: closed a socket of room %s: %s", conn.room.id, closed.reason)
+            await conn.ws.close(code=closed.code, reason=close_reason(closed.reason))
+        else:
             await conn.ws.close()
 
 
-async def _browser_to_viser(conn: Conn, upstream: ClientConnection) -> None:
+async def _browser_to_viser(conn: Conn, upstream: ClientConnection,
+                            pacer: InputPacer) -> None:
     ws = conn.ws
+    deadline = time.monotonic() + ws.app.state.first_camera_s
     with contextlib.suppress(WebSocketDisconnect, websockets.ConnectionClosed, RuntimeError):
         while True:
-            message = await ws.receive()
+            message = await _receive(ws, deadline)
             if message["type"] == "websocket.disconnect":
                 return
             data = message.get("bytes")
             data = data if data is not None else message.get("text", "")
+            _charge(conn, data)
             if not screen_client_message(data, conn.widget_state):
                 continue   # malformed: viser would log a traceback (one line logged instead)
-            if not conn.editor and not await _admit(data, conn):
+            decoded = read_client_message(data)
+            if deadline and decoded is not None and decoded.type == "ViewerCameraMessage":
+                deadline = 0.0
+            if not conn.editor and not await admit_read_only(data, conn):
                 continue
-            await upstream.send(data)
+            if decoded is not None and decoded.type == "GuiUpdateMessage" and decoded.uuid:
+                await pacer.offer(decoded.uuid, data)
+            else:
+                await upstream.send(data)
 
 
-async def _admit(data: bytes | str, conn: Conn) -> bool:
-    """Whether a read-only browser's frame may pass; if not, snap its widget back, say why
-    (at most every few seconds) and tell the refusal listeners."""
-    decoded = read_client_message(data)
-    if allowed_read_only(decoded) or _personal_press(decoded, conn):
-        return True
-    refusal = Refusal(decoded.type if decoded else "undecodable",
-                      decoded.uuid if decoded else None, decoded.updates if decoded else {})
-    face = conn.room.face
-    if face is not None and refusal.uuid is not None \
-            and refusal.message_type == "GuiUpdateMessage":
-        state = await asyncio.to_thread(_state_of, face, refusal.uuid)
-        if state:
-            await conn.send(gui_update_frame(refusal.uuid, state))
-    now = time.monotonic()
-    if now - conn.noted_at >= REFUSAL_NOTE_EVERY_S:
-        conn.noted_at = now
-        await conn.send(notification_frame("View only", (
-            "You are following the presenter: only the presenter's link can change this "
-            "room, so your change was not applied."), auto_close_seconds=6.0))
-    listeners = list(conn.ws.app.state.refusal_listeners)
-    if listeners:
-        await asyncio.to_thread(_tell, listeners, conn.room.id, refusal)
-    return False
-
-
-def _personal_press(decoded, conn: Conn) -> bool:
-    """A press of a button that acts for this browser only (a download): exactly
-    {"value": true}, so that no other property of the shared element can change."""
-    face = conn.room.face
-    return (decoded is not None and face is not None and decoded.type == "GuiUpdateMessage"
-            and decoded.updates == {"value": True} and decoded.uuid in face.personal_ids())
-
-
-def _state_of(face, uuid: str) -> dict | None:
+async def _receive(ws: WebSocket, deadline: float) -> dict:
+    """The next message; until the first camera message, by `deadline` at the latest."""
+    if not deadline:
+        return await ws.receive()
     try:
-        return face.gui_state(uuid)
-    except Exception:
-        log.exception("review: gui_state failed")
-        return None
+        return await asyncio.wait_for(ws.receive(), max(deadline - time.monotonic(), 0.0))
+    except asyncio.TimeoutError:
+        raise _Closed(TOO_MUCH, "This socket sent no camera message: it does not act like "
+                      "a viewer page.") from None
 
 
-def _tell(listeners, room_id: str, refusal: Refusal) -> None:
-    for listener in listeners:
-        try:
-            listener(room_id, refusal)
-        except Exception:
-            log.exception("review: refusal listener failed")
+def _charge(conn: Conn, data: bytes | str) -> None:
+    """Count a frame against the socket's budget; over it, the socket is closed."""
+    size = len(data)
+    conn.last_input = time.monotonic()
+    if size > MAX_FRAME_BYTES:
+        raise _Closed(1009, f"A message of {size} bytes: a viewer page sends small ones.")
+    if not conn.frames_in.take() or not conn.bytes_in.take(size):
+        raise _Closed(TOO_MUCH, "This socket sent more than a viewer page does.")
 
 
 async def _viser_to_browser(upstream: ClientConnection, conn: Conn) -> None:
@@ -384,39 +270,16 @@ async def _viser_to_browser(upstream: ClientConnection, conn: Conn) -> None:
     with contextlib.suppress(WebSocketDisconnect, websockets.ConnectionClosed, RuntimeError):
         async for data in upstream:
             async with conn.lock:
-                if isinstance(data, bytes):
-                    await ws.send_bytes(rewrite(data) if rewrite is not None else data)
-                else:
-                    await ws.send_text(data)
+                try:
+                    if isinstance(data, bytes):
+                        frame = rewrite(data) if rewrite is not None else data
+                        await asyncio.wait_for(ws.send_bytes(frame), SEND_TIMEOUT_S)
+                    else:
+                        await asyncio.wait_for(ws.send_text(data), SEND_TIMEOUT_S)
+                except asyncio.TimeoutError:
+                    raise _Closed(TOO_MUCH, "This page read nothing for "
+                                  f"{SEND_TIMEOUT_S:g} s.") from None
                 conn.replayed = True
-
-
-async def _turn_away(ws: WebSocket, code: int, reason: str) -> None:
-    """Accept, show the browser why in a notification, and close with that reason."""
-    offered = _viser_subprotocols(ws)
-    with contextlib.suppress(Exception):
-        await ws.accept(subprotocol=offered[0] if offered else None)
-        await ws.send_bytes(notification_frame("FlapLab", reason, "red", None))
-        await ws.close(code=code, reason=_close_reason(reason))
-
-
-async def _deny(ws: WebSocket, status: int, reason: str, message: str) -> None:
-    """Refuse at the handshake, without a websocket (the cheapest answer to a flood)."""
-    with contextlib.suppress(Exception):
-        if "websocket.http.response" in ws.scope.get("extensions", {}):
-            await ws.send_denial_response(JSONResponse(error_body(reason, message), status))
-        else:
-            await ws.close(code=TRY_AGAIN, reason=_close_reason(message))
-
-
-def _close_reason(text: str) -> str:
-    """A websocket close reason: at most 123 bytes of UTF-8."""
-    encoded = text.encode()
-    return text if len(encoded) <= 123 else encoded[:120].decode(errors="ignore") + "..."
-
-
-def _viser_subprotocols(ws: WebSocket) -> list[str]:
-    return [p for p in ws.scope.get("subprotocols", []) if p.startswith("viser-v")]
 
 
 def build_router() -> APIRouter:

@@ -72,21 +72,29 @@ def gui_update_frame(uuid: str, updates: dict[str, Any]) -> bytes:
 
 # ---------------------------------------------------------------- screening browser frames
 
-#: The messages viser's page sends (viser 1.1.1's client source); anything else is dropped.
+#: The messages viser's page sends (viser 1.1.1's client source) that FlapLab's servers
+#: handle; anything else is dropped.
 CLIENT_MESSAGES = frozenset({
     "ViewerCameraMessage", "GuiUpdateMessage", "GuiButtonHoldMessage", "GuiFormSubmitMessage",
-    "GuiFormDirtyMessage", "FileTransferStartUpload", "FileTransferPart",
-    "CommandTriggerMessage", "GetRenderResponseMessage", "LocalStorageGetItemResponseMessage",
-    "ScenePointerMessage", "SceneNodeClickMessage", "SceneNodeDragMessage",
-    "TransformControlsUpdateMessage", "TransformControlsDragStartMessage",
-    "TransformControlsDragEndMessage", "ShareUrlRequest", "ShareUrlDisconnect"})
+    "GuiFormDirtyMessage", "CommandTriggerMessage", "GetRenderResponseMessage",
+    "LocalStorageGetItemResponseMessage", "ScenePointerMessage", "SceneNodeClickMessage",
+    "SceneNodeDragMessage", "TransformControlsUpdateMessage",
+    "TransformControlsDragStartMessage", "TransformControlsDragEndMessage"})
+#: Messages viser's page can send that never pass, and why (`app.guarded_viser` also
+#: unregisters viser's handlers of them).
+REFUSED_MESSAGES = {
+    "FileTransferStartUpload": "an upload (FlapLab has no upload widget)",
+    "FileTransferPart": "an upload (FlapLab has no upload widget)",
+    "ShareUrlRequest": "a request for viser's share tunnel (FlapLab opens none)",
+    "ShareUrlDisconnect": "a request for viser's share tunnel (FlapLab opens none)"}
 #: The one property a browser's GuiUpdateMessage sets (its widgets send {"value": ...}).
 GUI_PROPERTIES = frozenset({"value"})
 DROP_LOG_LINES = 20      # per `DROP_LOG_WINDOW_S`; more drops are counted, not logged
 DROP_LOG_WINDOW_S = 10.0
 
-#: The server's current properties of a GUI input element by uuid (e.g. {"value": 1.5}),
-#: None for a button or an unknown element (`app.web.review.ReviewGate.state_of`).
+#: What a GUI input of the room holds and accepts, by uuid (`app.guarded_viser.widget`: e.g.
+#: {"value": 1.5}, {"value": "a", "options": ("a", "b")}, {"button": True}), None for an
+#: unknown element.
 WidgetState = Callable[[str], "Mapping[str, Any] | None"]
 log = logging.getLogger(__name__)
 
@@ -120,6 +128,8 @@ def _problem(data: bytes | str, widget_state: WidgetState | None) -> str | None:
     except msgspec.DecodeError:
         return "a frame that is not msgpack"
     kind = mapping.get("type") if isinstance(mapping, dict) else None
+    if kind in REFUSED_MESSAGES:
+        return REFUSED_MESSAGES[kind]
     if kind not in CLIENT_MESSAGES:
         return f"a message of unknown type {_shown(kind)}"
     fields = _message_fields(kind)
@@ -144,11 +154,19 @@ def _gui_update_problem(uuid: str, updates: dict[str, Any],
     if "value" not in updates:
         return f"a GUI update of {uuid} that sets nothing"
     state = widget_state(uuid) if widget_state is not None else None
-    if state is None or "value" not in state:
-        return None       # a button (any value casts to its bool) or an element viser ignores
-    if not _fits(updates["value"], state["value"]):
-        return (f"a GUI update of {uuid} with value {_shown(updates['value'])}, which does "
+    value = updates["value"]
+    if state is None:
+        return None       # an element viser ignores
+    if state.get("button"):
+        return None if value is True else \
+            f"a press of button {uuid} with value {_shown(value)} (a page sends true)"
+    if "value" not in state:
+        return None
+    if not _fits(value, state["value"]):
+        return (f"a GUI update of {uuid} with value {_shown(value)}, which does "
                 f"not fit the widget's value {_shown(state['value'])}")
+    if "options" in state and value not in state["options"]:
+        return f"a choice {_shown(value)} that dropdown {uuid} does not offer"
     return None
 
 
