@@ -31,7 +31,7 @@ def test_the_entrance_leads_each_visit_to_a_fresh_room_and_makes_none(lab_client
     second = lab_client.get("/", follow_redirects=False)
     paths = {first.headers["location"], second.headers["location"]}
     assert first.status_code == second.status_code == 303 and len(paths) == 2
-    assert all(re.fullmatch(r"/r/[\w-]{16}/", p) for p in paths)
+    assert all(re.fullmatch(r"/r/[\w-]{24}/", p) for p in paths)
     assert first.headers["cache-control"] == "no-store" and len(rooms) == before
 
 
@@ -146,3 +146,14 @@ def test_docs_page_has_swagger(lab_client):
 
 def test_unknown_api_route_is_still_json(lab_client):
     assert_reason(lab_client.get("/api/nothing"), 404, "not-found")
+
+
+@pytest.mark.parametrize("room_id", ["ZZZZZZZZZZZZZZZZ", "aaaaaaaa"])
+def test_a_mistyped_or_chosen_room_id_is_404_and_opens_nothing(lab_client, rooms, room_id):
+    before = len(rooms)
+    page = lab_client.get(f"/r/{room_id}/")
+    assert page.status_code == 404 and "not the address of a room" in page.text
+    assert 'href="/"' in page.text and len(rooms) == before
+    typo = new_room_id()
+    assert lab_client.get(f"/r/{typo[:-1]}{'A' if typo[-1] != 'A' else 'B'}/").status_code \
+        == 404

@@ -22,6 +22,7 @@ from .room import (
     Listener,
     Room,
     Snapshot,
+    made_here,
     new_room_id,
     new_token,
     valid_room_id,
@@ -29,5 +30,6 @@ from .room import (
 
 __all__ = ["DEFAULT_IDLE_S", "DEFAULT_MAX_BROWSERS", "DEFAULT_MAX_BROWSERS_PER_ROOM",
            "DEFAULT_MAX_ROOMS", "DEFAULT_SAMPLES", "Face", "Listener", "Room",
-           "RoomRegistry", "RoomsBusy", "RoomsFull", "Snapshot", "new_room_id", "new_token",
+           "RoomRegistry", "RoomsBusy", "RoomsFull", "Snapshot", "made_here", "new_room_id",
+           "new_token",
            "valid_room_id"]

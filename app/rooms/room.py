@@ -14,6 +14,10 @@ room itself knows nothing of viser or FastAPI.
 
 from __future__ import annotations
 
+import base64
+import hashlib
+import hmac
+import os
 import re
 import secrets
 import threading
@@ -27,6 +31,8 @@ DEFAULT_SAMPLES = 360
 ROOM_ID_BYTES = 12                       # 16 URL-safe characters, 96 random bits
 ROOM_ID_PATTERN = re.compile(r"[A-Za-z0-9_-]{8,40}")
 TOKEN_BYTES = 24
+ROOM_TAG_CHARS = 8                       # 48 bits of HMAC: ids are made by the server only
+_ROOM_SECRET = os.environ.get("FLAPLAB_ROOM_SECRET", "").encode() or os.urandom(32)
 
 
 @dataclass(frozen=True)
@@ -84,8 +90,22 @@ def room_cycle(design: Design, samples: int = DEFAULT_SAMPLES, require: bool = T
 
 
 def new_room_id() -> str:
-    """A fresh random room id (96 bits): knowing it is the right to join the room."""
-    return secrets.token_urlsafe(ROOM_ID_BYTES)
+    """A fresh random room id (96 bits) with this process's tag: knowing it is the right to
+    join the room, and only ids made here open one (`made_here`)."""
+    body = secrets.token_urlsafe(ROOM_ID_BYTES)
+    return body + _room_tag(body)
+
+
+def made_here(room_id: str) -> bool:
+    """Whether `room_id` was made by `new_room_id` of this process (or of one sharing its
+    `FLAPLAB_ROOM_SECRET`): a typed or chosen id never is."""
+    body, tag = room_id[:-ROOM_TAG_CHARS], room_id[-ROOM_TAG_CHARS:]
+    return len(room_id) > ROOM_TAG_CHARS and hmac.compare_digest(_room_tag(body), tag)
+
+
+def _room_tag(body: str) -> str:
+    digest = hmac.new(_ROOM_SECRET, body.encode(), hashlib.sha256).digest()
+    return base64.urlsafe_b64encode(digest).decode()[:ROOM_TAG_CHARS]
 
 
 def new_token() -> str:

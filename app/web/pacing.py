@@ -19,6 +19,8 @@ from collections.abc import Awaitable, Callable
 #: and one room (all its browsers together).
 BROWSER_INPUTS_PER_S, BROWSER_INPUT_BURST = 20.0, 10
 ROOM_INPUTS_PER_S, ROOM_INPUT_BURST = 30.0, 20
+#: Camera messages of one browser (viser's page sends at most one per 50 ms while it moves).
+CAMERAS_PER_S, CAMERA_BURST = 30.0, 10
 
 
 class TokenBucket:
@@ -52,13 +54,14 @@ class InputPacer:
 
     Args:
         send: sends one frame on (to the viewer).
-        room: the room's shared bucket.
+        room: the room's shared bucket (None: none).
+        own: this browser's bucket (default: `BROWSER_INPUTS_PER_S`).
     """
 
-    def __init__(self, send: Callable[[bytes], Awaitable[None]], room: TokenBucket,
+    def __init__(self, send: Callable[[bytes], Awaitable[None]], room: TokenBucket | None,
                  own: TokenBucket | None = None):
         self._send = send
-        self.room = room
+        self.room = room or TokenBucket(float("inf"), 1)
         self.own = own or TokenBucket(BROWSER_INPUTS_PER_S, BROWSER_INPUT_BURST)
         self.waiting: dict[str, bytes] = {}
         self._flusher: asyncio.Task | None = None

@@ -31,7 +31,14 @@ from fastapi import APIRouter, Request
 from fastapi.responses import FileResponse, HTMLResponse, RedirectResponse, Response
 
 from ..kinematics import Design, DesignError
-from ..rooms import RoomRegistry, RoomsBusy, RoomsFull, new_room_id, valid_room_id
+from ..rooms import (
+    RoomRegistry,
+    RoomsBusy,
+    RoomsFull,
+    made_here,
+    new_room_id,
+    valid_room_id,
+)
 from .headers import VIEWER_POLICY
 from .html import notice_page, post_page
 from .review import EDITOR_QUERY, editor_cookie, is_editor
@@ -117,14 +124,17 @@ def room(request: Request, room_id: str) -> Response:
         return _without_foreign_source(request, room_id)
     if EDITOR_QUERY in query:
         return editor_login(request, room_id, query[EDITOR_QUERY])
-    if not valid_room_id(room_id):
-        return notice_page("No such room", [
-            "This is not the address of a FlapLab room: a room's address is /r/ followed "
-            "by its id, as in the link you were given."], 404,
-            links=[("Open the lab", "/")], reason="not-found")
     rooms = rooms_of(request)
     if request.app.state.review_mode and room_id not in rooms:
         return RedirectResponse(room_path(rooms.default.id), status_code=303)
+    if not valid_room_id(room_id) or (room_id not in rooms and not made_here(room_id)):
+        # 404, not a fresh room under another id: a mistyped or made-up address says so
+        # instead of silently opening an empty room; a room's id is made by the lab only.
+        return notice_page("No such room", [
+            "This is not the address of a room of this lab: a room's address is /r/ followed by "
+            "the id the lab made for it, as in the link you were given. It may be mistyped, "
+            "or from before the lab restarted."], 404,
+            links=[("Open a new room", "/")], reason="not-found")
     if has_design_parameters(query):
         return RedirectResponse(f"{SHARE_PATH}?{request.url.query}", status_code=303)
     full = _full_reason(request, room_id)

@@ -19,7 +19,7 @@ What one browser's socket may cost (the relay's own bounds):
   of the relay grows with what a browser sends;
 - every frame is screened (`viser_wire.screen_client_message`): uploads and share-tunnel
   requests never pass, a widget's value must fit the widget;
-- its GUI updates are paced, newest-wins (`app.web.pacing.InputPacer`);
+- its GUI updates and camera messages are paced, newest-wins (`app.web.pacing.InputPacer`);
 - a browser that reads nothing for `SEND_TIMEOUT_S` is closed, so frames for it do not pile
   up.
 """
@@ -37,8 +37,8 @@ from fastapi import APIRouter, WebSocket, WebSocketDisconnect
 from websockets.asyncio.client import ClientConnection
 
 from .. import guarded_viser
-from ..rooms import Room, RoomRegistry, RoomsBusy, RoomsFull, valid_room_id
-from .pacing import InputPacer, TokenBucket
+from ..rooms import Room, RoomRegistry, RoomsBusy, RoomsFull, made_here, valid_room_id
+from .pacing import CAMERA_BURST, CAMERAS_PER_S, InputPacer, TokenBucket
 from .review import is_editor
 from .review_gate import admit_read_only, refresh_banners, review_rewrite
 from .sockets import (
@@ -61,6 +61,9 @@ MAX_FRAME_BYTES = 64 * 1024
 BYTES_PER_S, BYTES_BURST = 256 * 1024, 1024 * 1024
 FRAMES_PER_S, FRAMES_BURST = 120.0, 240
 SEND_TIMEOUT_S = 30.0
+CANCEL_WAIT_S = 2.0
+NOT_A_ROOM = ("This is not the address of a room of this lab: room addresses are made by the "
+              "lab (open its address for a room of your own).")
 REOPENED_NOTE = ("This room had closed (no browser was in it for a while): this is a new "
                  "room with the start design.")
 log = logging.getLogger(__name__)
@@ -119,8 +122,9 @@ async def _serve(ws: WebSocket, room_id: str) -> None:
                    "connects again in a moment.")
         return
     try:
-        if not valid_room_id(room_id):
-            raise TurnedAway(1008, "This is not the address of a FlapLab room.")
+        if not valid_room_id(room_id) or (room_id not in ws.app.state.rooms
+                                          and not made_here(room_id)):
+            raise TurnedAway(1008, NOT_A_ROOM)
         reason = book.refusal(room_id) or _review_refusal(ws, room_id)
         if reason:
             raise TurnedAway(TRY_AGAIN, reason)
@@ -200,27 +204,37 @@ async def _run(ws: WebSocket, room: Room, upstream: ClientConnection, reopened: 
 async def _pump_both(conn: Conn, upstream: ClientConnection) -> None:
     """Copy frames both ways; a read-only browser's frames are filtered."""
     pacer = InputPacer(upstream.send, conn.ws.app.state.sockets.room_pace(conn.room.id))
-    tasks = [asyncio.create_task(_browser_to_viser(conn, upstream, pacer)),
+    camera = InputPacer(upstream.send, None, TokenBucket(CAMERAS_PER_S, CAMERA_BURST))
+    tasks = [asyncio.create_task(_browser_to_viser(conn, upstream, pacer, camera)),
              asyncio.create_task(_viser_to_browser(upstream, conn))]
     try:
         done, _ = await asyncio.wait(tasks, return_when=asyncio.FIRST_COMPLETED)
+        await _close_browser(conn, done)
     finally:
         for task in tasks:
             task.cancel()
-        await asyncio.gather(*tasks, return_exceptions=True)
+        await asyncio.wait(tasks, timeout=CANCEL_WAIT_S)
         await pacer.close()
+        await camera.close()
+
+
+async def _close_browser(conn: Conn, done: set[asyncio.Task]) -> None:
+    """Close the browser's socket: with the relay's reason if it closes it (`_Closed`), before
+    the other pump is stopped (which may be waiting on that very socket)."""
     closed = next((t.exception() for t in done if not t.cancelled()
                    and isinstance(t.exception(), _Closed)), None)
     with contextlib.suppress(Exception):
         if isinstance(closed, _Closed):
             log.warning("viewer: closed a socket of room %s: %s", conn.room.id, closed.reason)
-            await conn.ws.close(code=closed.code, reason=close_reason(closed.reason))
+            await asyncio.wait_for(conn.ws.close(code=closed.code,
+                                                 reason=close_reason(closed.reason)),
+                                   CANCEL_WAIT_S)
         else:
-            await conn.ws.close()
+            await asyncio.wait_for(conn.ws.close(), CANCEL_WAIT_S)
 
 
-async def _browser_to_viser(conn: Conn, upstream: ClientConnection,
-                            pacer: InputPacer) -> None:
+async def _browser_to_viser(conn: Conn, upstream: ClientConnection, pacer: InputPacer,
+                            camera: InputPacer) -> None:
     ws = conn.ws
     deadline = time.monotonic() + ws.app.state.first_camera_s
     with contextlib.suppress(WebSocketDisconnect, websockets.ConnectionClosed, RuntimeError):
@@ -240,6 +254,8 @@ async def _browser_to_viser(conn: Conn, upstream: ClientConnection,
                 continue
             if decoded is not None and decoded.type == "GuiUpdateMessage" and decoded.uuid:
                 await pacer.offer(decoded.uuid, data)
+            elif decoded is not None and decoded.type == "ViewerCameraMessage":
+                await camera.offer("camera", data)
             else:
                 await upstream.send(data)
 
