@@ -170,10 +170,12 @@ def door_header() -> dict[str, str]:
 
 def admits(request_headers: Any) -> bool:
     """Whether a handshake's headers carry the secret and ask for a websocket."""
-    offered = request_headers.get(DOOR_HEADER, "")
-    upgrade = request_headers.get("Upgrade", "")
-    return hmac.compare_digest(offered.encode(), _SECRET.encode()) and \
-        upgrade.lower() == "websocket"
+    offered = request_headers.get_all(DOOR_HEADER)
+    upgrade = request_headers.get_all("Upgrade")
+    if len(offered) != 1 or len(upgrade) != 1:      # two door headers: refused, not a 500
+        return False
+    return hmac.compare_digest(offered[0].encode(), _SECRET.encode()) and \
+        upgrade[0].lower() == "websocket"
 
 
 @contextlib.contextmanager

@@ -419,3 +419,44 @@ def test_a_flood_of_sockets_is_refused_at_the_handshake_with_429(capped_face):
         finally:
             for ws in held:
                 ws.close()
+
+
+@pytest.mark.parametrize("port_text", ["1", "65535", "8000x", "0"])
+def test_an_allowed_name_on_another_port_is_400(lab, port_text):
+    host, _ = lab
+    if port_text == port_of(host):
+        return
+    response = httpx.get(f"http://{host}/api/share-link",
+                         headers={"Host": f"localhost:{port_text}"}, timeout=10)
+    assert_reason(response, 400, "host-not-allowed")
+    assert httpx.get(f"http://{host}/api/share-link", headers={"Host": "localhost"},
+                     timeout=10).status_code == 200       # no port: a proxy's default port
+
+
+def test_two_host_or_origin_headers_are_refused(lab):
+    host, _ = lab
+    port = int(port_of(host))
+    # Two Hosts: h11 answers 400 before the app sees the request; two Origins: the doors.
+    for extra, status, body in ((b"Host: localhost\r\n", b"400", b""),
+                                (b"Origin: http://a.example\r\nOrigin: http://b.example"
+                                 b"\r\n", b"403", b"duplicate-header")):
+        with socket.create_connection(("127.0.0.1", port), timeout=10) as sock:
+            sock.sendall(b"GET /api/health HTTP/1.1\r\nHost: " + host.encode() + b"\r\n"
+                         + extra + b"Connection: close\r\n\r\n")
+            answer = sock.recv(4096)
+        assert answer.split(b" ")[1] == status and body in answer
+
+
+def test_two_door_headers_are_403_not_500(internal):
+    secret = guarded_viser.door_header()[guarded_viser.DOOR_HEADER]
+    request = (b"GET / HTTP/1.1\r\nHost: localhost\r\nUpgrade: websocket\r\n"
+               b"Connection: Upgrade\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n"
+               b"Sec-WebSocket-Version: 13\r\n"
+               + b"".join(f"{guarded_viser.DOOR_HEADER}: {secret}\r\n".encode()
+                          for _ in range(2)) + b"\r\n")
+    with socket.socket(socket.AF_UNIX) as sock:
+        sock.settimeout(10)
+        sock.connect(internal.address)
+        sock.sendall(request)
+        answer = sock.recv(4096)
+    assert answer.startswith(b"HTTP/1.1 403"), answer[:80]

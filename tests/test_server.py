@@ -258,7 +258,7 @@ def test_python_m_app_serves_everything_on_one_loopback_port_and_stops_on_ctrl_c
     assert rejected.status_code == 422 and rejected.json()["reason"] == "output-rotates"
     entrance = httpx.get(url + "/", timeout=30)
     room_path = entrance.headers["location"]
-    assert entrance.status_code == 303 and re.fullmatch(r"/r/[\w-]{16}/", room_path)
+    assert entrance.status_code == 303 and re.fullmatch(r"/r/[\w-]{24}/", room_path)
     ws = connect(url.replace("http", "ws") + room_path.rstrip("/"),
                  subprotocols=[SUBPROTOCOL], open_timeout=30)
     assert ws.recv(timeout=30)                    # a browser is connected during Ctrl-C

@@ -28,7 +28,7 @@ from typing import Any, Protocol
 from ..kinematics import Cycle, Design, DesignError, solve
 
 DEFAULT_SAMPLES = 360
-ROOM_ID_BYTES = 12                       # 16 URL-safe characters, 96 random bits
+ROOM_ID_BYTES = 12                       # 16 URL-safe characters, 96 random bits (+ a tag)
 ROOM_ID_PATTERN = re.compile(r"[A-Za-z0-9_-]{8,40}")
 TOKEN_BYTES = 24
 ROOM_TAG_CHARS = 8                       # 48 bits of HMAC: ids are made by the server only

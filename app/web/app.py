@@ -30,7 +30,7 @@ from .api import (
 )
 from .api import rooms as rooms_api
 from .docs import install_docs
-from .doors import Doors, allowed_hosts
+from .doors import Doors, allowed_hosts, allowed_ports
 from .errors import install_error_handlers
 from .headers import SecurityHeaders
 from .heavy import HeavyPool
@@ -129,7 +129,8 @@ def create_app(rooms: RoomRegistry | Room, static_dir: Path = STATIC_DIR,
     app.include_router(proxy.build_router())
     app.mount("/static", StaticFiles(directory=static_dir), name="static")
     app.add_middleware(BodyLimit, limit=max_body_bytes)
-    app.add_middleware(Doors, allowed=app.state.allowed_hosts)
+    app.state.allowed_ports = allowed_ports(public_url)
+    app.add_middleware(Doors, allowed=app.state.allowed_hosts, ports=app.state.allowed_ports)
     app.add_middleware(SecurityHeaders)
     return app
 

@@ -1,8 +1,9 @@
 """The public port's doors: which Host names it answers, and whose pages may change state.
 
 - Host allow-list: a request (HTTP or websocket handshake) whose `Host` is not one of the
-  allowed names gets 400 `host-not-allowed`. This defeats DNS rebinding: a foreign page whose
-  name resolves to this machine still sends its own name as Host. Defaults: the bound
+  allowed names, or names a port other than the public one, gets 400 `host-not-allowed`.
+  This defeats DNS rebinding: a foreign page whose name resolves to this machine still
+  sends its own name as Host. Defaults: the bound
   address, localhost, 127.0.0.1 and [::1]; `--allowed-host NAME` adds names (e.g. the name
   other machines use to reach this one).
 - Origin check: a state-changing request (POST, PUT, PATCH, DELETE) or a websocket handshake
@@ -84,22 +85,57 @@ def link_base(host_header: str | None, allowed: frozenset[str], fallback: str,
     return fallback if fallback.endswith("/") else fallback + "/"
 
 
+def allowed_ports(public_url: str) -> frozenset[str]:
+    """The ports a Host header may name: the public URL's, or none (a reverse proxy on the
+    scheme's default port names none)."""
+    port = urlsplit(public_url).port
+    return frozenset({""} | ({str(port)} if port else set()))
+
+
+def host_allowed(host: str, names: frozenset[str], ports: frozenset[str] | None,
+                 scope: Scope | None = None) -> bool:
+    """Whether a Host header names an allowed host, and (when `ports` is given) one of the
+    allowed ports or the port this connection reached (`scope["server"]`):
+    `localhost:<anything>` is not this lab."""
+    if normal_host(host) not in names:
+        return False
+    if ports is None:
+        return True
+    port = split_host(host)[1]
+    server = (scope or {}).get("server") or (None, None)
+    return port in ports or (server[1] is not None and port == str(server[1]))
+
+
 class Doors:
     """Pure ASGI middleware: Host allow-list (400) and Origin check (403), for HTTP and
-    websocket handshakes alike."""
+    websocket handshakes alike. A request with two Host or two Origin headers is refused
+    (400 / 403): which one a later layer reads is not for a client to choose.
 
-    def __init__(self, app: ASGIApp, allowed: frozenset[str]):
+    Args:
+        allowed: host names answered.
+        ports: ports a Host header may name ("" for none); None: any.
+    """
+
+    def __init__(self, app: ASGIApp, allowed: frozenset[str],
+                 ports: frozenset[str] | None = None):
         self.app = app
         self.allowed = allowed
+        self.ports = ports
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         kind = scope["type"]
         if kind not in ("http", "websocket"):
             await self.app(scope, receive, send)
             return
+        names = [k.decode("latin-1").lower() for k, _ in scope["headers"]]
         headers = {k.decode("latin-1"): v.decode("latin-1") for k, v in scope["headers"]}
         host = headers.get("host", "")
-        if normal_host(host) not in self.allowed:
+        if names.count("host") > 1 or names.count("origin") > 1:
+            status = 400 if names.count("host") > 1 else 403
+            await _refuse(scope, send, status, "duplicate-header", (
+                "This request carries two Host or two Origin headers; a browser sends one."))
+            return
+        if not host_allowed(host, self.allowed, self.ports, scope):
             await _refuse(scope, send, 400, "host-not-allowed", (
                 f"This FlapLab does not answer to the name {host or '(none)'!r}. Open it "
                 "with the address it printed when it started (the server's operator can "
