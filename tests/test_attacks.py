@@ -30,6 +30,7 @@ from websockets.sync.client import ClientConnection, connect
 
 from app.rooms import new_room_id
 from app.web import viser_wire
+from app.web.lookups import MISS_BURST
 from app.web.sockets import RECLAIMED
 
 
@@ -196,3 +197,10 @@ def test_a_socket_cannot_choose_a_room_id(lab, room_id):
         assert ws.close_code == 1008
     assert room_id not in lab.rooms
     assert any("not the address of a room" in n["props"]["body"] for n in notes)
+
+
+def test_existence_checks_are_rate_limited_and_hits_are_not(lab_client, rooms):
+    statuses = [lab_client.get(f"/api/rooms/{new_room_id()}").status_code
+                for _ in range(MISS_BURST + 10)]
+    assert statuses[:MISS_BURST] == [404] * MISS_BURST and 429 in statuses
+    assert lab_client.get(f"/api/rooms/{rooms.default.id}").status_code == 200

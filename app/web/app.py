@@ -36,6 +36,7 @@ from .headers import SecurityHeaders
 from .heavy import HeavyPool
 from .jobs import SweepService
 from .limits import MAX_BODY_BYTES, BodyLimit
+from .lookups import MissBook
 from .proxy import DEFAULT_FIRST_CAMERA_S
 from .sockets import DEFAULT_IDLE_RECLAIM_S, SocketBook
 
@@ -110,6 +111,7 @@ def create_app(rooms: RoomRegistry | Room, static_dir: Path = STATIC_DIR,
     app.state.sockets = SocketBook(max_viewers_per_room, max_viewers,
                                    idle_reclaim_s=idle_reclaim_s)
     app.state.first_camera_s = first_camera_s
+    app.state.lookups = MissBook()
     registry.reclaimer = app.state.sockets
     app.state.review_mode = review_mode
     app.state.refusal_listeners = []

@@ -12,6 +12,7 @@ from ...turn_recorder import TurnRecorder
 from ..doors import link_base
 from ..errors import bad_parameter, design_rejected, error_body
 from ..jobs import SweepService
+from ..lookups import charge_miss
 from ..schemas import patch_changes
 from ..share import DEFAULT_PRESET
 
@@ -30,10 +31,12 @@ def get_room(request: Request, room_id: str) -> Room:
     """The open room `room_id` of the path.
 
     Raises:
-        HTTPException: 404 `not-found` when no open room has this id.
+        HTTPException: 404 `not-found` when no open room has this id; 429 `busy` when this
+            client misses too often (`app.web.lookups`).
     """
     room = get_rooms(request).get(room_id)
     if room is None:
+        charge_miss(request)            # existence checks are rate-limited (429)
         raise HTTPException(404, detail=error_body(
             "not-found", "No open room has this id: it may have closed (a room closes when "
             "nobody has been in it for a while), or the id is mistyped.", "room_id"))
