@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import gc
+import signal
 import socket
 import sys
 from collections.abc import Iterable
@@ -131,6 +132,14 @@ def public_url(host: str, port: int) -> str:
     return f"http://{shown}:{port}/"
 
 
+class Terminated(Exception):
+    """SIGTERM arrived (raised by its handler once uvicorn has shut down)."""
+
+
+def _terminated(signum: int, frame: object) -> None:
+    raise Terminated()
+
+
 def review_links(url: str, room: Room) -> tuple[str, str]:
     """The editor link (carries the token; keep it) and the viewer link (share it)."""
     viewer = room_url(url, room)
@@ -165,7 +174,13 @@ def serve(rooms: RoomRegistry, sock: socket.socket, url: str, recorder: TurnReco
     # lives until exit; a full garbage collection scanning it stalls every request ~0.1 s.
     gc.collect()
     gc.freeze()
-    # uvicorn re-raises the Ctrl-C it handled once its graceful shutdown is done.
-    with contextlib.suppress(KeyboardInterrupt):
-        server.run(sockets=[sock])
+    # uvicorn re-raises the signal it handled once its graceful shutdown is done: Ctrl-C as
+    # KeyboardInterrupt, SIGTERM through the handler below, so both end the same way (the
+    # rooms closed, the socket directory removed, exit code 0).
+    previous = signal.signal(signal.SIGTERM, _terminated)
+    try:
+        with contextlib.suppress(KeyboardInterrupt, Terminated):
+            server.run(sockets=[sock])
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     print("FlapLab stopped.")

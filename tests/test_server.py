@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import os
 import re
 import signal
 import socket
@@ -24,6 +25,7 @@ from web_helpers import (
     decoded,
     frame_messages,
     listening_addresses,
+    listening_unix_paths,
     serving,
     start_app,
     wait_for,
@@ -294,3 +296,18 @@ def test_python_m_app_review_prints_both_links_and_refuses_others(running_review
             "Authorization": f"Bearer {token}"}).json() == {"review": True, "editor": True}
     assert httpx.get(f"{url}/api/session", timeout=30).json() == {"review": True,
                                                                    "editor": False}
+
+
+def test_sigterm_stops_as_cleanly_as_ctrl_c(running_app):
+    proc, url = running_app
+    entrance = httpx.get(url + "/", timeout=30).headers["location"]
+    ws = connect(url.replace("http", "ws") + entrance.rstrip("/"),
+                 subprotocols=[SUBPROTOCOL], open_timeout=30)
+    assert ws.recv(timeout=30)
+    (socket_dir,) = {os.path.dirname(p) for p in listening_unix_paths(proc.pid)}
+    assert os.path.isdir(socket_dir)
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(DEADLINE_S) == 0                 # not 143: cleanup ran
+    assert "FlapLab stopped." in proc.stdout.read()
+    assert not os.path.exists(socket_dir)
+    ws.close()

@@ -71,7 +71,8 @@ def headline(f: ForceCycle, hover: tuple | DesignError | None) -> str:
 
     Args:
         hover: (by frequency, by amplitude) `LiftProposal`s or a `DesignError` for the
-            amplitude, a `DesignError` if none could be made, None while they are computed.
+            amplitude, an exception (a `DesignError`, or another a solver raised) if none
+            could be made, None while they are computed.
     """
     s, d = f.summary, f.design
     head = (f"**Lift {s.lift_to_weight:.2g} of its {d.vehicle_mass_g:g} g** "
@@ -81,8 +82,10 @@ def headline(f: ForceCycle, hover: tuple | DesignError | None) -> str:
                 f"(two wings: {s.mean_lift_mn:.3g} of {s.weight_mn:.3g} mN)")
     if hover is None:
         return f"{head}\n\n{PENDING}"
-    if isinstance(hover, DesignError):
-        return f"{head}\n\nTo hover: no answer ({hover.reason}): {hover.message}"
+    if isinstance(hover, Exception):       # a DesignError, or a solver that gave up
+        reason = getattr(hover, "reason", "no-solution")
+        message = getattr(hover, "message", "the search for a value did not converge.")
+        return f"{head}\n\nTo hover: no answer ({reason}): {message}"
     by_hz, by_amplitude = hover
     verb = "would need" if s.lift_to_weight < 1.0 else "hovers at"
     words = f"{verb} about **{by_hz.value:.0f} Hz** at this amplitude"
