@@ -94,6 +94,21 @@ def viewer_factory(url: str, recorder: TurnRecorder):
     return open_face
 
 
+def heavy_downloads(pool) -> None:
+    """The viewers' download buttons take their places in the web face's bounded heavy
+    queue (`app.web.heavy.HeavyPool`), like the API's exports: past it, refused at once."""
+    from .viewer import downloads
+    from .web.heavy import Busy
+
+    def run(work):
+        try:
+            return pool.submit(work).result()
+        except Busy as err:
+            raise downloads.DownloadBusy(str(err)) from None
+
+    downloads.run_heavy = run
+
+
 def room_url(url: str, room: Room) -> str:
     """The absolute address of a room (its "invite to this room" link)."""
     return url.rstrip("/") + room_path(room.id)
@@ -168,6 +183,7 @@ def serve(rooms: RoomRegistry, sock: socket.socket, url: str, recorder: TurnReco
     app = create_app(rooms, recorder=recorder, hosts=hosts, public_url=url,
                      review_mode=review, max_viewers=max_viewers,
                      max_viewers_per_room=max_viewers_per_room)
+    heavy_downloads(app.state.heavy)
     config = uvicorn_config(app, timeout_graceful_shutdown=GRACEFUL_SHUTDOWN_S)
     server = uvicorn.Server(config)
     # What startup built (modules, the default room's scene, meshes, schemas: ~10^5 objects)

@@ -204,3 +204,27 @@ def test_existence_checks_are_rate_limited_and_hits_are_not(lab_client, rooms):
                 for _ in range(MISS_BURST + 10)]
     assert statuses[:MISS_BURST] == [404] * MISS_BURST and 429 in statuses
     assert lab_client.get(f"/api/rooms/{rooms.default.id}").status_code == 200
+
+
+def test_download_presses_take_places_in_the_bounded_heavy_queue(viewer):
+    from app.server import heavy_downloads
+    from app.viewer import downloads
+    from app.web.heavy import HeavyPool
+
+    pool, gate = HeavyPool(workers=1, waiting=0), threading.Event()
+    before = downloads.run_heavy
+    try:
+        heavy_downloads(pool)
+        assert viewer.download("csv")[1]                          # a free place: it runs
+        blocker = pool.submit(gate.wait)                          # the one place is taken
+        with pytest.raises(downloads.DownloadBusy) as busy:
+            viewer.download("stl")
+        assert busy.value.reason == "busy" and "busy" in busy.value.message
+        gate.set()
+        blocker.result(10)
+        name, data = viewer.download("json")
+        assert name.endswith(".json") and data.startswith(b"{")
+    finally:
+        gate.set()
+        downloads.run_heavy = before
+        pool.close()

@@ -13,7 +13,7 @@ from fastapi.testclient import TestClient
 
 from app.rooms import new_room_id
 from app.web.headers import DEFAULT_POLICY, VIEWER_POLICY
-from app.web.viser_client import FOREIGN_SOURCE_QUERIES, SORTER_LOAD_PATCHED, client_files
+from app.web.viser_client import CLIENT_PATCHES, FOREIGN_SOURCE_QUERIES, client_files
 
 PATHS = ["/", "/about", "/api/health", "/api/design", "/api/nothing", "/static/style.css",
          "/docs", "/favicon.ico", "/share?crank_radius_mm=abc"]
@@ -68,7 +68,8 @@ def test_viser_client_is_unpacked_from_the_installed_package():
     files = client_files()
     assert files.version == viser.__version__
     assert files.wasm[:4] == b"\0asm" and files.css and b"__viserZstdWasm" in files.js
-    assert SORTER_LOAD_PATCHED.encode() in files.js
+    for text, patched in CLIENT_PATCHES:
+        assert patched.encode() in files.js and files.js.count(text.encode()) == 1
     assert b"getAll(d7)" in files.js         # where viser reads its `websocket` parameter
 
 

@@ -44,13 +44,22 @@ _TYPES = {"client.css": "text/css; charset=utf-8",
           "client.js": "text/javascript; charset=utf-8",
           "boot.js": "text/javascript; charset=utf-8", "zstd.wasm": "application/wasm"}
 _IMMUTABLE = "public, max-age=31536000, immutable"    # the version is in the path
-#: viser's client instantiates its Gaussian-splat sorter (an embind module, whose set-up
+#: Two patches of the client, each checked (another viser fails `client_files()`, not
+#: silently). viser's client instantiates its Gaussian-splat sorter (an embind module, whose set-up
 #: compiles JavaScript from strings) when it loads. Under a policy without 'unsafe-eval' that
 #: fails, and the rejected promise is reported as an error of the page. FlapLab shows no
 #: splats: the patch marks the failure handled (splats would still fail, with an error, when
-#: used). The exact text is checked: another viser fails `client_files()`, not silently.
+#: used).
 SORTER_LOAD = "hne=fetch(nz).then(e=>e.arrayBuffer()).then(e=>tz({wasmBinary:e}));"
 SORTER_LOAD_PATCHED = SORTER_LOAD + "hne.catch(()=>{});"
+#: viser's slider passes `disabled` to its slider but not to the number box beside it, so a
+#: follower of a review could type into a disabled slider's box (and be refused). The patch
+#: gives the box the slider's `disabled` (`a` in the slider's component).
+SLIDER_BOX = ("size:`xs`,min:o,max:s,hideControls:!0,step:l??void 0,decimalScale:c,"
+              "style:{width:`3rem`}")
+SLIDER_BOX_PATCHED = SLIDER_BOX.replace("hideControls:!0,", "hideControls:!0,disabled:a,")
+#: (text viser's client has exactly once, what it becomes)
+CLIENT_PATCHES = ((SORTER_LOAD, SORTER_LOAD_PATCHED), (SLIDER_BOX, SLIDER_BOX_PATCHED))
 
 BOOT_JS = """// FlapLab's loader of viser's client (app/web/viser_client.py).
 (function () {
@@ -118,12 +127,13 @@ def client_files() -> ClientFiles:
     if wasm is None or len(bundle) != style + code:
         raise RuntimeError("viser's client loader is not the one FlapLab knows")
     js = bundle[style:].decode()
-    if js.count(SORTER_LOAD) != 1:
-        raise RuntimeError("viser's client does not load its splat sorter as FlapLab knows")
+    for text, patched in CLIENT_PATCHES:
+        if js.count(text) != 1:
+            raise RuntimeError(f"viser's client is not the one FlapLab patches: {text!r}")
+        js = js.replace(text, patched)
     packed = wasm.group(1).encode().decode("unicode_escape")
     return ClientFiles(viser.__version__, page[page.index("<head>") + 6:tag.start()],
-                       bundle[:style], js.replace(SORTER_LOAD, SORTER_LOAD_PATCHED).encode(),
-                       gzip.decompress(_base88(packed)))
+                       bundle[:style], js.encode(), gzip.decompress(_base88(packed)))
 
 
 @functools.cache
