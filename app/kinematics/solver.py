@@ -68,6 +68,9 @@ def solve(design: Design, samples: int = 360, method: str = "closed-form",
         DesignError: with `.reason` saying why the design cannot run (with require=False:
             why it cannot turn; `.crank_deg` says where, when it fails at one angle).
     """
+    if not isinstance(design, Design):   # a planar mechanism of the registry (mechanisms/)
+        from .mechanisms import solve_mechanism
+        return solve_mechanism(design, samples)  # type: ignore[return-value]
     _check_request(samples, method)
     batch = batch_of(design)
     geom, codes = prepare(batch, validated=True)
