@@ -79,32 +79,42 @@ def check_four_bar(d: float, a: float, b: float, c: float, branch: int) -> None:
     s, l = min(links.values()), max(links.values())
     grashof = (f"(Grashof: shortest + longest = {s + l:.2f} mm, the other two "
                f"{d + a + b + c - s - l:.2f} mm)")
+    total = d + a + b + c
+    if abs(2.0 * (s + l) - total) <= TOLERANCE * total:
+        raise _change_point(grashof)
     if d + a > (b + c) * (1.0 + TOLERANCE):
-        at = math.degrees(math.acos((a * a + d * d - (b + c) ** 2) / (2.0 * a * d)))
+        ratio = (a * a + d * d - (b + c) ** 2) / (2.0 * a * d)
+        at = math.degrees(math.acos(ratio)) if ratio < 1.0 else None
+        where = f"at crank angle {at:.1f} deg" if at is not None else "at every crank angle"
         raise DesignError(
-            "not-assemblable", f"The crank cannot make a full turn: at crank angle {at:.1f} deg "
-            f"the coupler and rocker ({b:g} + {c:g} mm) stretch straight and cannot reach the "
-            f"crank pin, {d + a:g} mm from the rocker pivot at 180 deg {grashof}. Lengthen the "
-            "coupler or the rocker, or shorten the ground.", "coupler_mm", crank_deg=at)
-    if d - a < abs(b - c) * (1.0 + TOLERANCE):
+            "not-assemblable", f"The crank cannot make a full turn: {where} the coupler and "
+            f"rocker ({b:g} + {c:g} mm), stretched straight, cannot reach the crank pin, which "
+            f"gets {d + a:g} mm from the rocker pivot {grashof}. Lengthen the coupler or the "
+            "rocker, or shorten the ground.", "coupler_mm", crank_deg=at)
+    near = abs(d - a)
+    if near < abs(b - c) * (1.0 + TOLERANCE):
         ok = (a * a + d * d - (b - c) ** 2) / (2.0 * a * d)
         span = f" (it only moves between {math.degrees(math.acos(ok)):.1f} and " \
             f"{360 - math.degrees(math.acos(ok)):.1f} deg)" if -1.0 < ok < 1.0 else ""
         raise DesignError(
             "not-assemblable", f"The crank cannot make a full turn: at crank angle 0 deg the "
-            f"crank pin comes within {d - a:g} mm of the rocker pivot, nearer than the coupler "
+            f"crank pin comes within {near:g} mm of the rocker pivot, nearer than the coupler "
             f"and rocker folded together ({abs(b - c):g} mm) can reach{span} {grashof}.",
             "rocker_mm", crank_deg=0.0)
+    if d + a > (b + c) * (1.0 - 1e-6) or near < abs(b - c) * (1.0 + 1e-6):
+        raise _change_point(grashof)
     if a > s:
         raise DesignError(
             "output-rotates", f"The ground ({d:g} mm) is the shortest link, not the crank: "
             f"this four-bar is a double crank, its rocker turns fully instead of rocking "
             f"{grashof}. Make the crank the shortest link.", "crank_mm")
-    if d + a > (b + c) * (1.0 - TOLERANCE) or d - a < abs(b - c) * (1.0 + 1e-6):
-        raise DesignError(
-            "jams", f"Shortest + longest equals the other two {grashof}: once per turn the "
-            "coupler and rocker fall into one line (a change point), the branches meet and the "
-            "linkage can lock or flip.", "rocker_mm")
+
+
+def _change_point(grashof: str) -> DesignError:
+    return DesignError(
+        "jams", f"Shortest + longest equals the other two {grashof}, or nearly: once per turn "
+        "the links fall into one line (a change point), the branches meet and the linkage can "
+        "lock or flip.", "rocker_mm")
 
 
 def rocker_angle(d, a, b, c, branch, theta):
@@ -155,7 +165,7 @@ def flap_pp_batch(values: dict[str, np.ndarray], branch: int = 1) -> np.ndarray:
     d, a, b, c = (np.asarray(values[k], float) for k in
                   ("ground_mm", "crank_mm", "coupler_mm", "rocker_mm"))
     lo = np.minimum(np.minimum(d, b), c)
-    ok = (d + a < b + c) & (d - a > np.abs(b - c)) & (a < lo)
+    ok = (d + a < b + c) & (np.abs(d - a) > np.abs(b - c)) & (a < lo)
     with np.errstate(invalid="ignore"):
         *_, p_min, p_max = swing_extremes(d, a, b, c, branch)
     return np.where(ok, np.degrees(p_max - p_min), np.nan)

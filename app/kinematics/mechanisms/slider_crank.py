@@ -59,15 +59,16 @@ class SliderCrank(WingDrive):
         reach = "cannot reach" if l < (a + abs(e)) * (1.0 - TOLERANCE) else "only just reaches"
         # First crank angle where the pin is l away from the slider's line (|e - a sin| = l):
         # below it near 90 deg (e - a < -l), above it near 270 deg (e + a > l).
-        below = [math.degrees(math.asin(min(1.0, (e + l) / a)))] if e - a <= -l else []
-        above = [180.0 - math.degrees(math.asin(max(-1.0, (e - l) / a)))] if e + a >= l else []
-        at = min(below + above)
+        below = [math.degrees(math.asin((e + l) / a))] if -a <= e + l <= a else []
+        above = [180.0 - math.degrees(math.asin((e - l) / a))] if -a <= e - l <= a else []
+        at = min(below + above) % 360.0 if below + above else None
+        where = f"at crank angle {at:.1f} deg" if at is not None else "at any crank angle"
         reason = "not-assemblable" if reach == "cannot reach" else "jams"
         raise DesignError(
-            reason, f"The rod ({l:g} mm) {reach} the slider's line from the crank pin at crank "
-            f"angle {at % 360:.1f} deg, where the pin is {a + abs(e):g} mm from that line (crank "
+            reason, f"The rod ({l:g} mm) {reach} the slider's line from the crank pin {where}, "
+            f"where the pin is {a + abs(e):g} mm from that line (crank "
             "radius plus offset): the crank cannot make a full turn. Lengthen the rod or "
-            "reduce the offset.", "rod_length_mm", crank_deg=at % 360)
+            "reduce the offset.", "rod_length_mm", crank_deg=at)
 
 
 def travel(a, l, e):
