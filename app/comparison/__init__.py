@@ -1,0 +1,1 @@
+"""The mechanisms compared: forces, table, lesson (no viser, no fastapi)."""
