@@ -18,9 +18,9 @@ import math
 
 import numpy as np
 
+from .kinematics import Design
 from .kinematics.mechanisms import MechanismCycle
 from .kinematics.mechanisms.common import WING_Z_MM
-from .kinematics import Design
 from .meshes import PartMesh, bar, cylinder, join
 from .parts import design_layout, wing_root_mm
 
