@@ -85,9 +85,8 @@ def lesson_of(target: float, rows: list[dict[str, Any]]) -> tuple[str, ...]:
                f"({mass[-1]['moving_mass_mg']:.1f} mg); the R-C-C-C "
                f"({rccc['moving_mass_mg']:.1f} mg) is number {rank} of {len(rows)}, so "
                + ("'lighter' holds here." if rank == 1 else "'lighter' does not hold with these "
-                  "parts (each drawn with one bar size, the R-C-C-C's with its "
-                  f"{rccc.get('lever_length_mm', 22):g} mm flapping lever; the wing is the same "
-                  "for all)."))
+                  "parts (each drawn with one bar size, the R-C-C-C's with its flapping "
+                  "lever along the wing; the wing is the same for all)."))
     torque = sorted(rows, key=lambda r: r["motor_torque_peak_mn_m"])
     power = [r["motor_power_mean_mw"] for r in rows]
     out.append(f"Peak motor torque from {torque[0]['motor_torque_peak_mn_m'] * 1e3:.1f} "

@@ -19,6 +19,7 @@ from __future__ import annotations
 import csv
 import functools
 import io
+import math
 from collections import Counter
 from dataclasses import dataclass
 from typing import Any
@@ -65,7 +66,9 @@ class Comparison:
     lesson: tuple[str, ...]
 
     def as_dict(self) -> dict[str, Any]:
-        return {"target_pp_deg": self.target_pp_deg, "mechanisms": self.rows,
+        """JSON-ready: a number that is not finite (a spread with no sample) is None."""
+        return {"target_pp_deg": self.target_pp_deg,
+                "mechanisms": [{k: _finite(v) for k, v in row.items()} for row in self.rows],
                 "lesson": list(self.lesson)}
 
     def csv(self) -> str:
@@ -73,8 +76,14 @@ class Comparison:
         writer = csv.writer(out, lineterminator="\n")
         writer.writerow(COLUMNS)
         for row in self.rows:
-            writer.writerow([_cell(row[c]) for c in COLUMNS])
+            writer.writerow([_cell(_finite(row[c])) for c in COLUMNS])
         return out.getvalue()
+
+
+def _finite(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
 
 
 def _cell(value: Any) -> Any:
@@ -115,7 +124,6 @@ def _row(name: str, sizing: Sizing, cycle: Any, spread: Spread) -> dict[str, Any
                       peak_joint_force_mn=1e3 * f.peak_reaction_n[peak_joint],
                       lift_to_weight=f.lift_to_weight)
         joints, links, transmission = dict(RCCC_JOINTS), len(cycle.poses), None
-        forces["lever_length_mm"] = sizing.design.lever_length_mm
     else:
         f = solve_mechanism_forces(cycle)
         joint, peak = f.peak_joint

@@ -28,6 +28,7 @@ from .api import (
     solve,
     sweep,
 )
+from .api import compare as compare_api
 from .api import rooms as rooms_api
 from .docs import install_docs
 from .doors import Doors, allowed_hosts
@@ -113,6 +114,7 @@ def create_app(rooms: RoomRegistry | Room, static_dir: Path = STATIC_DIR,
     for module in (health, session, presets, design, rooms_api, solve, forces, share, export,
                    sweep, analysis):
         app.include_router(module.build_router(), prefix="/api")
+    app.include_router(compare_api.build_router(), prefix="/api")
     app.include_router(pages.build_router())
     install_docs(app)
     app.include_router(proxy.build_router())
