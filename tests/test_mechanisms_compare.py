@@ -23,7 +23,7 @@ from app.kinematics.mechanisms.sizing import (
     amplitude_spread,
     size_to,
 )
-from app.mechanism_meshes import mechanism_parts, prototype_wing_root_mm
+from app.meshes.mechanisms import mechanism_parts, prototype_wing_root_mm
 
 PLANAR = [n for n in MECHANISMS if n != "rccc"]
 

@@ -25,7 +25,7 @@ from ..forces.aero import WingShape, aero_loads
 from ..forces.summary import lift_to_weight
 from ..kinematics.mechanisms import MechanismCycle
 from ..kinematics.mechanisms.common import unit
-from ..mechanism_meshes import mechanism_parts, prototype_wing_root_mm
+from ..meshes.mechanisms import mechanism_parts, prototype_wing_root_mm
 
 MM = 1e-3
 

@@ -37,8 +37,8 @@ from ..kinematics.mechanisms.sizing import (
     check_target,
     size_to,
 )
-from ..mechanism_meshes import mechanism_parts
 from ..meshes import part_meshes
+from ..meshes.mechanisms import mechanism_parts
 from .dynamics import joints_of, solve_mechanism_forces
 from .lesson import lesson_of
 
