@@ -41,6 +41,7 @@ COLORS = {"rccc": RED, "four-bar": BLUE, "scotch-yoke": GREEN, "slider-crank": O
 MARK_COLORS = ((214, 40, 57), (46, 112, 222))      # crank pin at the wing's top, bottom
 TOGGLE_COLOR = (236, 138, 36)
 PLOT_HEIGHT = 180
+MARK_Z = 3.4                          # mm: marks drawn just above the links
 INTRO = ("### Why this mechanism?\nThe paper argues for its R-C-C-C in words (lighter, less "
          "complex, minimal components). Here it stands beside the four-bar crank-rocker, the "
          "Scotch yoke, the slider-crank and the slotted lever, each sized to the target "
@@ -182,7 +183,7 @@ class MechanismsPanel:
         d = cycle.design
         radius = d.crank_mm if name == "four-bar" else d.crank_radius_mm
         t = np.linspace(0.0, 2 * math.pi, 49)
-        ring = np.stack([radius * np.cos(t), radius * np.sin(t), np.full_like(t, 1.2)], -1)
+        ring = np.stack([radius * np.cos(t), radius * np.sin(t), np.full_like(t, MARK_Z)], -1)
         self._server.scene.add_line_segments(
             f"{base}/ground/crank_circle", np.stack([ring[:-1], ring[1:]], axis=1),
             (90, 90, 90), thickness=1.5, thickness_units="screen")
@@ -191,16 +192,16 @@ class MechanismsPanel:
                                 ("bottom", int(np.argmin(psi)), MARK_COLORS[1])):
             th = math.radians(float(cycle.crank_deg[k]))
             self._server.scene.add_icosphere(
-                f"{base}/ground/turn_{label}", 0.35, color=color,
-                position=(radius * math.cos(th), radius * math.sin(th), 1.2))
+                f"{base}/ground/turn_{label}", 0.6, color=color,
+                position=(radius * math.cos(th), radius * math.sin(th), MARK_Z))
         if name == "four-bar":
             te, pe, tf, pf = (float(v) for v in four_bar.toggles(
                 d.ground_mm, d.crank_mm, d.coupler_mm, d.rocker_mm, d.branch))
-            hinge = np.array([d.ground_mm, 0.0, 1.5])
+            hinge = np.array([d.ground_mm, 0.0, MARK_Z])
             lines = []
             for th, ph in ((te, pe), (tf, pf)):
                 c = hinge + d.rocker_mm * np.array([math.cos(ph), math.sin(ph), 0.0])
-                pin = np.array([d.crank_mm * math.cos(th), d.crank_mm * math.sin(th), 1.5])
+                pin = np.array([d.crank_mm * math.cos(th), d.crank_mm * math.sin(th), MARK_Z])
                 lines.append([pin, c])
             self._server.scene.add_line_segments(f"{base}/ground/toggles", np.array(lines),
                                                  TOGGLE_COLOR, thickness=2.5,
