@@ -18,7 +18,8 @@ from app.rooms import Room
 from app.viewer.mechanisms_tab import MechanismsPanel
 
 
-def _free_port() -> int:
+def free_port() -> int:
+    """A loopback port nobody listens on now (for a test's own viser server)."""
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
@@ -26,7 +27,7 @@ def _free_port() -> int:
 
 @pytest.fixture
 def panel():
-    server = viser.ViserServer(host="127.0.0.1", port=_free_port(), verbose=False)
+    server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
     tab = server.gui.add_tab_group().add_tab("Mechanisms")
     made = MechanismsPanel(server, tab, Room())
     yield made

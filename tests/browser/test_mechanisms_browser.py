@@ -4,12 +4,11 @@ and a new target typed into the page resizes them."""
 
 from __future__ import annotations
 
-import socket
-
 import numpy as np
 import pytest
 import viser
 from browser_helpers import keep_screenshot
+from test_mechanisms_tab import free_port
 
 from app.comparison.table import compare
 from app.kinematics.mechanisms.sizing import PROTOTYPE_PP_DEG
@@ -19,15 +18,9 @@ from app.viewer.mechanisms_tab import MechanismsPanel
 WAIT_MS = 60_000
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 @pytest.fixture
 def mechanisms_tab():
-    server = viser.ViserServer(host="127.0.0.1", port=_free_port(), verbose=False)
+    server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
 
     @server.on_client_connect
     def _(client):
