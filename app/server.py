@@ -23,6 +23,7 @@ import uvicorn
 
 from .export.files import TurnRecorder
 from .kinematics import PRESETS
+from .kinematics.sweep import warm_up_in_background
 from .rooms import (
     DEFAULT_MAX_BROWSERS,
     DEFAULT_MAX_BROWSERS_PER_ROOM,
@@ -66,6 +67,7 @@ def run(host: str = LOOPBACK, port: int = 8000, preset: str = "paper-prototype",
         print(f"FlapLab: cannot listen on {host}:{port}: {err.strerror or err}",
               file=sys.stderr)
         return 1
+    warm_up_in_background()     # the compiled sweep, so that the first map is fast
     allowed = list(allowed)
     url = lab_url(*sock.getsockname()[:2], allowed)
     recorder = TurnRecorder()   # one private recorder for the viewers' and the API's HTML

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import strategies as st
 
-from app.kinematics import Cycle, Design
+from app.kinematics import Cycle, Design, joint_axes
 from app.kinematics.design import parameter_choices, parameter_names, parameter_range
 
 
@@ -31,7 +31,7 @@ def closure_residuals(cycle: Cycle) -> dict[str, float]:
     out: dict[str, float] = {}
     slides = {"c1": cycle.slides_mm[:, 0], "c2": cycle.slides_mm[:, 1],
               "c3": cycle.slides_mm[:, 2]}
-    for name, axis in cycle.design.joint_axes().items():
+    for name, axis in joint_axes(cycle.design).items():
         a, b = axis.bodies
         pa, pb = apply(poses[a], axis.point), apply(poses[b], axis.point)
         ua, ub = turn(poses[a], axis.direction), turn(poses[b], axis.direction)
@@ -48,7 +48,7 @@ def closure_residuals(cycle: Cycle) -> dict[str, float]:
             sign = -1.0 if name in ("c2", "c3") else 1.0
             out[f"{name} slide"] = float(np.abs(sign * along - slides[name]).max())
     psi = np.radians(cycle.flap_deg)
-    u3 = cycle.design.joint_axes()["c3"].direction
+    u3 = joint_axes(cycle.design)["c3"].direction
     rot = cycle.poses["frame"][:, :3, :3]
     expected = rotation(u3, psi)
     out["c3 angle"] = float(np.abs(rot - expected).max())

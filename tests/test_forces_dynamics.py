@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from kin_helpers import designs, workable_designs
 
 from app.forces import JOINTS, mass_properties, solve_forces
-from app.kinematics import PRESETS, DesignError, solve
+from app.kinematics import PRESETS, DesignError, joint_axes, solve
 
 PROTOTYPE = PRESETS["paper-prototype"]
 SPATIAL = ["paper-prototype", "figure-eight", "quick-return", "paper-14-deg"]
@@ -21,7 +21,7 @@ SPATIAL = ["paper-prototype", "figure-eight", "quick-return", "paper-14-deg"]
 
 def _joint_axes_now(f) -> dict[str, np.ndarray]:
     """Each joint's axis direction (N, 3) now, carried by the body it belongs to."""
-    axes = f.design.joint_axes()
+    axes = joint_axes(f.design)
     poses = f.cycle.poses
     return {"crank": np.broadcast_to(axes["crank"].direction, (f.samples, 3)),
             "c1": poses["crank"][:, :3, :3] @ axes["c1"].direction,
@@ -97,7 +97,7 @@ def test_prototype_lifts_a_few_percent_of_its_weight():
 def test_prototype_spring_hint_is_the_frame_inertia_about_c3():
     f = solve_forces(PROTOTYPE)
     mp = mass_properties(PROTOTYPE)["frame"]
-    axis = PROTOTYPE.joint_axes()["c3"]
+    axis = joint_axes(PROTOTYPE)["c3"]
     d = (mp.com_mm - axis.point) * 1e-3
     off = d - axis.direction * (d @ axis.direction)
     i_c3 = axis.direction @ mp.inertia_kg_m2 @ axis.direction + mp.mass_kg * off @ off
@@ -123,7 +123,7 @@ def test_ideal_joints_carry_nothing_along_or_about_their_axes(name):
         if joint != "crank":     # the crank bearing takes axial force; C joints do not
             assert np.abs((r.force_n * u).sum(-1)).max() < 1e-12 * scale_f, joint
         # The reported point is on the joint's axis (as carried by its body).
-        on_axis = f.design.joint_axes()[joint]
+        on_axis = joint_axes(f.design)[joint]
         body = {"crank": "crank", "c1": "crank", "c2": "frame", "c3": "frame"}[joint]
         T = f.cycle.poses[body]
         assert np.allclose(r.point_mm, T[:, :3, :3] @ on_axis.point + T[:, :3, 3],
@@ -153,7 +153,7 @@ def test_kinetic_energy_and_lift_agree_with_the_cycle():
     assert np.allclose(f.aero_force_n, force, rtol=1e-12, atol=1e-18)
     assert np.allclose(f.aero_moment_n_m, moment, rtol=1e-12, atol=1e-20)
     assert np.allclose(f.aero_point_mm * 1e-3, point, rtol=0, atol=1e-15)
-    assert np.allclose(f.aero_moment_n_m @ PROTOTYPE.joint_axes()["c3"].direction,
+    assert np.allclose(f.aero_moment_n_m @ joint_axes(PROTOTYPE)["c3"].direction,
                        f.aero_moment_c3_n_m, rtol=1e-12, atol=1e-20)
     assert np.allclose(f.aero_power_w, power, rtol=1e-9, atol=1e-12 * np.abs(power).max())
 

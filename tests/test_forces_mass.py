@@ -7,9 +7,10 @@ import pytest
 from force_helpers import trimesh_bodies
 from hypothesis import given, settings
 from kin_helpers import designs
+from mass_oracle import mesh_mass_properties
 
 from app.forces import mass_properties
-from app.forces.mass import batch_mass, mesh_mass_properties
+from app.forces.mass import batch_mass
 from app.kinematics import PRESETS, DesignError
 from app.kinematics.design import batch_of
 from app.kinematics.geometry import build_geometry

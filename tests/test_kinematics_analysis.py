@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from app.kinematics import PRESETS, DesignError, solve
+from app.kinematics import PRESETS, DesignError, joint_axes, solve
 from app.kinematics.analysis import jacobian_at, synthesize
 
 PROTOTYPE = PRESETS["paper-prototype"]
@@ -75,7 +75,7 @@ def test_jacobian_columns_are_the_current_joint_axes():
     assert np.allclose(np.linalg.norm(jac[3:], axis=0), 1.0)
     # Closed loop: the rotation rates (1, c1, -c2, -c3 turn rates) make the angular parts sum
     # to zero; the c3 column is the fixed hinge.
-    assert np.allclose(jac[3:, 3], PROTOTYPE.joint_axes()["c3"].direction)
+    assert np.allclose(jac[3:, 3], joint_axes(PROTOTYPE)["c3"].direction)
     assert report.manipulability > 0 and report.slide_condition >= 1.0
 
 

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from app.kinematics import DESCRIPTIONS, GROUPS, PRESETS, Design, DesignError, solve
+from app.kinematics import DESCRIPTIONS, GROUPS, PRESETS, Design, DesignError, joint_axes, solve
 from app.kinematics.design import (
     parameter_choices,
     parameter_doc,
@@ -108,7 +108,7 @@ def test_presets_and_descriptions():
 
 
 def test_joint_axes_at_the_reference():
-    axes = Design().joint_axes()
+    axes = joint_axes(Design())
     assert set(axes) == {"crank", "c1", "c2", "c3"}
     assert axes["crank"].bodies == ("ground", "crank") and axes["c3"].bodies == ("frame", "ground")
     for axis in axes.values():

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from kin_helpers import closure_residuals, designs
 
-from app.kinematics import PRESETS, DesignError, solve
+from app.kinematics import PRESETS, DesignError, joint_axes, solve
 from app.kinematics.design import batch_of
 from app.kinematics.solver import crank_angles, evaluate
 
@@ -32,7 +32,7 @@ def test_table_1_shuttles_along_c3_without_turning():
     assert np.abs(cycle.flap_deg).max() < 1e-9 and cycle.summary.flap_pp_deg < 1e-9
     frame = cycle.poses["frame"]
     assert np.abs(frame[:, :3, :3] - np.eye(3)).max() < 1e-12          # never turns
-    u3 = cycle.design.joint_axes()["c3"].direction
+    u3 = joint_axes(cycle.design)["c3"].direction
     shift = frame[:, :3, 3]
     assert np.abs(shift - np.outer(cycle.slides_mm[:, 2], u3)).max() < 1e-12   # along c3 only
     assert np.ptp(cycle.slides_mm[:, 2]) > 1.0                              # and it shuttles
@@ -100,7 +100,7 @@ def test_c2_range_failure_is_where_c2_stops_bridging_c1_and_c3():
         solve(design)
     err = info.value
     assert err.reason == "not-assemblable" and 0.0 < err.crank_deg < 360.0
-    axes = design.joint_axes()
+    axes = joint_axes(design)
     u1, u3 = axes["c1"].direction, axes["c3"].direction
 
     def beta(theta):

@@ -22,7 +22,7 @@ import msgspec
 import numpy as np
 
 from ..forces import ForceCycle, forces_of
-from ..kinematics import Cycle
+from ..kinematics import Cycle, joint_axes
 
 CHUNK_VALUES = 4096     # numbers per piece (about 80 kB of JSON, a few ms of work)
 
@@ -47,7 +47,7 @@ def cycle_document(cycle: Cycle, arrays: bool = True) -> dict[str, Any]:
         "summary": cycle.summary.as_dict(),
         "warnings": [w.as_dict() for w in cycle.warnings],
         "failures": [e.as_dict() for e in getattr(cycle, "failures", ())],
-        "joint_axes": {k: a.as_dict() for k, a in cycle.design.joint_axes().items()},
+        "joint_axes": {k: a.as_dict() for k, a in joint_axes(cycle.design).items()},
     }
     if arrays:
         out["arrays"] = dict(cycle.arrays())

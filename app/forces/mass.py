@@ -4,7 +4,7 @@ Every moving part is a few primitives placed by `app.parts` (prisms on regular p
 tubes, square bars, icospheres): the same primitives `app.meshes` draws. Their mass, centre of
 mass and inertia have closed forms that are exact for the faceted solids (a regular K-gon's
 area and polar moment, the icosphere's volume and moment once), so they equal trimesh's
-integration of the part meshes to rounding (`mesh_mass_properties` is that check) while a
+integration of the part meshes to rounding (`tests/mass_oracle.py` checks it) while a
 force map of 10^4 designs needs no mesh at all. The wing membrane is a plate of
 `wing_areal_density_g_m2` times its area (its mesh thickness is drawing only). Overlapping
 primitives each count in full, as they do for trimesh on the joined solid.
@@ -22,7 +22,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..kinematics import BODIES, Design
-from ..kinematics.geometry import reference_geometry
 from ..kinematics.se3 import cross, dot
 from ..parts import MOVING_PARTS, Layout, Shape, design_layout, wing_edge, wing_root_mm
 
@@ -107,31 +106,6 @@ def batch_mass(lay: Layout, density_g_cm3: np.ndarray, areal_g_m2: np.ndarray) -
         masses[body], coms[body], inertia_mm = _combine(parts)
         inertias[body] = inertia_mm * KG_MM2
     return MassBatch(masses, coms, inertias, wing[0], wing_root_mm(lay))
-
-
-def mesh_mass_properties(design: Design) -> dict[str, BodyMass]:
-    """The same figures by trimesh's integration of the part meshes (`app.meshes`) and the
-    wing as a plate measured off its mesh: the check of the closed forms (slower)."""
-    from ..meshes import part_meshes
-
-    rho = design.part_density_g_cm3 * G_CM3
-    pieces: dict[str, list] = {b: [] for b in BODIES}
-    for name, part in part_meshes(design).items():
-        if part.body == "ground":
-            continue
-        if name == "wing":
-            pieces["frame"].append(_plate_of_mesh(design, part.mesh.vertices))
-            continue
-        mesh = part.mesh
-        mesh.density = rho
-        props = mesh.mass_properties
-        pieces[part.body].append((np.array([props.mass]), np.asarray(props.center_mass)[None],
-                                  np.asarray(props.inertia)[None]))
-    out = {}
-    for body, parts in pieces.items():
-        m, c, inertia = _combine(parts)
-        out[body] = BodyMass(float(m[0]), c[0], inertia[0] * KG_MM2)
-    return out
 
 
 # ----------------------------------------------------------------------------- closed forms
@@ -221,15 +195,6 @@ def _plate_figures(sigma, span, chord, centre, along, across):
         (chord**2)[:, None, None] * _outer(along) + (span**2)[:, None, None] * _outer(across)
         + (span**2 + chord**2)[:, None, None] * _outer(normal))
     return mass, centre, inertia
-
-
-def _plate_of_mesh(design: Design, vertices: np.ndarray):
-    """The wing plate measured off the wing mesh (V, 3): its extent along the span and c3."""
-    g = reference_geometry(design)
-    span, chord = np.ptp(vertices @ g.lever_dir), np.ptp(vertices @ g.u3)
-    return _plate_figures(np.array([design.wing_areal_density_g_m2 * G_M2]), np.array([span]),
-                          np.array([chord]), vertices.mean(axis=0)[None], g.lever_dir[None],
-                          g.u3[None])
 
 
 def _axisymmetric(across: np.ndarray, along: np.ndarray, axis: np.ndarray) -> np.ndarray:

@@ -20,7 +20,7 @@ from .design import (
                      parameter_words,
 )
 from .errors import REASONS, DesignError, Warning
-from .geometry import JointAxis
+from .geometry import JointAxis, joint_axes
 from .presets import DESCRIPTIONS, PRESETS
 from .solver import MAX_SAMPLES, METHODS, MIN_SAMPLES, solve
 from .summary import TRAIL_SHAPES, Summary
@@ -29,6 +29,6 @@ __all__ = [
     "ARRAY_FIELDS", "BODIES", "Cycle", "GROUPS", "READINGS", "Design", "Range",
     "parameter_choices", "parameter_doc", "parameter_group", "parameter_label",
     "parameter_names", "parameter_range", "parameter_words", "REASONS", "DesignError",
-    "Warning", "JointAxis", "DESCRIPTIONS", "PRESETS", "MAX_SAMPLES", "METHODS", "MIN_SAMPLES",
-    "solve", "TRAIL_SHAPES", "Summary",
+    "Warning", "JointAxis", "joint_axes", "DESCRIPTIONS", "PRESETS", "MAX_SAMPLES", "METHODS",
+    "MIN_SAMPLES", "solve", "TRAIL_SHAPES", "Summary",
 ]

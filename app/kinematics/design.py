@@ -14,14 +14,11 @@ import functools
 import inspect
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from .errors import DesignError
-
-if TYPE_CHECKING:
-    from .geometry import JointAxis
 
 READINGS = ("spatial", "planar", "table-1")
 
@@ -155,12 +152,6 @@ class Design:
     def replace(self, **changes: Any) -> Design:
         """A copy with some parameters changed (validated like any `Design`)."""
         return dataclasses.replace(self, **changes)
-
-    def joint_axes(self) -> dict[str, JointAxis]:
-        """The crank, c1, c2 and c3 axis lines at the reference (crank angle 0)."""
-        from .geometry import reference_geometry
-
-        return reference_geometry(self).axes
 
     def active_parameters(self) -> tuple[str, ...]:
         """The parameters that change this reading's mechanism (others are ignored)."""

@@ -10,15 +10,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields
 from functools import cached_property
-from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .design import Batch, Design, batch_of
 from .reasons import Codes, reject
 from .se3 import cross, dot, solve_rows, unit
-
-if TYPE_CHECKING:
-    from .design import Batch, Design
 
 EZ = np.array([0.0, 0.0, 1.0])
 
@@ -87,12 +84,19 @@ def reference_geometry(design: Design) -> ReferenceGeometry:
         DesignError: c2 cannot be placed at the given angles and distances (not-assemblable),
             or the axes are degenerate at the reference (jams).
     """
-    from .design import batch_of
-
     geom, codes = build_geometry(batch_of(design))
     if codes[0]:
         raise reject(int(codes[0]), design)
     return geom.at(0)
+
+
+def joint_axes(design: Design) -> dict[str, JointAxis]:
+    """The crank, c1, c2 and c3 axis lines of a design at the reference (crank angle 0).
+
+    Raises:
+        DesignError: the design has no reference assembly (see `reference_geometry`).
+    """
+    return reference_geometry(design).axes
 
 
 def build_geometry(batch: Batch) -> tuple[ReferenceGeometry, np.ndarray]:
@@ -194,4 +198,4 @@ def _finite(geom: ReferenceGeometry, codes: np.ndarray) -> ReferenceGeometry:
 
 
 __all__ = ["EZ", "JOINT_BODIES", "JointAxis", "ReferenceGeometry", "build_geometry",
-           "reference_geometry"]
+           "joint_axes", "reference_geometry"]

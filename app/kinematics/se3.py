@@ -64,22 +64,6 @@ def hat(v: np.ndarray) -> np.ndarray:
     return out
 
 
-class ColumnSolver:
-    """Solves [c0 c1 c2] x = r for many 3x3 matrices given by their columns (..., 3) each.
-
-    Cramer's rule with cross products: cheap, vectorised, and `det` says how far from
-    singular each matrix is (zero where the slides jam).
-    """
-
-    def __init__(self, c0: np.ndarray, c1: np.ndarray, c2: np.ndarray):
-        self.rows = (cross(c1, c2), cross(c2, c0), cross(c0, c1))
-        self.det = dot(c0, self.rows[0])
-
-    def solve(self, rhs: np.ndarray) -> np.ndarray:
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return np.stack([dot(r, rhs) for r in self.rows], axis=-1) / self.det[..., None]
-
-
 def solve_rows(r0: np.ndarray, r1: np.ndarray, r2: np.ndarray, rhs: np.ndarray):
     """Solve [r0; r1; r2] x = rhs for 3x3 matrices given by their rows (..., 3).
 

@@ -7,6 +7,7 @@ a batch): peak-to-peak flapping, max wing-tip speed, or the reason the design is
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
@@ -143,6 +144,13 @@ def warm_up() -> bool:
     base = Design()
     sweep(base, "crank_radius_mm", [1.0, 1.5], "rod_length_mm", [8.0, 9.6])
     return True
+
+
+def warm_up_in_background() -> threading.Thread:
+    """Start `warm_up` in a daemon thread (the server calls this at start) and return it."""
+    thread = threading.Thread(target=warm_up, name="sweep-warm-up", daemon=True)
+    thread.start()
+    return thread
 
 
 def compiled_available() -> bool:

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import viser
 
-from ..kinematics import Cycle, DesignError
+from ..kinematics import Cycle, DesignError, joint_axes
 from ..meshes import PARTS, part_meshes
 from ..parts import SLEEVE_OUTER
 from .scene import instance_color
@@ -120,7 +120,7 @@ def travel_segments(cycle: Cycle, joint: str) -> tuple[np.ndarray, np.ndarray]:
     reference) along its axis; the stops sit at mid-travel +- half the stroke limit.
     """
     design = cycle.design
-    axis = design.joint_axes()[joint]
+    axis = joint_axes(design)[joint]
     u = np.asarray(axis.direction, float)
     centre = part_meshes(design)[f"{joint}_sleeve"].vertices.mean(axis=0)
     side = np.array([0.0, 0.0, 1.0]) - u[2] * u     # above the sleeve, across its axis

@@ -22,7 +22,7 @@ import viser
 
 from ..forces import JOINTS, ForceCycle, forces_of
 from ..forces.synthesis import synthesize_lift
-from ..kinematics import Cycle, Design, DesignError
+from ..kinematics import Cycle, Design, DesignError, joint_axes
 from .forcetext import FORCE_PLOTS, PENDING, arrow_note, figures, headline, validity
 from .jobs import LatestJob
 from .scene import AXIS_COLORS
@@ -90,7 +90,7 @@ def arrow_table(f: ForceCycle, scales: tuple[float, float]) -> np.ndarray:
     """Arrow start and end points (N, 5, 2, 3) mm: the four joints' reaction forces at their
     points, then the lift at the wing's centre of pressure."""
     joints, lift = scales
-    u3 = f.design.joint_axes()["c3"].direction
+    u3 = joint_axes(f.design)["c3"].direction
     starts = [f.reactions[j].point_mm for j in JOINTS] + [f.lift_point_mm]
     vectors = [joints * f.reactions[j].force_n for j in JOINTS] \
         + [lift * f.lift_n[:, None] * u3]

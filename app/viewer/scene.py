@@ -24,7 +24,7 @@ import viser.transforms as tf
 from viser import _messages
 
 from ..export.speed_scale import speed_colors, trail_top_m_s
-from ..kinematics import BODIES, Cycle, Design
+from ..kinematics import BODIES, Cycle, Design, joint_axes
 from ..meshes import PartMesh, UnitShape, axis_segments, part_meshes
 from .updates import assign_array, same_array
 
@@ -187,7 +187,7 @@ def tips_view(cycle: Cycle) -> tuple[np.ndarray, np.ndarray]:
     u and w show), so the trails fill the view."""
     points = np.concatenate([cycle.wing_tip_mm, cycle.lever_tip_mm])
     centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
-    c3 = cycle.design.joint_axes()["c3"]
+    c3 = joint_axes(cycle.design)["c3"]
     axis = np.asarray(c3.direction, float)
     out = centre - np.asarray(c3.point, float)
     out -= (out @ axis) * axis

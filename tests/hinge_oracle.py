@@ -1,4 +1,5 @@
-"""The reference case: the flapping body alone on a fixed hinge, driven as psi0 sin(Omega t).
+"""A test oracle (not product code): the flapping body alone on a fixed hinge, driven as
+psi0 sin(Omega t).
 
 What a direct drive at the hinge would have to give, with no linkage in between: the frame
 (lever and wing included) turns about the fixed c3 line by psi = psi0 sin(Omega t), Omega the
@@ -16,16 +17,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..kinematics import Design
-from ..kinematics.design import batch_of
-from ..kinematics.se3 import cross, rot_axis
-from ..parts import design_layout
-from .aero import aero_loads
-from .dynamics import SCALE_M, G, normal_pair
-from .mass import batch_mass
-from .motion import MM, hinge_point_motion
-from .solver import wing_shape
-from .summary import frame_inertia_c3
+from app.forces.aero import aero_loads
+from app.forces.dynamics import SCALE_M, G, normal_pair
+from app.forces.mass import batch_mass
+from app.forces.motion import MM, hinge_point_motion
+from app.forces.solver import wing_shape
+from app.forces.summary import frame_inertia_c3
+from app.kinematics import Design
+from app.kinematics.design import batch_of
+from app.kinematics.se3 import cross, rot_axis
+from app.parts import design_layout
 
 
 @dataclass(frozen=True)
