@@ -4,8 +4,9 @@ Per sample, 3 bodies x 6 Newton-Euler equations (forces, and moments about each 
 of mass) in 18 unknowns: the motor torque about +z on the crank, the crank bearing's force (3)
 and moment normal to z (2), and for each cylindrical joint a force and a moment normal to its
 axis (2 + 2). Ideal joints: no force along a C axis, no moment about any joint axis except the
-motor's. The system is square; it is solved for all samples at once (`np.linalg.solve` on a
-stack), unknowns and moment equations scaled by a length of 10 mm so that its condition number
+motor's. The system is square and block triangular (the crank's own unknowns act on the crank
+alone): it is solved for all samples at once, the rod and frame's 12 x 12 block, then the
+crank's 6 x 6 (`np.linalg.solve` on stacks), unknowns and moment equations scaled by a length of 10 mm so that its condition number
 means something. The planar reading's idle slide (rod and frame can slide together along the
 parallel axes, nothing holds them there) makes it singular: it is solved in the least-squares
 sense, which leaves exactly their weight along the axes unbalanced.
@@ -118,7 +119,7 @@ def solve_wrenches(mass: MassBatch, motion: Motion, aero: AeroLoads, rot: dict[s
     if least_squares:
         x = np.einsum("mnij,mnj->mni", np.linalg.pinv(lhs, rcond=1e-10), rhs)
     else:
-        x = np.linalg.solve(lhs, rhs[..., None])[..., 0]
+        x = _block_solve(lhs, rhs)
     residual = np.abs(np.einsum("mnij,mnj->mni", lhs, x) - rhs)
     residual[..., [3, 4, 5, 9, 10, 11, 15, 16, 17]] *= SCALE_M
     forces, moments = _wrenches(x, axes)
@@ -130,6 +131,18 @@ def solve_wrenches(mass: MassBatch, motion: Motion, aero: AeroLoads, rot: dict[s
                     point_m=points, condition=cond[np.arange(len(worst)), worst],
                     condition_at=picked[np.arange(len(worst)), worst],
                     residual=residual.max(-1), least_squares=least_squares)
+
+
+def _block_solve(lhs: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """Solve the system (M, N, 18, 18) body by body: the crank's unknowns (motor torque and
+    bearing, columns 0-5) act on the crank alone, so the rod and frame (rows 6-17) are a
+    12 x 12 system in the three C joints' reactions, and the crank's six then follow from its
+    own 6 x 6 block. Exact, and about a third of the cost of the whole system."""
+    x = np.empty(rhs.shape)
+    x[..., 6:] = np.linalg.solve(lhs[..., 6:, 6:], rhs[..., 6:, None])[..., 0]
+    crank = rhs[..., :6] - np.einsum("mnij,mnj->mni", lhs[..., :6, 6:], x[..., 6:])
+    x[..., :6] = np.linalg.solve(lhs[..., :6, :6], crank[..., None])[..., 0]
+    return x
 
 
 def condition_samples(motion: Motion) -> np.ndarray:

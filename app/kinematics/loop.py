@@ -32,6 +32,8 @@ class LoopState:
         trans: body -> (N, 3) world-from-body translation, mm (or None).
         slide_det: (N,) det [u1, v, u3] of the slide matrix (zero at a jam), or None where
             the reading has an idle slide (planar) or the method does not form it.
+        transforms: body -> (N, 4, 4) world-from-body transforms, where the solver made them
+            (rot and trans are then views of them), else None.
     """
 
     theta: np.ndarray
@@ -45,6 +47,7 @@ class LoopState:
     rot: dict[str, np.ndarray] | None = None
     trans: dict[str, np.ndarray] | None = None
     slide_det: np.ndarray | None = None
+    transforms: dict[str, np.ndarray] | None = None
 
     def at(self, i: int) -> LoopState:
         """Design i of a batched state."""
@@ -70,7 +73,10 @@ def frame_point_motion(state: LoopState, points: np.ndarray, p3: np.ndarray,
     """Position (mm), velocity (mm/s) and acceleration (mm/s^2) of points fixed to the frame.
 
     The frame turns about the fixed c3 line (point p3, unit direction u3) by psi and slides
-    along it, so its spatial twist is psi_rate (u3; p3 x u3) + slide_rate (0; u3).
+    along it by s. With y = x - p3 split into y_par along u3, y_perp normal to it and
+    y_side = u3 x y, a frame point is at p3 + y_par + s u3 + r, r = cos psi y_perp +
+    sin psi y_side, and (as u3 x r = t = cos psi y_side - sin psi y_perp, u3 x t = -r)
+    it moves at psi' t + s' u3 and accelerates at psi'' t - psi'^2 r + s'' u3.
 
     Args:
         points: (K, 3) the points at the reference (one design), or (M, K, 3) for a batch.
@@ -79,17 +85,18 @@ def frame_point_motion(state: LoopState, points: np.ndarray, p3: np.ndarray,
     Returns:
         position, velocity, acceleration, each (N, K, 3) (or (M, N, K, 3)).
     """
-    # Broadcast shapes: points (..., 1, K, 3) against samples (..., N, 1, 3).
-    points = points[..., None, :, :]
-    p3, u3 = p3[..., None, None, :], u3[..., None, None, :]
-    psi = state.psi[..., None]
-    pos = (p3 + se3.turn(u3, np.cos(psi), np.sin(psi), points - p3)
-           + state.slides[..., None, 2:3] * u3)
-    moment = se3.cross(p3, u3)
+    # Broadcast shapes: points (..., 1, K, 3) against samples (..., N, 1, 1).
+    u3 = u3[..., None, :]
+    y = points - p3[..., None, :]
+    along = np.sum(y * u3, axis=-1, keepdims=True) * u3
+    perp, side = y - along, se3.cross(u3, y)
+    perp, side, u3 = perp[..., None, :, :], side[..., None, :, :], u3[..., None, :, :]
+    psi = state.psi[..., None, None]
+    cos_p, sin_p = np.cos(psi), np.sin(psi)
+    r, t = cos_p * perp + sin_p * side, cos_p * side - sin_p * perp
     rate, accel = state.psi_rate[..., None, None], state.psi_accel[..., None, None]
-    w = rate * u3
-    v0 = rate * moment + state.slide3_rate[..., None, None] * u3
-    vel = v0 + se3.cross(w, pos)
-    acc = (accel * moment + state.slide3_accel[..., None, None] * u3
-           + se3.cross(accel * u3, pos) + se3.cross(w, vel))
+    pos = (p3[..., None, :] + along)[..., None, :, :] + r \
+        + state.slides[..., None, 2:3] * u3
+    vel = rate * t + state.slide3_rate[..., None, None] * u3
+    acc = accel * t - (rate * rate) * r + state.slide3_accel[..., None, None] * u3
     return pos, vel, acc

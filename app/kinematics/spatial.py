@@ -119,12 +119,13 @@ def solve_spatial(geom: ReferenceGeometry, omega: np.ndarray, theta: np.ndarray,
     else:
         dd_psi = dd_s3 = np.full_like(psi, np.nan)
     slides = np.stack([s1, s2, s3], axis=-1)
-    rot = trans = angles = None
+    rot = trans = angles = transforms = None
     if poses:
-        rot, trans, angles = _poses(geom, loop, theta, (cos_t, sin_t), (cos_p, sin_p), psi,
-                                    slides)
+        rot, trans, angles, transforms = _poses(geom, loop, theta, (cos_t, sin_t),
+                                                (cos_p, sin_p), psi, slides)
     return LoopState(
         theta=theta, rot=rot, trans=trans, joint_angles=angles, psi=psi, slides=slides,
+        transforms=transforms,
         psi_rate=om * d_psi, psi_accel=om * om * dd_psi, slide3_rate=om * d_s3,
         slide3_accel=om * om * dd_s3, slide_det=det)
 
@@ -201,65 +202,103 @@ def _frame_form(y: np.ndarray, u3: np.ndarray) -> np.ndarray:
     return np.stack([par, y - par, cross(u3, y)], axis=-2)
 
 
-def _evaluate(form: np.ndarray, cos: np.ndarray, sin: np.ndarray) -> np.ndarray:
-    """A form (M, 3, 3) at turns (M, N) or (N,): vectors (M, N, 3)."""
-    return (form[:, None, 0] + form[:, None, 1] * cos[..., None]
-            + form[:, None, 2] * sin[..., None])
-
-
 def _poses(geom, loop, theta, crank, frame, psi, slides):
-    """Rotations, translations and joint angles (M, N, ...) of the bodies."""
-    cos_t, sin_t = (np.broadcast_to(a, psi.shape) for a in crank)
+    """Rotations, translations and joint angles (M, N, ...) of the bodies, and the bodies'
+    4 x 4 transforms (M, N, 3, 4, 4) they are views of.
+
+    Every entry is linear in the products a_i b_j of a = (1, cos theta, sin theta) and
+    b = (1, cos psi, sin psi), the rod's slide along c1 times a_i, and the frame's slide along
+    c3 (`_pose_table`), so all of them are one matrix product per design.
+    """
+    cos_t, sin_t = (np.broadcast_to(x, psi.shape) for x in crank)
     cos_p, sin_p = frame
-    u1, pin = _evaluate(loop.u1, cos_t, sin_t), _evaluate(loop.pin, cos_t, sin_t)
-    v = _evaluate(loop.u2, cos_p, sin_p)
-    g = _Fixed(geom)
-    c12 = loop.cos_twist
+    a = np.stack([np.ones_like(cos_t), cos_t, sin_t], axis=-1)
+    b = np.stack([np.ones_like(cos_p), cos_p, sin_p], axis=-1)
+    basis = np.concatenate([(a[..., :, None] * b[..., None, :]).reshape(psi.shape + (9,)),
+                            slides[..., :1] * a, slides[..., 2:3]], axis=-1)
+    out = basis @ _pose_table(geom, loop)
+    transforms = out[..., :48].reshape(psi.shape + (3, 4, 4))
+    bodies = dict(zip(("crank", "rod", "frame"), np.moveaxis(transforms, -3, 0)))
+    rot = {k: t[..., :3, :3] for k, t in bodies.items()}
+    trans = {k: t[..., :3, 3] for k, t in bodies.items()}
+    dots = out[..., 48:]
+    c1 = _wrap(np.arctan2(dots[..., 0], dots[..., 1]) + theta) - theta
+    c2 = np.arctan2(-dots[..., 2], dots[..., 3])
+    angles = np.stack([np.broadcast_to(theta, psi.shape), c1, c2, psi], axis=-1)
+    return rot, trans, angles, bodies
+
+
+#: Rows of `_pose_table`: a_i b_j at 3 i + j, then the c1 slide times a_i, then the c3 slide.
+_AB, _S1A, _S3 = 0, 9, 12
+
+
+def _pose_table(geom: ReferenceGeometry, loop: SphericalLoop) -> np.ndarray:
+    """(M, 13, 52): the crank's, rod's and frame's 4 x 4 transforms (48 columns) and the four
+    dot products of the joint angles (`_joint_dots`) as linear maps of the pose basis.
+
+    Crank: Rz(theta) = sum a_i Z_i. Frame: Rodrigues about the fixed c3, I + sin psi K +
+    (1 - cos psi) K^2, translated by its slide along c3 less the turn of p3. Rod: its frame
+    (c1, c2 normal to c1, c1 x c2) now against the same frame e0 at the reference,
+    u1 e0_1^T + (v - c12 u1) e0_2^T / s12 + (u1 x v) e0_3^T / s12, with u1 = sum a_i U_i and
+    v = sum b_j V_j, translated so the crank pin (slid along c1) stays on c1.
+    """
+    m = loop.u1.shape[0]
+    u1f, pinf, vf = loop.u1, loop.pin, loop.u2                 # (M, 3, 3): rows i or j
+    c12 = loop.cos_twist[:, 0, 0]
     s12 = np.sqrt(1.0 - c12 * c12)
-    # Rod: its frame (c1, c2 normal to c1, c1 x c2) now against the same frame at the reference.
-    e0 = (g.u1, (g.u2 - c12 * g.u1) / s12, cross(g.u1, g.u2) / s12)
-    e2, e3 = (v - c12 * u1) / s12, cross(u1, v) / s12
-    rod = np.stack([u1, e2, e3], axis=-1) @ np.swapaxes(np.stack(e0, -1), -1, -2)
-    # Frame: Rodrigues about the fixed c3, R = I + sin psi K + (1 - cos psi) K^2.
-    k = se3.hat(geom.u3)[:, None]
+    e1, e2, e3 = geom.u1, (geom.u2 - c12[:, None] * geom.u1) / s12[:, None], \
+        cross(geom.u1, geom.u2) / s12[:, None]
+    table = np.zeros((m, 13, 3, 4, 4))
+    crank, rod, frame = table[:, :, 0], table[:, :, 1], table[:, :, 2]
+    k = se3.hat(geom.u3)
     k2 = k @ k
-    sin4, vers4 = sin_p[..., None, None], (1.0 - cos_p)[..., None, None]
-    frame_rot = np.eye(3) + sin4 * k + vers4 * k2
-    p3_moved = sin_p[..., None] * cross(g.u3, g.p3) + (1.0 - cos_p)[..., None] * (
-        (k2[:, 0] @ geom.p3[:, :, None])[:, None, :, 0])
-    rot = {"crank": np.broadcast_to(se3.rot_z(theta), psi.shape + (3, 3)), "rod": rod,
-           "frame": frame_rot}
-    trans = {"crank": np.zeros_like(u1),
-             "rod": pin - (rod @ g.pin[..., None])[..., 0] + slides[..., :1] * u1,
-             "frame": slides[..., 2:3] * g.u3 - p3_moved}
-    return rot, trans, _joint_angles(theta, crank, frame, u1, v, e0, psi, geom, c12, s12)
+    k2p3 = (k2 @ geom.p3[..., None])[..., 0]
+    # Rows 0:9:3 are a_i (b_0 = 1), rows 0:3 are b_j (a_0 = 1).
+    crank[:, 0:9:3, :3, :3] = _ROT_Z
+    frame[:, 0:3, :3, :3] = np.stack([np.eye(3) + k2, -k2, k], axis=1)
+    frame[:, 0:3, :3, 3] = np.stack([-k2p3, k2p3, -cross(geom.u3, geom.p3)], axis=1)
+    frame[:, _S3, :3, 3] = geom.u3
+    crank[:, 0, 3, 3] = rod[:, 0, 3, 3] = frame[:, 0, 3, 3] = 1.0
+    inv = (1.0 / s12)[:, None]
+    u1xv = cross(u1f[:, :, None, :], vf[:, None, :, :]).reshape(m, 9, 3)
+    rod[:, 0:9, :3, :3] = _outer(u1xv, e3 * inv)
+    rod[:, 0:9:3, :3, :3] += _outer(u1f, e1 - c12[:, None] * inv * e2)
+    rod[:, 0:3, :3, :3] += _outer(vf, e2 * inv)
+    rod[:, :, :3, 3] = -(rod[:, :, :3, :3] @ geom.pin[:, None, :, None])[..., 0]
+    rod[:, 0:9:3, :3, 3] += pinf
+    rod[:, _S1A:_S3, :3, 3] = u1f
+    dots = _joint_dots(geom, loop, e1, e2, e3, c12, s12)
+    return np.concatenate([table.reshape(m, 13, 48), dots], axis=-1)
 
 
-class _Fixed:
-    """Reference vectors (M, 3) as (M, 1, 3), to broadcast against (M, N, 3)."""
-
-    def __init__(self, geom: ReferenceGeometry):
-        for name in ("pin", "u1", "u2", "p3", "u3"):
-            setattr(self, name, getattr(geom, name)[:, None, :])
-
-
-def _joint_angles(theta, crank, frame, u1, v, e0, psi, geom, c12, s12) -> np.ndarray:
-    """(M, N, 4): crank, c1 (rod on crank), c2 (rod in frame), c3 (= psi), rad.
+def _joint_dots(geom, loop, e1, e2, e3, c12, s12) -> np.ndarray:
+    """(M, 13, 4): the c1 and c2 turns' sines and cosines (up to a common factor) as linear
+    maps of the pose basis.
 
     c1 turns the rod's reference frame e0 (carried by the crank) into its frame now about
-    u1: atan2(v . Rz e0_2, v . Rz e0_1); c2 turns f0 = (u1_0 - c12 u2_0) / s12 (carried by the
-    frame) into (u1 - c12 v) / s12 about v: atan2(-u1 . Rf e0_2, u1 . Rf f0) (each the
-    dot products with what is normal to the axis dropped). The rod only rocks, so its turn on
-    the crank is -theta plus a wobble under half a turn, and its turn in the frame stays under
-    half a turn: both continuous without unwrapping.
+    u1: atan2(v . Rz e0_3, v . Rz e0_2); c2 turns f0 = (u1_0 - c12 u2_0) / s12 (carried by the
+    frame) into (u1 - c12 v) / s12 about v: atan2(-u1 . Rf e0_3, u1 . Rf f0) (each the
+    dot products with what is normal to the axis dropped). Each is bilinear in a and b. The
+    rod only rocks, so its turn on the crank is -theta plus a wobble under half a turn, and its
+    turn in the frame stays under half a turn: both continuous without unwrapping.
     """
-    e1, e2 = e0[1][:, 0], e0[2][:, 0]
-    f0 = (geom.u1 - c12[:, 0] * geom.u2) / s12[:, 0]
-    c1 = _wrap(np.arctan2(dot(v, _evaluate(_crank_form(e2), *crank)),
-                          dot(v, _evaluate(_crank_form(e1), *crank))) + theta) - theta
-    c2 = np.arctan2(-dot(u1, _evaluate(_frame_form(e2, geom.u3), *frame)),
-                    dot(u1, _evaluate(_frame_form(f0, geom.u3), *frame)))
-    return np.stack([np.broadcast_to(theta, psi.shape), c1, c2, psi], axis=-1)
+    f0 = (geom.u1 - c12[:, None] * geom.u2) / s12[:, None]
+    crank_rows = _crank_form(np.stack([e3, e2], axis=1))              # (M, 2, 3, 3)
+    frame_rows = _frame_form(np.stack([e3, f0], axis=1), geom.u3[:, None])
+    out = np.zeros((len(e1), 13, 4))
+    out[:, :9, :2] = np.einsum("mcik,mjk->mijc", crank_rows, loop.u2).reshape(-1, 9, 2)
+    out[:, :9, 2:] = np.einsum("mik,mcjk->mijc", loop.u1, frame_rows).reshape(-1, 9, 2)
+    return out
+
+
+def _outer(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """x y^T for vectors x (M, K, 3) and y (M, 3): (M, K, 3, 3)."""
+    return x[..., :, None] * y[:, None, None, :]
+
+
+_ROT_Z = np.array([[[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 1.0]],
+                   [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 0.0]],
+                   [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]]])
 
 
 def _wrap(a):
