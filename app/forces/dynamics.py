@@ -6,10 +6,11 @@ and moment normal to z (2), and for each cylindrical joint a force and a moment 
 axis (2 + 2). Ideal joints: no force along a C axis, no moment about any joint axis except the
 motor's. The system is square and block triangular (the crank's own unknowns act on the crank
 alone): it is solved for all samples at once, the rod and frame's 12 x 12 block, then the
-crank's 6 x 6 (`np.linalg.solve` on stacks), unknowns and moment equations scaled by a length of 10 mm so that its condition number
-means something. The planar reading's idle slide (rod and frame can slide together along the
-parallel axes, nothing holds them there) makes it singular: it is solved in the least-squares
-sense, which leaves exactly their weight along the axes unbalanced.
+crank's 6 x 6 (`np.linalg.solve` on stacks), unknowns and moment equations scaled by a
+length of 10 mm so that its condition number means something. The planar reading's idle
+slide (rod and frame can slide together along the parallel axes, nothing holds them there)
+makes it singular: it is solved in the least-squares sense, which leaves exactly their weight
+along the axes unbalanced.
 
 `power_balance` is the second way to the motor torque, without the system: the motor's power
 is the rate of kinetic energy, plus the power against gravity, plus the power the air takes

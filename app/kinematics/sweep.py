@@ -164,13 +164,14 @@ def compiled_available() -> bool:
 
 def compiled_figures(batch: Batch, theta: np.ndarray) -> tuple[np.ndarray, Figures]:
     """(codes, figures) of a block of spatial or table-1 designs by the compiled loop: the same
-    checks and figures as `evaluate`, to the last bit."""
+    checks and figures as `evaluate`, to the last bit, for every accepted design (designs
+    rejected before solving are not solved: their figures are zeros)."""
     from . import sweep_kernel
 
     geom, codes = prepare(batch)
     with np.errstate(all="ignore"):
         figures, finite = sweep_kernel.figures(geom, batch.lever_length_mm, batch.wing_span_mm,
-                                               batch.crank_rad_s, theta)
+                                               batch.crank_rad_s, theta, codes.codes != 0)
     check_cycle(batch, finite, figures, codes)
     return codes.codes, figures
 

@@ -35,9 +35,13 @@ _kernel = None
 
 
 def figures(geom: ReferenceGeometry, lever_mm: np.ndarray, span_mm: np.ndarray,
-            omega: np.ndarray, theta: np.ndarray) -> tuple[Figures, np.ndarray]:
+            omega: np.ndarray, theta: np.ndarray, rejected: np.ndarray | None = None
+            ) -> tuple[Figures, np.ndarray]:
     """Figures of M spatial designs at crank angles theta (N,), as `cycle_figures` gives them
-    from `spatial.solve_spatial`, and (M,) True where every slide and rate is finite."""
+    from `spatial.solve_spatial`, and (M,) True where every slide and rate is finite.
+
+    `rejected` (M,): designs already rejected, which are not solved (their figures are 0 and
+    they count as finite)."""
     m = len(omega)
     axes = np.concatenate([getattr(geom, name) for name in GEOMETRY]
                           + [np.asarray(geom.cos_twist_12, dtype=float)[:, None]], axis=1)
@@ -45,7 +49,9 @@ def figures(geom: ReferenceGeometry, lever_mm: np.ndarray, span_mm: np.ndarray,
     sampled = np.empty((m, 2, 2))
     triples = np.empty((m, TRACKED, 3))
     finite = np.empty(m, dtype=np.bool_)
-    _compiled()(np.ascontiguousarray(axes), np.ascontiguousarray(lever_mm, dtype=float),
+    skip = np.zeros(m, dtype=np.bool_) if rejected is None else np.asarray(rejected, np.bool_)
+    _compiled()(np.ascontiguousarray(axes), np.ascontiguousarray(skip),
+                np.ascontiguousarray(lever_mm, dtype=float),
                 np.ascontiguousarray(span_mm, dtype=float), np.ascontiguousarray(omega),
                 theta, np.cos(theta), np.sin(theta), extremes, sampled, triples, finite)
     peak = np.arctan2(extremes[..., 2], extremes[..., 1])
@@ -78,17 +84,24 @@ def _build():
     return numba.njit(loop, cache=True, nogil=True, error_model="numpy")
 
 
-def _loop(axes, lever, span, omega, theta, cos_t, sin_t, extremes, sampled, triples, finite):
+def _loop(axes, skip, lever, span, omega, theta, cos_t, sin_t, extremes, sampled, triples,
+          finite):
     """The compiled loop (names resolve in the namespace `_build` makes).
 
     axes: (M, 19) pin, u1, q2, u2, p3, u3, cos(twist_12); extremes (M, 2, 3): crank angle,
     cos psi, sin psi at the flapping minimum and maximum; sampled (M, 2, 2): cos psi, sin psi at
     the extreme samples; triples (M, 8, 3): the largest sample of each tracked quantity between
-    its neighbours; finite (M,).
+    its neighbours; finite (M,); skip (M,): designs left out (zeros, finite).
     """
     n = cos_t.shape[0]
     buf = np.empty((TRACKED + 4, n))    # tracked quantities, pseudo-angle, cos, sin psi, rate
     for m in range(axes.shape[0]):
+        if skip[m]:
+            extremes[m] = 0.0
+            sampled[m] = 0.0
+            triples[m] = 0.0
+            finite[m] = True
+            continue
         a = axes[m]
         k0, k1, k2 = coefficients((a[0], a[1], a[2]), (a[3], a[4], a[5]),  # noqa: F821
                                   (a[6], a[7], a[8]), (a[9], a[10], a[11]),
