@@ -1,17 +1,23 @@
 """Benchmark of sweep maps: designs per second, against a solve() loop and the bare law.
 
-    python benchmarks/bench_sweep.py [--quick]
+    python benchmarks/bench_sweep.py [--quick] [--json FILE] [--baseline-root DIR]
 
 Same process, same 200 x 200 designs (crank radius x rod length of the paper prototype), same
 36 samples per design: the map (`sweep`, every cell what `solve(design, 36)` gives), one
 `solve` per design on random cells, and the bare numpy law (flapping angle, rate, one tip) for
-all 40,000 designs at once (`baselines.bare_law`). Medians of wall time.
+all designs at once (`baselines.bare_law`); CPU time, median and p95. Then the first map in a
+fresh process (wall time): right after `warm_up()` (what the server does at start, in the
+background), and cold (numba's import and cache load included). With `--baseline-root`, the
+same figures of that checkout, measured in the same run, stand beside them.
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import json
+import os
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -19,58 +25,105 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from baselines import bare_law, median_time  # noqa: E402
+from report_rows import (  # noqa: E402
+    Rows,
+    app_root,
+    arguments,
+    measure_in,
+    med,
+    ms,
+    timings,
+    use_app_root,
+    write_raw,
+)
+
+use_app_root()
+from baselines import bare_law  # noqa: E402
 
 from app.kinematics import PRESETS, DesignError, solve  # noqa: E402
 from app.kinematics.solver import crank_angles  # noqa: E402
 from app.kinematics.sweep import SWEEP_SAMPLES, compiled_available, sweep  # noqa: E402
 
+X, Y = "crank_radius_mm", "rod_length_mm"
+XS, YS = np.linspace(0.2, 5.0, 200), np.linspace(2.0, 30.0, 200)
 
-def main() -> None:
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--quick", action="store_true")
-    args = parser.parse_args()
+FIRST_MAP = """
+import json, sys, time
+import numpy as np
+from app.kinematics import PRESETS
+from app.kinematics import sweep as s
+if {warm}:
+    s.warm_up()
+t0 = time.perf_counter()
+s.sweep(PRESETS["paper-prototype"], "crank_radius_mm", np.linspace(0.2, 5.0, 200),
+        "rod_length_mm", np.linspace(2.0, 30.0, 200))
+print(json.dumps(time.perf_counter() - t0))
+"""
+
+
+def first_map(warm: bool) -> float:
+    """Wall time (s) of the first 200 x 200 map in a fresh process of this checkout."""
+    env = {**os.environ, "PYTHONPATH": str(app_root())}
+    out = subprocess.run([sys.executable, "-c", FIRST_MAP.format(warm=warm)], env=env,
+                         check=True, capture_output=True, text=True, timeout=600)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def measure(quick: bool) -> dict:
     base = PRESETS["paper-prototype"]
-    x, y = "crank_radius_mm", "rod_length_mm"
-    xs, ys = np.linspace(0.2, 5.0, 200), np.linspace(2.0, 30.0, 200)
-    t0 = time.perf_counter()
-    sweep(base, x, xs[:4], y, ys[:4])
-    first = time.perf_counter() - t0
-    holder = {}
-    med = median_time(lambda: holder.setdefault("m", sweep(base, x, xs, y, ys)),
-                      5 if args.quick else 11)
-    m = holder["m"]
-    cells = m.reason.size
-    accepted = int((m.reason == "").sum())
-    print(f"compiled loop: {compiled_available()} (first map in this process: {first:.2f} s, "
-          "compile or cache load included)")
-    print(f"sweep 200 x 200 ({x} x {y}), {SWEEP_SAMPLES} samples/design: median "
-          f"{med * 1e3:.1f} ms, {cells / med:,.0f} designs/s ({accepted} accepted, "
-          f"{cells - accepted} rejected)")
-
-    gx, gy = np.meshgrid(xs, ys)
+    sweep(base, X, XS[:4], Y, YS[:4])
+    raw: dict = {"compiled": compiled_available()}
+    raw["sweep"] = timings(lambda: sweep(base, X, XS, Y, YS), 5 if quick else 11)
+    m = sweep(base, X, XS, Y, YS)
+    raw["cells"], raw["accepted"] = int(m.reason.size), int((m.reason == "").sum())
+    gx, gy = np.meshgrid(XS, YS)
     ok = gy.ravel() > gx.ravel()
     tan_delta = np.tan(np.arcsin(gx.ravel()[ok] / gy.ravel()[ok]))
     omega = np.full(tan_delta.size, base.crank_rad_s)
     span = np.full(tan_delta.size, base.wing_span_mm)
     theta = crank_angles(SWEEP_SAMPLES)
-    law = median_time(lambda: bare_law(tan_delta, omega, span, theta), 5 if args.quick else 11)
-    law_rate = tan_delta.size / law
-    print(f"bare law, {tan_delta.size} designs at once: median {law * 1e3:.1f} ms, "
-          f"{law_rate:,.0f} designs/s; the sweep takes {med / law * tan_delta.size / cells:.1f}x "
-          "its time per design")
-
-    rng = np.random.default_rng(0)
-    picks = rng.integers(0, 200, size=(300 if args.quick else 1000, 2))
-    t0 = time.perf_counter()
+    raw["law_designs"] = int(tan_delta.size)
+    raw["law"] = timings(lambda: bare_law(tan_delta, omega, span, theta), 5 if quick else 11)
+    picks = np.random.default_rng(0).integers(0, 200, size=(300 if quick else 1000, 2))
+    t0 = time.process_time()
     for i, j in picks:
         with contextlib.suppress(DesignError):
-            solve(base.replace(**{x: float(xs[j]), y: float(ys[i])}), SWEEP_SAMPLES)
-    per_design = (time.perf_counter() - t0) / len(picks)
-    print(f"solve() loop, {len(picks)} random cells of the same map: {1 / per_design:,.0f} "
-          f"designs/s; the sweep is {per_design * cells / med:.0f}x faster")
-    print(f"target 1,000,000 designs/s: {'met' if cells / med >= 1e6 else 'missed'} "
-          f"({cells / med / 1e6:.2f}x); 200 x 200 in {med * 1e3:.1f} ms (target 40 ms)")
+            solve(base.replace(**{X: float(XS[j]), Y: float(YS[i])}), SWEEP_SAMPLES)
+    raw["solve_each"] = (time.process_time() - t0) / len(picks)
+    raw["first_warm"] = [first_map(True) for _ in range(1 if quick else 3)]
+    raw["first_cold"] = first_map(False)
+    return raw
+
+
+def main() -> None:
+    args = arguments(argparse.ArgumentParser(description=__doc__.splitlines()[0])).parse_args()
+    if args.raw_out:
+        write_raw(args.raw_out, measure(args.quick))
+        return
+    rows = Rows(__file__, f"; baseline tree {args.baseline_root}" if args.baseline_root else "")
+    now = measure(args.quick)
+    base = (measure_in(args.baseline_root, Path(__file__).name, *(["--quick"] * args.quick))
+            if args.baseline_root else None)
+
+    def rate(raw) -> str:
+        return f"{raw['cells'] / med(raw['sweep']):,.0f} designs/s"
+
+    law_rate = f"{now['law_designs'] / med(now['law']):,.0f} designs/s bare law"
+    rows.add(f"sweep 200 x 200 ({X} x {Y}), {SWEEP_SAMPLES} samples/design, CPU "
+             f"(target: 1,000,000 designs/s)", rate(now), rate(base) if base else law_rate)
+    rows.add("the same map, time", ms(now["sweep"], 1), ms(base["sweep"], 1) if base else "")
+    rows.add("bare law, the same designs at once (a load check)", law_rate,
+             f"{base['law_designs'] / med(base['law']):,.0f} designs/s" if base else "")
+    rows.add("solve() per cell, random cells of the same map",
+             f"{1 / now['solve_each']:,.0f} designs/s",
+             f"{1 / base['solve_each']:,.0f} designs/s" if base else "")
+    rows.add("first map in a fresh process after warm_up(), wall (target: under 0.3 s)",
+             ms(now["first_warm"], 0), ms(base["first_warm"], 0) if base else "")
+    rows.add("first map in a fresh process, cold (numba import and cache load), wall",
+             ms(now["first_cold"], 0), ms(base["first_cold"], 0) if base else "")
+    rows.add("compiled loop available", str(now["compiled"]), str(base["compiled"]) if base
+             else "")
+    rows.write(args.json)
 
 
 if __name__ == "__main__":
