@@ -1,45 +1,54 @@
 """Benchmark of the force model: solve_forces against solve, and force maps per second.
 
-    python benchmarks/bench_forces.py [--quick]
+    python benchmarks/bench_forces.py [--quick] [--json FILE] [--baseline-root DIR] [--wall]
 
-One process, interleaved runs (so both sides see the same machine load), medians:
+One process, interleaved runs (so both sides see the same machine load), CPU time (`--wall`:
+wall time), median and p95:
 - solve(360) and solve_forces(360) of the paper prototype with a different crank radius each
   run (no cache can help either), their ratio and what the forces add over the kinematics;
-- the parts of solve_forces: mass properties, body motion, the 18 x 18 solve, condition;
 - a force map (200 x 50 designs, the sweep's 36 samples) in designs/s, against the kinematic
   map of the same grid;
-- a slider update of the live viewer (server side: from assigning the slider's value to the
-  return of the call, everything solved, drawn and flushed) with the Forces panel, against
-  the same viewer with the panel's update switched off, alternating; and how long after that
-  the headline's hover synthesis (in the background) is on screen.
-
-Times are wall-clock medians (`--cpu`: process CPU time instead, steadier on a shared machine).
+- without `--quick`: a slider update of the live viewer (server side: from assigning the
+  slider's value to the return of the call, everything solved, drawn and flushed) with the
+  Forces panel, against the same viewer with the panel's update switched off, alternating;
+  and how long after that the headline's hover synthesis (in the background) is on screen.
+With `--baseline-root`, the same figures of that checkout, measured in the same run, stand
+beside them; without, solve(360) is the baseline of solve_forces(360).
 """
 
 from __future__ import annotations
 
 import argparse
-import statistics
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
-from app.forces import forces_of, solve_forces
-from app.forces.sweep import force_sweep
-from app.kinematics import PRESETS, solve
-from app.kinematics.sweep import SWEEP_SAMPLES, sweep
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from report_rows import (  # noqa: E402
+    Rows,
+    arguments,
+    measure_in,
+    med,
+    ms,
+    use_app_root,
+    write_raw,
+)
+
+use_app_root()
+from app.forces import forces_of, solve_forces  # noqa: E402
+from app.forces.sweep import force_sweep  # noqa: E402
+from app.kinematics import PRESETS, solve  # noqa: E402
+from app.kinematics.sweep import SWEEP_SAMPLES, sweep  # noqa: E402
 
 
-def _median_ms(times: list[float]) -> float:
-    return 1e3 * statistics.median(times)
-
-
-def _viewer_update(repeats: int, clock) -> None:
+def _viewer_update(repeats: int, clock) -> dict:
     """Slider updates with and without the Forces panel's part, alternating."""
-    from app.state import SharedDesign
+    from app.rooms import Room
     from app.viewer import start_viewer
 
-    viewer = start_viewer(SharedDesign())
+    viewer = start_viewer(Room())
     try:
         viewer.gui.playing.value = False
         handle = viewer.gui.params["crank_radius_mm"]
@@ -60,20 +69,12 @@ def _viewer_update(repeats: int, clock) -> None:
         viewer.forces.on_cycle = panel_update
     finally:
         viewer.stop()
-    a, b = _median_ms(with_panel), _median_ms(without)
-    print(f"viewer slider update: {a:.1f} ms with the Forces panel, {b:.1f} ms without "
-          f"(+{a - b:.1f} ms); the hover headline follows {_median_ms(hover):.0f} ms later "
-          "(background)")
+    return {"update_with": with_panel, "update_without": without, "hover": hover}
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--cpu", action="store_true", help="process CPU time, not wall time")
-    args = parser.parse_args()
-    clock = time.process_time if args.cpu else time.perf_counter
+def measure(quick: bool, clock) -> dict:
     base = PRESETS["paper-prototype"]
-    runs = 20 if args.quick else 80
+    runs = 30 if quick else 80
     solve_forces(base)                       # warm-up (numpy, the icosphere's constants)
     kin, forces, only = [], [], []
     for k in range(runs):
@@ -88,17 +89,13 @@ def main() -> None:
         kin.append(t1 - t0)
         forces.append(t2 - t1)
         only.append(t3 - t2)
-    k_ms, f_ms, o_ms = _median_ms(kin), _median_ms(forces), _median_ms(only)
-    print(f"solve(360)          median {k_ms:.2f} ms")
-    print(f"solve_forces(360)   median {f_ms:.2f} ms  = {f_ms / k_ms:.2f} x solve")
-    print(f"forces alone        median {o_ms:.2f} ms  = {o_ms / k_ms:.2f} x solve "
-          f"(goal: at most 1 x)")
-
+    raw: dict = {"solve": kin, "solve_forces": forces, "forces_of": only}
     x, y = "crank_radius_mm", "rod_length_mm"
-    xs, ys = np.linspace(0.5, 3.0, 200), np.linspace(6.0, 20.0, 25 if args.quick else 50)
-    force_sweep(base, x, xs[:8], y, ys[:8])  # warm-up
+    xs, ys = np.linspace(0.5, 3.0, 200), np.linspace(6.0, 20.0, 25 if quick else 50)
+    force_sweep(base, x, xs[:8], y, ys[:8])  # warm-up (both maps)
+    sweep(base, x, xs[:8], y, ys[:8])
     f_times, k_times = [], []
-    for _ in range(2 if args.quick else 5):
+    for _ in range(2 if quick else 5):
         t0 = clock()
         m = force_sweep(base, x, xs, y, ys)
         t1 = clock()
@@ -106,15 +103,53 @@ def main() -> None:
         t2 = clock()
         f_times.append(t1 - t0)
         k_times.append(t2 - t1)
-    cells = m.reason.size
-    accepted = int((m.reason == "").sum())
-    f_med, k_med = statistics.median(f_times), statistics.median(k_times)
-    print(f"force map {len(ys)} x {len(xs)} ({x} x {y}), {SWEEP_SAMPLES} samples/design: "
-          f"median {f_med:.3f} s, {cells / f_med:,.0f} designs/s ({accepted} accepted; "
-          f"goal: at least 10,000/s)")
-    print(f"kinematic map of the same grid: {cells / k_med:,.0f} designs/s "
-          f"(the force map costs {f_med / k_med:.1f} x)")
-    _viewer_update(10 if args.quick else 30, clock)
+    raw.update(cells=int(m.reason.size), grid=f"{len(ys)} x {len(xs)}", force_map=f_times,
+               kin_map=k_times)
+    if not quick:
+        raw.update(_viewer_update(30, clock))
+    return raw
+
+
+def main() -> None:
+    parser = arguments(argparse.ArgumentParser(description=__doc__.splitlines()[0]))
+    parser.add_argument("--wall", action="store_true", help="wall time, not process CPU time")
+    args = parser.parse_args()
+    clock = time.perf_counter if args.wall else time.process_time
+    if args.raw_out:
+        write_raw(args.raw_out, measure(args.quick, clock))
+        return
+    rows = Rows(__file__, f"; baseline tree {args.baseline_root}" if args.baseline_root else "")
+    now = measure(args.quick, clock)
+    extra = ["--quick"] * args.quick + ["--wall"] * args.wall
+    base = (measure_in(args.baseline_root, Path(__file__).name, *extra)
+            if args.baseline_root else None)
+    kind = "wall" if args.wall else "CPU"
+    rows.add(f"solve(360), {kind}", ms(now["solve"]), ms(base["solve"]) if base else "")
+    rows.add(f"solve_forces(360), {kind}", ms(now["solve_forces"]),
+             ms(base["solve_forces"]) if base else ms(now["solve"]) + " solve(360)")
+
+    def ratio(raw) -> str:
+        return f"{med(raw['solve_forces']) / med(raw['solve']):.2f}x"
+
+    rows.add("solve_forces(360) / solve(360) (target: at most 1.2x)", ratio(now),
+             ratio(base) if base else "1x")
+    rows.add("forces of a solved cycle (forces_of) alone", ms(now["forces_of"]),
+             ms(base["forces_of"]) if base else "")
+
+    def rate(raw, key) -> str:
+        return f"{raw['cells'] / med(raw[key]):,.0f} designs/s"
+
+    rows.add(f"force map {now['grid']}, {SWEEP_SAMPLES} samples/design", rate(now, "force_map"),
+             rate(base, "force_map") if base else rate(now, "kin_map") + " kinematic map")
+    rows.add("kinematic map of the same grid", rate(now, "kin_map"),
+             rate(base, "kin_map") if base else "")
+    if "update_with" in now:
+        rows.add("viewer slider update with the Forces panel", ms(now["update_with"], 1),
+                 ms(base["update_with"], 1) if base else ms(now["update_without"], 1)
+                 + " without")
+        rows.add("hover headline after the update (background)", ms(now["hover"], 0),
+                 ms(base["hover"], 0) if base else "")
+    rows.write(args.json)
 
 
 if __name__ == "__main__":
