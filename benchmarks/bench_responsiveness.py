@@ -2,6 +2,7 @@
 
     python benchmarks/bench_responsiveness.py [--quick] [--runs N] [--window S]
                                               [--loads NAME...] [--app-root DIR]
+                                              [--json FILE] [--baseline-root DIR]
 
 Starts a real server (`python -m app --port 0`: viewer, proxy and API on one loopback port)
 in a subprocess, then for each load below probes GET /api/health back to back (one
@@ -15,9 +16,10 @@ over the runs, next to an idle baseline measured the same way in the same server
   held     200 viewer websockets opened and held (each reading what viser sends)
 
 Goal: p95 under 50 ms and max under 250 ms under each load. The server's peak resident
-memory during each load is printed too. `--app-root` serves another checkout (e.g. the main
-branch, for a before / after comparison). Everything runs on 127.0.0.1; every loop is bounded
-by its window.
+memory during each load is printed too. `--app-root` serves another checkout; with
+`--baseline-root` the same loads then run against a server of that checkout (e.g. /work/base,
+the landed main) in the same run, and its figures stand beside these. Everything runs on
+127.0.0.1; every loop is bounded by its window.
 """
 
 from __future__ import annotations
@@ -43,11 +45,15 @@ import viser
 import websockets
 from viser import _messages
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from report_rows import Rows, arguments  # noqa: E402
+
 ROOT = Path(__file__).resolve().parents[1]
 SUBPROTOCOL = f"viser-v{viser.__version__}"
 PROBE_TIMEOUT_S = 30.0
 GOAL_P95_MS, GOAL_MAX_MS = 50.0, 250.0
 SOCKETS = 200
+SETTLE_S = 5.0          # after the server prints its address, before the first probe
 
 
 # ---------------------------------------------------------------- the server
@@ -72,6 +78,7 @@ def server(root: Path = ROOT):
         else:
             raise RuntimeError("the server did not print its address")
         threading.Thread(target=proc.stdout.read, daemon=True).start()   # keep the pipe drained
+        time.sleep(SETTLE_S)     # start-up work (the compiled sweep's warm-up) done
         yield match.group(1), int(match.group(2)), proc.pid
     finally:
         proc.terminate()
@@ -239,40 +246,62 @@ def measure(host: str, port: int, pid: int, load: Callable | None, window_s: flo
     return latencies, counts, peak
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--quick", action="store_true", help="1 run of 5 s per load")
-    parser.add_argument("--runs", type=int, default=3)
-    parser.add_argument("--window", type=float, default=10.0, help="seconds per load")
-    parser.add_argument("--loads", nargs="*", default=list(LOADS), choices=list(LOADS))
-    parser.add_argument("--app-root", type=Path, default=ROOT, help="checkout to serve")
-    args = parser.parse_args()
-    runs, window = (1, 5.0) if args.quick else (args.runs, args.window)
+def measure_tree(root: Path, runs: int, window: float, loads: list[str]
+                 ) -> dict[str, list[tuple[float, float, float]]]:
+    """(p50, p95, max) health latency (ms) per load and run, on a server of `root`."""
     rows: dict[str, list[tuple[float, float, float]]] = {}
-    notes: dict[str, str] = {}
-    with server(args.app_root.resolve()) as (host, port, pid):
-        print(f"{args.app_root}: server pid {pid} on {host}:{port}; {runs} run(s) of "
+    with server(root.resolve()) as (host, port, pid):
+        print(f"{root}: server pid {pid} on {host}:{port}; {runs} run(s) of "
               f"{window:g} s per load; load average {os.getloadavg()[0]:.1f}")
         for _ in range(runs):
-            for name in ["idle", *args.loads]:
+            for name in ["idle", *loads]:
                 latencies, counts, peak = measure(host, port, pid, LOADS.get(name), window)
                 rows.setdefault(name, []).append((percentile(latencies, 0.5),
                                                   percentile(latencies, 0.95), max(latencies)))
                 shown = ", ".join(f"{k}: {v:.0f}" for k, v in sorted(counts.items(),
                                                                      key=lambda kv: str(kv[0])))
-                notes[name] = f"peak RSS {peak:.0f} MB; {shown}"
                 print(f"  {name:7s} p50 {rows[name][-1][0]:7.1f} ms  p95 "
                       f"{rows[name][-1][1]:7.1f} ms  max {rows[name][-1][2]:8.1f} ms  "
-                      f"({len(latencies)} probes; {notes[name]})", flush=True)
-    base = statistics.median(r[1] for r in rows["idle"])
+                      f"({len(latencies)} probes; peak RSS {peak:.0f} MB; {shown})", flush=True)
+    return rows
+
+
+def summary(rows: dict[str, list[tuple[float, float, float]]]) -> dict[str, tuple]:
+    return {name: tuple(statistics.median(v[i] for v in values) for i in range(3))
+            for name, values in rows.items()}
+
+
+def main() -> None:
+    parser = arguments(argparse.ArgumentParser(description=__doc__.splitlines()[0]))
+    parser.add_argument("--runs", type=int, default=3)
+    parser.add_argument("--window", type=float, default=10.0, help="seconds per load")
+    parser.add_argument("--loads", nargs="*", default=list(LOADS), choices=list(LOADS))
+    parser.add_argument("--app-root", type=Path, default=ROOT, help="checkout to serve")
+    args = parser.parse_args()
+    runs, window = (1, 3.0) if args.quick else (args.runs, args.window)
+    report = Rows(__file__, f"; baseline tree {args.baseline_root}" if args.baseline_root
+                  else "")
+    now = summary(measure_tree(args.app_root, runs, window, args.loads))
+    base = (summary(measure_tree(args.baseline_root, runs, window, args.loads))
+            if args.baseline_root else None)
     print(f"\n/api/health latency, medians over {runs} run(s) (goal: p95 < {GOAL_P95_MS:g} ms, "
           f"max < {GOAL_MAX_MS:g} ms)")
-    for name, values in rows.items():
-        p50, p95, worst = (statistics.median(v[i] for v in values) for i in range(3))
+    idle = now["idle"][1]
+    for name, (p50, p95, worst) in now.items():
         verdict = "" if name == "idle" else (
             "  meets goal" if p95 < GOAL_P95_MS and worst < GOAL_MAX_MS else "  MISSES goal")
         print(f"  {name:7s} p50 {p50:7.1f}  p95 {p95:7.1f}  max {worst:8.1f} ms  "
-              f"(p95 {p95 / base:5.1f}x idle){verdict}")
+              f"(p95 {p95 / idle:5.1f}x idle){verdict}")
+
+    def shown(v) -> str:
+        return f"{v[0]:.1f} / {v[1]:.1f} / {v[2]:.1f} ms (p50 / p95 / max)"
+
+    for name, values in now.items():
+        natural = "" if name == "idle" else shown(now["idle"]) + " idle"
+        report.add(f"/api/health under {name}" + ("" if name == "idle" else
+                                                   " (goal: p95 < 50 ms, max < 250 ms)"),
+                   shown(values), shown(base[name]) if base and name in base else natural)
+    report.write(args.json)
 
 
 if __name__ == "__main__":

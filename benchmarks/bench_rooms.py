@@ -1,7 +1,7 @@
 """Rooms: memory per room, server CPU with pages playing, time to the first frame, and
 /api/health while viewer sockets are held or churned (issue 8 point 1, issue 9 point 6).
 
-    .venv/bin/python benchmarks/bench_rooms.py [--quick]
+    python benchmarks/bench_rooms.py [--quick] [--json FILE] [--baseline-root DIR] [--only PART]
 
 - memory: RSS of this process with 0, 1, 8 and 32 open rooms (each a real viewer with its
   own viser server), per room.
@@ -18,6 +18,8 @@
   the baseline is the same poll on the idle server. The caps (40 per room, 80 in all, 20 new
   per second) turn the rest away.
 Medians (and p95 / max for latencies) are printed; the machine is shared, so compare ratios.
+With `--baseline-root`, the same figures of that checkout (its server, its rooms), measured in
+the same run, stand beside them; without, each figure's idle or empty baseline.
 """
 
 from __future__ import annotations
@@ -34,8 +36,10 @@ import sys
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from report_rows import Rows, arguments, measure_in, use_app_root, write_raw  # noqa: E402
+
+ROOT = use_app_root()
 
 import httpx  # noqa: E402
 import msgspec  # noqa: E402
@@ -77,11 +81,10 @@ def has_replay_done(frame: bytes) -> bool:
 # ---------------------------------------------------------------- memory
 
 
-def bench_memory(counts: list[int]) -> None:
-    from app.export.files import TurnRecorder
+def bench_memory(counts: list[int]) -> dict:
     from app.kinematics import PRESETS
     from app.rooms import RoomRegistry
-    from app.server import viewer_factory
+    from app.server import TurnRecorder, viewer_factory  # wherever the server takes it from
 
     recorder = TurnRecorder()
     rooms = RoomRegistry(PRESETS["paper-prototype"], viewer_factory("http://x/", recorder),
@@ -101,8 +104,11 @@ def bench_memory(counts: list[int]) -> None:
         print(f"  {count:3d} rooms: RSS {rss_mb():6.1f} MB, +{(rss_mb() - base) / count:.2f} "
               f"MB per room, threads {len(os.listdir('/proc/self/task'))}")
     print(f"  median step per room: {statistics.median(steps):.2f} MB")
+    per_room = (rss_mb() - base) / counts[-1]
     rooms.close_all()
     recorder.close()
+    return {"memory_rooms": counts[-1], "memory_per_room_mb": per_room,
+            "memory_step_mb": statistics.median(steps), "memory_base_mb": base}
 
 
 # ---------------------------------------------------------------- a served lab
@@ -152,7 +158,7 @@ def new_ids(url: str, count: int) -> list[str]:
         return [client.get("/").headers["location"].split("/")[2] for _ in range(count)]
 
 
-def bench_cpu(window_s: float) -> None:
+def bench_cpu(window_s: float) -> dict:
     with served_lab() as (proc, url):
         ids = new_ids(url, 8)
 
@@ -181,10 +187,11 @@ def bench_cpu(window_s: float) -> None:
             return used
 
         print(f"CPU of the server over {window_s:.0f} s windows:")
-        asyncio.run(playing())
+        used = asyncio.run(playing())
+    return {"cpu_playing": used, "cpu_idle": idle}
 
 
-def bench_first_frame(count: int) -> None:
+def bench_first_frame(count: int) -> dict:
     from websockets.sync.client import connect
 
     firsts, readies = [], []
@@ -204,6 +211,7 @@ def bench_first_frame(count: int) -> None:
     print(f"open the URL -> first frame (fresh room each, n={count}): median "
           f"{1e3 * statistics.median(firsts):.0f} ms; -> whole initial state: median "
           f"{1e3 * statistics.median(readies):.0f} ms (max {1e3 * max(readies):.0f} ms)")
+    return {"first_frame": firsts, "first_ready": readies}
 
 
 # ---------------------------------------------------------------- /api/health under load
@@ -251,14 +259,19 @@ def describe(times: list[float]) -> str:
             f"max {1e3 * max(times):6.1f} ms (n={len(times)})")
 
 
-def bench_health(seconds: float, *options: str) -> None:
+HEALTH_LOADS = {"one": "200 sockets held on one room", "spread": "200 sockets held over 8 rooms",
+                "churn": "200 sockets opened and dropped"}
+
+
+def bench_health(seconds: float, kinds, *options: str) -> dict:
+    out = {}
     with served_lab(*options) as (proc, url):
         ids = new_ids(url, 8)
         base = poll_health(url, seconds)
+        out["health_idle"] = base
         print(f"/api/health, idle server:                   {describe(base)}")
-        for kind, label in (("one", "200 sockets held on one room"),
-                            ("spread", "200 sockets held over 8 rooms"),
-                            ("churn", "200 sockets opened and dropped")):
+        for kind in kinds:
+            label = HEALTH_LOADS[kind]
             ready = multiprocessing.Event()
             child = multiprocessing.Process(target=load, args=(url, kind, ids, seconds + 6,
                                                                ready))
@@ -273,26 +286,71 @@ def bench_health(seconds: float, *options: str) -> None:
                 statistics.quantiles(base, n=100)[94]
             print(f"/api/health, {label + ':':34s}{describe(times)}, p95 x{ratio:.1f}; "
                   f"server CPU {100 * cpu:.0f} %")
+            out[f"health_{kind}"] = times
             time.sleep(2.0)
+    return out
+
+
+PARTS = ("memory", "cpu", "first-frame", "health")
+
+
+def measure(quick: bool, only: str | None, server_options: list[str]) -> dict:
+    window = 3.0 if quick else 10.0
+    parts = {"memory": lambda: bench_memory([1, 4] if quick else [1, 8, 32]),
+             "cpu": lambda: bench_cpu(window),
+             "first-frame": lambda: bench_first_frame(3 if quick else 10),
+             "health": lambda: bench_health(window, ("spread",) if quick else tuple(HEALTH_LOADS),
+                                            *server_options)}
+    raw: dict = {}
+    for name, run in parts.items():
+        if only in (None, name):
+            raw.update(run())
+    return raw
+
+
+def add_rows(rows: Rows, now: dict, base: dict | None) -> None:
+    def pair(key, fmt, natural: str = "") -> tuple[str, str]:
+        return fmt(now[key]), (fmt(base[key]) if base and key in base else natural)
+
+    def lat(values) -> str:
+        q = sorted(values)
+        return (f"{1e3 * statistics.median(q):.1f} / {1e3 * q[int(0.95 * (len(q) - 1))]:.1f} "
+                f"ms (median / p95)")
+
+    if "memory_per_room_mb" in now:
+        rows.add(f"memory per room ({now['memory_rooms']} rooms, RSS)",
+                 *pair("memory_per_room_mb", lambda v: f"{v:.1f} MB"))
+    if "cpu_playing" in now:
+        rows.add("server CPU, 8 rooms with one page playing in each",
+                 *pair("cpu_playing", lambda v: f"{100 * v:.0f} % of a core",
+                       f"{100 * now['cpu_idle']:.1f} % (8 empty rooms)"))
+    if "first_frame" in now:
+        rows.add("open the URL -> first frame (fresh room)", *pair("first_frame", lat))
+        rows.add("open the URL -> whole initial state", *pair("first_ready", lat))
+    for kind, label in HEALTH_LOADS.items():
+        if f"health_{kind}" in now:
+            rows.add(f"/api/health, {label}", *pair(f"health_{kind}", lat,
+                                                    lat(now["health_idle"]) + " idle"))
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="shorter windows")
-    parser.add_argument("--only", choices=("memory", "cpu", "first-frame", "health"),
-                        help="run one part")
+    parser = arguments(argparse.ArgumentParser(description=__doc__.splitlines()[0]))
+    parser.add_argument("--only", choices=PARTS, help="run one part")
     parser.add_argument("--server", nargs=argparse.REMAINDER, default=[],
                         help="options for `python -m app` in the health part, e.g. "
                              "--max-viewers 40")
     args = parser.parse_args()
-    window = 5.0 if args.quick else 10.0
-    parts = {"memory": lambda: bench_memory([1, 8] if args.quick else [1, 8, 32]),
-             "cpu": lambda: bench_cpu(window),
-             "first-frame": lambda: bench_first_frame(5 if args.quick else 10),
-             "health": lambda: bench_health(window, *args.server)}
-    for name, run in parts.items():
-        if args.only in (None, name):
-            run()
+    if args.raw_out:
+        write_raw(args.raw_out, measure(args.quick, args.only, args.server))
+        return
+    rows = Rows(__file__, f"; baseline tree {args.baseline_root}" if args.baseline_root else "")
+    now = measure(args.quick, args.only, args.server)
+    extra = ["--quick"] * args.quick + (["--only", args.only] if args.only else [])
+    base = (measure_in(args.baseline_root, Path(__file__).name, *extra,
+                       *(["--server", *args.server] if args.server else []))
+            if args.baseline_root else None)
+    add_rows(rows, now, base)
+    rows.write(args.json)
 
 
 if __name__ == "__main__":

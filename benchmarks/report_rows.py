@@ -68,8 +68,8 @@ def measure_in(root: Path, script: str, *args: str, timeout_s: float = 600.0) ->
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "raw.json"
         env = {**os.environ, "PYTHONPATH": str(Path(root).resolve())}
-        subprocess.run([sys.executable, str(Path(__file__).parent / script), *args,
-                        "--raw-out", str(out)], env=env, cwd=root, check=True,
+        subprocess.run([sys.executable, str(Path(__file__).parent / script),
+                        "--raw-out", str(out), *args], env=env, cwd=root, check=True,
                        timeout=timeout_s, stdout=subprocess.DEVNULL)
         return json.loads(out.read_text())
 
