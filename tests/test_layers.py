@@ -1,6 +1,6 @@
 """The layers run one way: every import of every module, lazy ones included, read with ast.
 
-app/kinematics (pure numpy) is the bottom; app/forces, app/meshes.py, app/export/, app/state.py
+app/kinematics (pure numpy) is the bottom; app/forces, app/meshes/, app/export/
 and app/rooms/ sit above it; the two faces, app/viewer and app/web, sit side by side on top and
 never import each other. Only the modules in `MOUNTS` (the server that starts the viewer and
 puts the web service in front of it) may import both faces.
@@ -75,6 +75,9 @@ def violations(module: str, found: list[tuple[int, str]]) -> list[str]:
         bad += [f"{line}: {name} (the core is pure numpy)" for line, name in found
                 if any(within(name, f) for f in NOT_IN_KINEMATICS)
                 or (within(name, "app") and not within(name, "app.kinematics"))]
+    if within(module, "app.export"):
+        bad += [f"{line}: {name} (documents do not import viser)" for line, name in found
+                if within(name, "viser")]
     return bad
 
 
@@ -97,9 +100,10 @@ def test_every_face_and_the_core_exist():
     ("app.web.api.export", "app.viewer", "the other face"),
     ("app.web.pages", "app.server", "the other face"),
     ("app.export.files", "app.viewer.scene", "a face from below"),
-    ("app.state", "app.web", "a face from below"),
+    ("app.rooms.room", "app.web", "a face from below"),
     ("app.kinematics.solver", "trimesh", "the core is pure numpy"),
     ("app.kinematics.design", "app.meshes", "the core is pure numpy"),
+    ("app.export.files", "viser", "documents do not import viser"),
 ])
 def test_each_rule_catches_its_breach(module, name, rule):
     assert violations(module, [(7, name)]) == [f"7: {name} ({rule})"]
