@@ -321,8 +321,11 @@ def batch_of(design: Design, **overrides: np.ndarray) -> Batch:
     Without overrides: a batch of one.
     """
     size = max((np.size(v) for v in overrides.values()), default=1)
-    values = {name: np.full(size, float(getattr(design, name))) for name in numeric_names()}
-    values["branch"] = np.full(size, float(design.branch))
+    names = numeric_names()
+    table = np.empty((len(names) + 1, size))     # one array, a row per parameter
+    table[:] = np.array([getattr(design, name) for name in names] + [design.branch],
+                        dtype=float)[:, None]
+    values = dict(zip(names + ("branch",), table))
     for name, value in overrides.items():
         if name not in values or name == "branch":
             raise DesignError("invalid-parameter", f"{name} is not a numeric parameter of the "

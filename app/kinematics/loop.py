@@ -64,8 +64,8 @@ class LoopState:
             if isinstance(value, dict):
                 return {k: fn(v) for k, v in value.items()}
             return fn(value)
-        return LoopState(theta=self.theta, **{f.name: apply(getattr(self, f.name))
-                                              for f in fields(self) if f.name != "theta"})
+        return LoopState(theta=self.theta, **{name: apply(getattr(self, name))
+                                              for name in _PER_DESIGN})
 
 
 def frame_point_motion(state: LoopState, points: np.ndarray, p3: np.ndarray,
@@ -100,3 +100,8 @@ def frame_point_motion(state: LoopState, points: np.ndarray, p3: np.ndarray,
     vel = rate * t + state.slide3_rate[..., None, None] * u3
     acc = accel * t - (rate * rate) * r + state.slide3_accel[..., None, None] * u3
     return pos, vel, acc
+
+
+#: The fields of a `LoopState` with a leading batch axis (all but theta).
+_PER_DESIGN = tuple(f.name for f in fields(LoopState) if f.name != "theta")
+
