@@ -27,13 +27,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from report_rows import (  # noqa: E402
-    Rows,
     arguments,
-    measure_in,
     med,
     ms,
+    now_and_baseline,
     use_app_root,
-    write_raw,
 )
 
 use_app_root()
@@ -115,14 +113,11 @@ def main() -> None:
     parser.add_argument("--wall", action="store_true", help="wall time, not process CPU time")
     args = parser.parse_args()
     clock = time.perf_counter if args.wall else time.process_time
-    if args.raw_out:
-        write_raw(args.raw_out, measure(args.quick, clock))
+    measured = now_and_baseline(__file__, args, lambda: measure(args.quick, clock),
+                                *["--wall"] * args.wall)
+    if measured is None:
         return
-    rows = Rows(__file__, f"; baseline tree {args.baseline_root}" if args.baseline_root else "")
-    now = measure(args.quick, clock)
-    extra = ["--quick"] * args.quick + ["--wall"] * args.wall
-    base = (measure_in(args.baseline_root, Path(__file__).name, *extra)
-            if args.baseline_root else None)
+    rows, now, base = measured
     kind = "wall" if args.wall else "CPU"
     rows.add(f"solve(360), {kind}", ms(now["solve"]), ms(base["solve"]) if base else "")
     rows.add(f"solve_forces(360), {kind}", ms(now["solve_forces"]),

@@ -22,14 +22,12 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from report_rows import (  # noqa: E402
-    Rows,
     arguments,
-    measure_in,
     med,
     ms,
+    now_and_baseline,
     timings,
     use_app_root,
-    write_raw,
 )
 
 use_app_root()
@@ -61,13 +59,10 @@ def measure(quick: bool) -> dict[str, list[float]]:
 
 def main() -> None:
     args = arguments(argparse.ArgumentParser(description=__doc__.splitlines()[0])).parse_args()
-    if args.raw_out:
-        write_raw(args.raw_out, measure(args.quick))
+    measured = now_and_baseline(__file__, args, lambda: measure(args.quick))
+    if measured is None:
         return
-    rows = Rows(__file__, f"; baseline tree {args.baseline_root}" if args.baseline_root else "")
-    now = measure(args.quick)
-    base = (measure_in(args.baseline_root, Path(__file__).name, *(["--quick"] * args.quick))
-            if args.baseline_root else None)
+    rows, now, base = measured
     for n in SIZES:
         natural = ms(now[f"law_{n}"]) + " bare law"
         rows.add(f"solve(N = {n}), paper prototype", ms(now[f"solve_{n}"]),

@@ -37,7 +37,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from report_rows import Rows, arguments, measure_in, use_app_root, write_raw  # noqa: E402
+from report_rows import Rows, arguments, now_and_baseline, use_app_root  # noqa: E402
 
 ROOT = use_app_root()
 
@@ -340,15 +340,13 @@ def main() -> None:
                         help="options for `python -m app` in the health part, e.g. "
                              "--max-viewers 40")
     args = parser.parse_args()
-    if args.raw_out:
-        write_raw(args.raw_out, measure(args.quick, args.only, args.server))
+    measured = now_and_baseline(__file__, args,
+                                lambda: measure(args.quick, args.only, args.server),
+                                *(["--only", args.only] if args.only else []),
+                                *(["--server", *args.server] if args.server else []))
+    if measured is None:
         return
-    rows = Rows(__file__, f"; baseline tree {args.baseline_root}" if args.baseline_root else "")
-    now = measure(args.quick, args.only, args.server)
-    extra = ["--quick"] * args.quick + (["--only", args.only] if args.only else [])
-    base = (measure_in(args.baseline_root, Path(__file__).name, *extra,
-                       *(["--server", *args.server] if args.server else []))
-            if args.baseline_root else None)
+    rows, now, base = measured
     add_rows(rows, now, base)
     rows.write(args.json)
 

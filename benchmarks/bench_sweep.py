@@ -26,15 +26,13 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from report_rows import (  # noqa: E402
-    Rows,
     app_root,
     arguments,
-    measure_in,
     med,
     ms,
+    now_and_baseline,
     timings,
     use_app_root,
-    write_raw,
 )
 
 use_app_root()
@@ -97,13 +95,10 @@ def measure(quick: bool) -> dict:
 
 def main() -> None:
     args = arguments(argparse.ArgumentParser(description=__doc__.splitlines()[0])).parse_args()
-    if args.raw_out:
-        write_raw(args.raw_out, measure(args.quick))
+    measured = now_and_baseline(__file__, args, lambda: measure(args.quick))
+    if measured is None:
         return
-    rows = Rows(__file__, f"; baseline tree {args.baseline_root}" if args.baseline_root else "")
-    now = measure(args.quick)
-    base = (measure_in(args.baseline_root, Path(__file__).name, *(["--quick"] * args.quick))
-            if args.baseline_root else None)
+    rows, now, base = measured
 
     def rate(raw) -> str:
         return f"{raw['cells'] / med(raw['sweep']):,.0f} designs/s"

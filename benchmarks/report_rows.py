@@ -78,6 +78,20 @@ def write_raw(path: Path, raw: dict) -> None:
     path.write_text(json.dumps(raw))
 
 
+def now_and_baseline(script: str, args: argparse.Namespace, measure, *extra: str):
+    """This checkout's raw figures and, with `--baseline-root`, the same script's on that
+    checkout (run after, in the same run): (Rows, now, baseline or None). In a `--raw-out`
+    run (the baseline side) only measure, write the raw figures and return None."""
+    if args.raw_out:
+        write_raw(args.raw_out, measure())
+        return None
+    rows = Rows(script, f"; baseline tree {args.baseline_root}" if args.baseline_root else "")
+    now = measure()
+    base = (measure_in(args.baseline_root, Path(script).name, *(["--quick"] * args.quick),
+                       *extra) if args.baseline_root else None)
+    return rows, now, base
+
+
 class Rows:
     """The figures of one run, printed as they come and written as JSON at the end."""
 
