@@ -7,7 +7,8 @@ Same process, same 200 x 200 designs (crank radius x rod length of the paper pro
 `solve` per design on random cells, and the bare numpy law (flapping angle, rate, one tip) for
 all designs at once (`baselines.bare_law`); CPU time, median and p95. Then the first map in a
 fresh process (wall time): right after `warm_up()` (what the server does at start, in the
-background), and cold (numba's import and cache load included). With `--baseline-root`, the
+background), and cold (numba's import and cache load included); and the first map a fresh
+server answers (POST /api/sweep, JSON included). With `--baseline-root`, the
 same figures of that checkout, measured in the same run, stand beside them.
 """
 
@@ -67,6 +68,27 @@ def first_map(warm: bool) -> float:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+def first_served_map() -> float:
+    """Wall time (s) of the first POST /api/sweep (200 x 200) to a fresh `python -m app` of
+    this checkout, once it has settled after start (`bench_responsiveness.server`)."""
+    import http.client
+
+    from bench_responsiveness import server
+
+    body = json.dumps({"x_param": X, "y_param": Y, "nx": 200, "ny": 200})
+    with server(app_root()) as (host, port, _):
+        conn = http.client.HTTPConnection(host, port, timeout=120)
+        t0 = time.perf_counter()
+        conn.request("POST", "/api/sweep", body, {"content-type": "application/json"})
+        response = conn.getresponse()
+        response.read()
+        elapsed = time.perf_counter() - t0
+        conn.close()
+    if response.status != 200:
+        raise RuntimeError(f"POST /api/sweep answered {response.status}")
+    return elapsed
+
+
 def measure(quick: bool) -> dict:
     base = PRESETS["paper-prototype"]
     sweep(base, X, XS[:4], Y, YS[:4])
@@ -90,6 +112,7 @@ def measure(quick: bool) -> dict:
     raw["solve_each"] = (time.process_time() - t0) / len(picks)
     raw["first_warm"] = [first_map(True) for _ in range(1 if quick else 3)]
     raw["first_cold"] = first_map(False)
+    raw["first_served"] = first_served_map()
     return raw
 
 
@@ -114,6 +137,9 @@ def main() -> None:
              f"{1 / base['solve_each']:,.0f} designs/s" if base else "")
     rows.add("first map in a fresh process after warm_up(), wall (target: under 0.3 s)",
              ms(now["first_warm"], 0), ms(base["first_warm"], 0) if base else "")
+    rows.add("first POST /api/sweep 200 x 200 to a fresh server, settled 5 s after start, "
+             "wall (target: under 0.3 s)", ms(now["first_served"], 0),
+             ms(base["first_served"], 0) if base else "")
     rows.add("first map in a fresh process, cold (numba import and cache load), wall",
              ms(now["first_cold"], 0), ms(base["first_cold"], 0) if base else "")
     rows.add("compiled loop available", str(now["compiled"]), str(base["compiled"]) if base
