@@ -1,57 +1,192 @@
-"""What FlapLab takes from viser, uvicorn and websockets beyond their public APIs (inventory).
+"""What FlapLab takes from viser, uvicorn and websockets beyond their public APIs: one module.
 
-Checked on: viser 1.1.1 (pinned `>=1.1.1,<1.2`), uvicorn 0.58.0 (asked for `>=0.27`, no upper
-bound), websockets 16.1.1 (asked for `>=12`, but `websockets.asyncio` exists from 13.0), h11
-0.16.0, msgspec 0.23.0. This module holds only the list so far (issue 19, item 4): nothing is
-migrated here yet, and every use below still lives where it is named. The aim is one module
-that wraps each of them, so a viser, uvicorn or websockets upgrade is checked in one place.
+Each name below wraps one internal, with the version it was checked on; tests/test_compat.py
+checks every one against the installed packages (on a real viser server), so an upgrade that
+moves one fails there, by name, before anything else breaks. The pins in pyproject.toml
+(`viser>=1.1.1,<1.2`, `uvicorn>=0.27,<0.59`, `websockets>=13`) keep an install inside what was
+checked.
 
-viser, private names (about 35 uses in 8 modules):
+    from app import compat
+    compat.handle_uuid(slider)                     # viser: a GUI handle's id on the wire
+    compat.send_to_client(client, message)         # viser: one message to one browser
+    class TimedH11Protocol(compat.H11Protocol): ...  # uvicorn's HTTP/1.1 protocol
 
-- `viser._messages` (the wire's message classes):
-  app/viewer/scene.py:24 (`SetSceneNodeVisibilityMessage`, built by hand at 209),
-  app/viewer/gui.py:22 and app/viewer/inbound.py:38 (`GuiUpdateMessage`),
-  app/web/viser_wire.py:175-177 (`_messages.Message._subclass_from_type_string()`, the
-  type-name -> class table the review proxy screens browser frames against).
-- A client's queue, `client._websock_connection.queue_message(...)` (send to one browser):
-  app/viewer/scene.py:211, app/viewer/gui.py:207.
-- The GUI's queue and handlers, `server.gui._websock_interface` (`queue_message`,
-  `register_handler` / `unregister_handler`) and `server.gui._handle_gui_updates` (viser's own
-  handler, wrapped by the inbound guard): app/viewer/gui.py:205 (via `handle._impl.gui_api`),
-  app/viewer/inbound.py:78-79.
-- `server.gui._gui_input_handle_from_uuid` (uuid -> handle): app/viewer/inbound.py:136, 140;
-  app/viewer/viewer.py:490.
-- `server._thread_executor` (run a refusal off the event loop): app/viewer/inbound.py:150.
-- A handle's state, `handle._impl` (`.uuid`, `.value`, `.props`, `.gui_api`):
-  app/viewer/gui.py:202; app/viewer/inbound.py:87, 96, 108, 155, 156, 208;
-  app/viewer/viewer.py:398, 404, 405, 411, 416; app/viewer/panels.py:119;
-  app/viewer/explore.py:212, 221; app/viewer/updates.py:46, 65.
-- `handle._prop_hints` and `handle._queue_update(name, value)` (store and send one property
-  without viser's equality check): app/viewer/updates.py:45, 47, 66.
-- Not names but internals all the same: the client page's path inside the package,
-  `viser/client/build/index.html` (app/web/pages.py:63), its `<title>Viser</title>` and icon
-  link (replaced there); the `viser-v<version>` websocket subprotocol (app/web/proxy.py:419);
-  the wire format itself, msgpack maps with a "type" field, zstd-framed server -> browser
-  (app/web/viser_wire.py, read with msgspec); and that `ViserServer.__init__` builds its
-  listener with `websockets.asyncio.server.serve(handler, host, port, process_request=...)`
-  in its own thread while the constructor waits (app/guarded_viser.py:105-117 swaps that
-  function for one construction, under a lock).
+Checked on viser 1.1.1, uvicorn 0.58.0 (h11 0.16.0), websockets 16.1.1.
 
-uvicorn, private classes:
+Uses that still reach the internals directly, in files their owners were restructuring when
+this module was written (to move here with a one-line change each; the names to use are given):
 
-- `uvicorn.protocols.http.h11_impl.H11Protocol`, subclassed as `TimedH11Protocol`
-  (app/web/limits.py:26, 63), which relies on its attributes `conn` (the h11 connection),
-  `transport`, `loop` and on `connection_made` / `data_received` / `connection_lost`; and an
-  extra attribute set on `uvicorn.Config` (`config.header_timeout_s`, app/web/limits.py:59),
-  read back by that subclass.
+- app/viewer/scene.py: `viser._messages.SetSceneNodeVisibilityMessage`,
+  `client._websock_connection.queue_message` -> `SetSceneNodeVisibilityMessage`,
+  `send_to_client`.
+- app/viewer/gui.py: `viser._messages.GuiUpdateMessage`, `handle._impl`,
+  `impl.gui_api._websock_interface.queue_message`, `client._websock_connection.queue_message`
+  -> `GuiUpdateMessage`, `handle_gui_api`, `send_to_all`, `send_to_client`.
+- app/viewer/inbound.py: `GuiUpdateMessage`, `gui._websock_interface`,
+  `gui._handle_gui_updates`, `gui._gui_input_handle_from_uuid`, `server._thread_executor`,
+  `handle._impl.uuid` / `.value` -> `GuiUpdateMessage`, `gui_interface`,
+  `gui_update_handler`, `input_handles_by_uuid`, `thread_executor`, `handle_uuid`,
+  `handle_value`.
+- app/viewer/viewer.py, panels.py, explore.py: `handle._impl.uuid` -> `handle_uuid`;
+  viewer.py also `server.gui._gui_input_handle_from_uuid` -> `input_handles_by_uuid`.
+- app/viewer/updates.py: `handle._prop_hints`, `handle._impl.props`, `handle._queue_update`
+  -> `stores_prop`, `handle_props`, `queue_prop_update`.
+- app/web/viser_wire.py: `viser._messages.Message._subclass_from_type_string()` ->
+  `message_class`.
+- app/web/proxy.py: the `viser-v` subprotocol prefix -> `SUBPROTOCOL_PREFIX`.
+- app/guarded_viser.py: swaps `websockets.asyncio.server.serve` for one construction ->
+  `swapped_listener`.
 
-websockets:
-
-- `websockets.asyncio.server.serve` replaced on the module (above) and
-  `websockets.asyncio.client.ClientConnection`, `unix_connect` (app/guarded_viser.py:39-40,
-  app/web/proxy.py:40): public, but only from websockets 13.0 (the `asyncio` package), so the
-  pin `websockets>=12` is too low.
-
-Tests and benchmarks use the same internals (viser `_messages`, `_websock_*`, `_impl`,
-`H11Protocol`) in about 23 files, tests/web_helpers.py the most; they are not listed here.
+Tests and benchmarks use the same internals (`viser._messages` above all, tests/web_helpers.py
+the most); they may import them from here too.
 """
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import uvicorn
+import viser
+import websockets.asyncio.server as _ws_server
+from uvicorn.protocols.http.h11_impl import H11Protocol
+from viser import _messages
+
+VISER_CHECKED = "1.1.1"
+UVICORN_CHECKED = "0.58.0"
+WEBSOCKETS_CHECKED = "16.1.1"
+
+# --- viser (1.1.1) ---------------------------------------------------------------------------
+
+#: The wire's message classes FlapLab builds by hand (viser._messages).
+GuiUpdateMessage = _messages.GuiUpdateMessage
+SetSceneNodeVisibilityMessage = _messages.SetSceneNodeVisibilityMessage
+
+#: viser's websocket subprotocol is "viser-v<version>"; the proxy offers the browser's own.
+SUBPROTOCOL_PREFIX = "viser-v"
+
+
+def subprotocol() -> str:
+    """The subprotocol the installed viser's page and server speak."""
+    return f"{SUBPROTOCOL_PREFIX}{viser.__version__}"
+
+
+def client_page_path() -> Path:
+    """viser's built client page inside the installed package (served by app/web/pages.py)."""
+    return Path(viser.__file__).parent / "client" / "build" / "index.html"
+
+
+#: What app/web/pages.py replaces in that page (it must find both, once).
+CLIENT_PAGE_TITLE = "<title>Viser</title>"
+CLIENT_PAGE_ICON_PATTERN = r'<link\s+rel="icon"\s+href="[^"]*"\s*/>'
+
+
+def message_class(kind: str) -> type:
+    """The message class of a wire "type" name (KeyError if viser has none by that name)."""
+    return _messages.Message._subclass_from_type_string()[kind]
+
+
+def handle_uuid(handle: Any) -> str:
+    """A GUI handle's id: the uuid its messages and the page's DOM carry."""
+    return handle._impl.uuid
+
+
+def handle_value(handle: Any) -> Any:
+    """A GUI input's stored value, read without viser's property machinery."""
+    return handle._impl.value
+
+
+def handle_props(handle: Any) -> Any:
+    """A GUI handle's stored properties (a dataclass: label, disabled, ...)."""
+    return handle._impl.props
+
+
+def handle_gui_api(handle: Any) -> Any:
+    """The GuiApi a handle belongs to (the server's, or a client's)."""
+    return handle._impl.gui_api
+
+
+def stores_prop(handle: Any, name: str) -> bool:
+    """Whether `name` is one of the handle's plain stored properties."""
+    return name in handle._prop_hints
+
+
+def queue_prop_update(handle: Any, name: str, value: Any) -> None:
+    """Send one property of a handle to its browsers, without viser's equality check."""
+    handle._queue_update(name, value)
+
+
+def send_to_client(client: viser.ClientHandle, message: Any) -> None:
+    """Queue one wire message to one browser."""
+    client._websock_connection.queue_message(message)
+
+
+def gui_interface(gui: Any) -> Any:
+    """A GuiApi's websocket interface (`queue_message`, `register_handler`,
+    `unregister_handler`): every browser of the server."""
+    return gui._websock_interface
+
+
+def send_to_all(gui: Any, message: Any) -> None:
+    """Queue one wire message to every browser of the GuiApi's server."""
+    gui_interface(gui).queue_message(message)
+
+
+def gui_update_handler(gui: Any) -> Callable[..., Any]:
+    """viser's own handler of GuiUpdateMessage (the inbound guard wraps it)."""
+    return gui._handle_gui_updates
+
+
+def input_handles_by_uuid(gui: Any) -> dict[str, Any]:
+    """The GuiApi's live table uuid -> input handle."""
+    return gui._gui_input_handle_from_uuid
+
+
+def thread_executor(server: viser.ViserServer) -> Any:
+    """The server's thread pool (where viser runs callbacks off its event loop)."""
+    return server._thread_executor
+
+
+# --- websockets (16.1.1; the asyncio package exists from 13.0) -------------------------------
+
+#: viser 1.1.1 builds its listener with this module's `serve(handler, host, port,
+#: process_request=...)`, looked up on the module at call time, in its own thread.
+WEBSOCKETS_SERVER_MODULE = _ws_server
+
+
+@contextlib.contextmanager
+def swapped_listener(make: Callable[[Callable[..., Any]], Callable[..., Any]]) -> Iterator[None]:
+    """While active, `websockets.asyncio.server.serve` is `make(original_serve)` (callers hold
+    a lock across one viser construction; app/guarded_viser.py)."""
+    original = _ws_server.serve
+    _ws_server.serve = make(original)
+    try:
+        yield
+    finally:
+        _ws_server.serve = original
+
+
+# --- uvicorn (0.58.0) ------------------------------------------------------------------------
+
+#: uvicorn's h11 HTTP/1.1 protocol, subclassed by app/web/limits.py's TimedH11Protocol, which
+#: relies on these attributes of an instance and these methods of the class.
+H11_PROTOCOL_ATTRIBUTES = ("conn", "transport", "loop")
+H11_PROTOCOL_METHODS = ("connection_made", "data_received", "connection_lost")
+
+
+def set_config_extra(config: uvicorn.Config, name: str, value: Any) -> None:
+    """Carry one FlapLab setting on a `uvicorn.Config` (the protocol is built from it)."""
+    setattr(config, name, value)
+
+
+__all__ = [
+    "CLIENT_PAGE_ICON_PATTERN", "CLIENT_PAGE_TITLE", "GuiUpdateMessage", "H11Protocol",
+    "H11_PROTOCOL_ATTRIBUTES", "H11_PROTOCOL_METHODS", "SUBPROTOCOL_PREFIX",
+    "SetSceneNodeVisibilityMessage", "UVICORN_CHECKED", "VISER_CHECKED", "WEBSOCKETS_CHECKED",
+    "WEBSOCKETS_SERVER_MODULE", "client_page_path", "gui_interface", "gui_update_handler",
+    "handle_gui_api", "handle_props", "handle_uuid", "handle_value", "input_handles_by_uuid",
+    "message_class", "queue_prop_update", "send_to_all", "send_to_client", "set_config_extra",
+    "stores_prop", "subprotocol", "swapped_listener", "thread_executor",
+]

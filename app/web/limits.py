@@ -23,7 +23,8 @@ from typing import Any
 
 import h11
 import uvicorn
-from uvicorn.protocols.http.h11_impl import H11Protocol
+
+from ..compat import H11Protocol, set_config_extra
 
 Scope = MutableMapping[str, Any]
 Message = MutableMapping[str, Any]
@@ -56,7 +57,7 @@ def uvicorn_config(app: ASGIApp, header_timeout_s: float = HEADER_TIMEOUT_S,
         "log_level": "warning", "timeout_keep_alive": KEEP_ALIVE_S, "ws_max_size": WS_MAX_BYTES,
         "ws_ping_interval": WS_PING_S, "ws_ping_timeout": WS_PING_S, **overrides}
     config = uvicorn.Config(app, http=TimedH11Protocol, **settings)
-    config.header_timeout_s = header_timeout_s   # read by TimedH11Protocol
+    set_config_extra(config, "header_timeout_s", header_timeout_s)   # read by TimedH11Protocol
     return config
 
 

@@ -25,12 +25,11 @@ from __future__ import annotations
 import asyncio
 import functools
 import re
-from pathlib import Path
 
-import viser
 from fastapi import APIRouter, Request
 from fastapi.responses import FileResponse, HTMLResponse, RedirectResponse, Response
 
+from .. import compat
 from ..kinematics import Design, DesignError
 from ..rooms import RoomRegistry, RoomsBusy, RoomsFull, new_room_id, valid_room_id
 from .html import notice_page, post_page
@@ -60,9 +59,9 @@ PAGE_ASSETS = ('<link rel="stylesheet" href="/static/viewer.css">\n'
 def viewer_page() -> bytes:
     """viser's client page, from the installed package (the same version as the server),
     with FlapLab's icon, title and page assets."""
-    page = (Path(viser.__file__).parent / "client" / "build" / "index.html").read_text()
-    page = re.sub(r'<link\s+rel="icon"\s+href="[^"]*"\s*/>', PAGE_ICON, page, count=1)
-    page = page.replace("<title>Viser</title>", "<title>FlapLab</title>", 1)
+    page = compat.client_page_path().read_text()
+    page = re.sub(compat.CLIENT_PAGE_ICON_PATTERN, PAGE_ICON, page, count=1)
+    page = page.replace(compat.CLIENT_PAGE_TITLE, "<title>FlapLab</title>", 1)
     head, body_end, tail = page.rpartition("</body>")
     return (head + PAGE_ASSETS + body_end + tail).encode()
 
