@@ -3,7 +3,12 @@
 app/kinematics (pure numpy) is the bottom; app/forces, app/meshes/, app/export/
 and app/rooms/ sit above it; the two faces, app/viewer and app/web, sit side by side on top and
 never import each other. Only the modules in `MOUNTS` (the server that starts the viewer and
-puts the web service in front of it) may import both faces.
+puts the web service in front of it) may import both faces. Below the faces nothing imports
+the faces' libraries (viser, FastAPI, uvicorn, websockets) or the modules that wrap them.
+
+Inside a package the modules import each other without a cycle: not at module level, and not
+through an import moved into a function to dodge one (a lazy import is still an edge; only
+`if TYPE_CHECKING:` imports, which never run, are left out).
 """
 
 from __future__ import annotations
@@ -19,6 +24,11 @@ FACES = ("app.viewer", "app.web")
 MOUNTS = {"app.server"}
 #: What the kinematics core may never use: the faces' libraries and meshes.
 NOT_IN_KINEMATICS = ("viser", "fastapi", "starlette", "uvicorn", "websockets", "trimesh")
+#: The packages below the faces, and what none of them may import: the faces' libraries and
+#: FlapLab's modules that hold or wrap them.
+BELOW_FACES = ("app.kinematics", "app.forces", "app.meshes", "app.export", "app.rooms")
+FACE_LIBRARIES = ("viser", "fastapi", "starlette", "uvicorn", "websockets", "app.compat",
+                  "app.guarded_viser", "app.turn_recorder")
 
 
 def module_name(path: Path) -> str:
@@ -75,9 +85,9 @@ def violations(module: str, found: list[tuple[int, str]]) -> list[str]:
         bad += [f"{line}: {name} (the core is pure numpy)" for line, name in found
                 if any(within(name, f) for f in NOT_IN_KINEMATICS)
                 or (within(name, "app") and not within(name, "app.kinematics"))]
-    if within(module, "app.export"):
-        bad += [f"{line}: {name} (documents do not import viser)" for line, name in found
-                if within(name, "viser")]
+    if any(within(module, p) for p in BELOW_FACES):
+        bad += [f"{line}: {name} (a face's library from below)" for line, name in found
+                if any(within(name, f) for f in FACE_LIBRARIES)]
     return bad
 
 
@@ -103,7 +113,11 @@ def test_every_face_and_the_core_exist():
     ("app.rooms.room", "app.web", "a face from below"),
     ("app.kinematics.solver", "trimesh", "the core is pure numpy"),
     ("app.kinematics.design", "app.meshes", "the core is pure numpy"),
-    ("app.export.files", "viser", "documents do not import viser"),
+    ("app.export.files", "viser", "a face's library from below"),
+    ("app.rooms.room", "fastapi", "a face's library from below"),
+    ("app.forces.aero", "uvicorn", "a face's library from below"),
+    ("app.meshes.scene", "app.compat", "a face's library from below"),
+    ("app.rooms.registry", "websockets.asyncio", "a face's library from below"),
 ])
 def test_each_rule_catches_its_breach(module, name, rule):
     assert violations(module, [(7, name)]) == [f"7: {name} ({rule})"]
@@ -131,3 +145,107 @@ def test_lazy_relative_and_dynamic_imports_are_seen():
     assert {"numpy", "app.web.share", "app.web", "app.viewer.scene", "app.server"} <= found
     assert {name for _, name in imports("from .geometry import EZ\n", "app.kinematics",
                                         is_package=True)} >= {"app.kinematics.geometry"}
+
+
+# --- no cycle inside a package -------------------------------------------------------------
+
+def runtime_edges(source: str, module: str, is_package: bool, known: set[str]) -> set[str]:
+    """The modules of `known` that `module` imports when it runs: at module level or inside a
+    function, but not under `if TYPE_CHECKING:`. `from . import x` is an edge to the
+    submodule x only (the package is already being imported); `from .m import name` to m."""
+    package = module if is_package else module.rpartition(".")[0]
+    edges: set[str] = set()
+
+    def visit(node: ast.AST) -> None:
+        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
+            for child in node.orelse:
+                visit(child)
+            return
+        if isinstance(node, ast.Import):
+            edges.update(a.name for a in node.names if a.name in known)
+        elif isinstance(node, ast.ImportFrom):
+            base = package.split(".")
+            base = base[:len(base) - node.level + 1] if node.level else []
+            name = ".".join([*base, *([node.module] if node.module else [])])
+            subs = {f"{name}.{a.name}" for a in node.names} & known
+            edges.update(subs)
+            if len(subs) < len(node.names) and name in known:
+                edges.add(name)
+        for child in ast.iter_child_nodes(node):
+            visit(child)
+
+    visit(ast.parse(source))
+    return edges - {module}
+
+
+def package_of(module: str, packages: set[str]) -> str:
+    return module if module in packages else module.rpartition(".")[0]
+
+
+def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan), each sorted."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    found: list[list[str]] = []
+
+    def connect(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in sorted(graph.get(v, ())):
+            if w not in index:
+                connect(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            connect(v)
+    return found
+
+
+def package_graph(paths: list[Path]) -> dict[str, set[str]]:
+    """Each module's runtime imports of modules in its own package (or of the package)."""
+    known = {module_name(p) for p in paths}
+    packages = {module_name(p) for p in paths if p.name == "__init__.py"}
+    graph = {}
+    for p in paths:
+        module = module_name(p)
+        home = package_of(module, packages)
+        graph[module] = {w for w in runtime_edges(p.read_text(), module, p.name == "__init__.py",
+                                                   known)
+                         if package_of(w, packages) == home or w == home}
+    return graph
+
+
+PACKAGES = sorted({module_name(p) for p in MODULES if p.name == "__init__.py"})
+
+
+@pytest.mark.parametrize("package", PACKAGES)
+def test_no_import_cycle_inside_a_package(package):
+    inside = [c for c in cycles(package_graph(MODULES)) if all(within(m, package) for m in c)
+              and any(package_of(m, set(PACKAGES)) == package for m in c)]
+    assert inside == [], f"import cycles in {package}: {inside}"
+
+
+def test_the_cycle_check_sees_lazy_cycles_and_skips_type_checking_ones():
+    known = {"p", "p.a", "p.b", "p.c"}
+    a = "from . import b\n"
+    b = "def later():\n    from .a import x\n"
+    c = "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from .a import x\n"
+    graph = {"p.a": runtime_edges(a, "p.a", False, known),
+             "p.b": runtime_edges(b, "p.b", False, known),
+             "p.c": runtime_edges(c, "p.c", False, known)}
+    assert graph == {"p.a": {"p.b"}, "p.b": {"p.a"}, "p.c": set()}
+    assert cycles(graph) == [["p.a", "p.b"]]
+    assert cycles({"p.a": {"p.b"}, "p.b": {"p.c"}, "p.c": set()}) == []
