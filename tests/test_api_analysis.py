@@ -4,11 +4,10 @@ serial-chain Jacobian. Each answer is compared with what the core gives for the 
 from __future__ import annotations
 
 import threading
-import time
 
 import numpy as np
 import pytest
-from web_helpers import assert_reason
+from web_helpers import assert_reason, wait_for
 
 from app.kinematics import PRESETS, solve
 from app.kinematics.analysis import jacobian_at, synthesize
@@ -112,13 +111,15 @@ def test_sweep_bounds_are_stated_in_the_schema(client):
 
 
 def poll(client, job_id: str, timeout: float = 30.0) -> list[dict]:
-    seen, deadline = [], time.monotonic() + timeout
-    while time.monotonic() < deadline:
+    """Every state the job reports until it is over."""
+    seen: list[dict] = []
+
+    def over() -> bool:
         seen.append(client.get(f"/api/sweeps/{job_id}").json())
-        if seen[-1]["state"] not in ("queued", "running"):
-            return seen
-        time.sleep(0.05)
-    raise AssertionError(f"job {job_id} did not finish: {seen[-1]}")
+        return seen[-1]["state"] not in ("queued", "running")
+
+    wait_for(over, f"job {job_id} to finish", timeout)
+    return seen
 
 
 def test_sweep_job_reports_progress_then_the_same_map(client):
@@ -163,10 +164,8 @@ def test_third_sweep_job_is_429_busy_while_two_are_active(client, blocked_sweeps
            for _ in range(MAX_ACTIVE)]
     assert_reason(client.post("/api/sweeps", json={**XY, "nx": 2, "ny": 2}), 429, "busy")
     running = min(WORKERS, MAX_ACTIVE)      # the others wait in the heavy pool's queue
-    deadline = time.monotonic() + 10
-    while time.monotonic() < deadline and sum(
-            client.get(f"/api/sweeps/{i}").json()["done"] == 1 for i in ids) < running:
-        time.sleep(0.02)
+    wait_for(lambda: sum(client.get(f"/api/sweeps/{i}").json()["done"] == 1 for i in ids)
+             >= running, "the running jobs to report progress", 10)
     states = sorted(client.get(f"/api/sweeps/{i}").json()["state"] for i in ids)
     assert states == ["queued"] * (MAX_ACTIVE - running) + ["running"] * running
     blocked_sweeps.set()
@@ -180,9 +179,7 @@ def test_job_table_keeps_the_newest_jobs_only():
         ids = []
         for _ in range(MAX_JOBS + 3):
             job = service.submit(lambda progress: "map", total=1)
-            deadline = time.monotonic() + 10
-            while job.active and time.monotonic() < deadline:
-                time.sleep(0.005)
+            wait_for(lambda job=job: not job.active, "the job to finish", 10)
             ids.append(job.id)
         assert [service.get(i) is not None for i in ids] == [False] * 3 + [True] * MAX_JOBS
     finally:
@@ -200,9 +197,7 @@ def test_closed_service_cancels_running_jobs_at_their_next_block():
     job = service.submit(work, total=2)
     service.close()
     gate.set()
-    deadline = time.monotonic() + 10
-    while job.active and time.monotonic() < deadline:
-        time.sleep(0.01)
+    wait_for(lambda: not job.active, "the job to stop", 10)
     assert job.state == "cancelled" and job.result is None
     with pytest.raises(Busy):
         service.submit(work, total=2)

@@ -5,13 +5,13 @@ from __future__ import annotations
 import csv
 import io
 import json
-import time
 
 import numpy as np
 import pytest
 from fastapi.testclient import TestClient
 from hypothesis import given, settings
 from test_api_fuzz import check, design_bodies, send
+from web_helpers import wait_for
 
 from app.export.report import forces_to_dict
 from app.forces import solve_forces
@@ -114,12 +114,8 @@ def test_sweep_with_forces_is_force_sweep(client):
 
 def test_force_sweep_job_reports_the_same_map(client):
     start = client.post("/api/sweeps", json={**XY, "nx": 4, "ny": 3, "forces": True}).json()
-    deadline = time.monotonic() + 30
-    while time.monotonic() < deadline:
-        job = client.get(f"/api/sweeps/{start['id']}").json()
-        if job["state"] == "done":
-            break
-        time.sleep(0.05)
+    job = wait_for(lambda: (j := client.get(f"/api/sweeps/{start['id']}").json())["state"]
+                   in ("done", "failed", "cancelled") and j, "the job to finish", 30)
     assert job["state"] == "done"
     result = job["result"]
     assert np.shape(result["lift_to_weight"]) == (3, 4)

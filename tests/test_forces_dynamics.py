@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 from force_helpers import ON, G, aero_wrench, body_states, kinetic_energy, spectral_rate
-from hypothesis import given, settings
+from hypothesis import event, given, reject, settings
 from hypothesis import strategies as st
 from kin_helpers import designs, workable_designs
 
@@ -164,8 +164,9 @@ def test_kinetic_energy_and_lift_agree_with_the_cycle():
 def test_every_check_holds_for_any_working_design(design, samples):
     try:
         f = solve_forces(design, samples)
-    except DesignError:
-        return
+    except DesignError as err:
+        event(f"rejected: {err.reason}")
+        reject()
     assert _power_balance_error(f) < 1e-6
     assert _newton_euler_error(f) < 1e-6
     for joint, u in _joint_axes_now(f).items():
@@ -216,7 +217,9 @@ def test_rejections_are_identical_to_solve(design, samples):
         with pytest.raises(DesignError) as info:
             solve_forces(design, samples)
         assert info.value.as_dict() == err.as_dict()
+        event(f"rejected: {err.reason}")
         return
+    event("solved")
     f = solve_forces(design, samples)
     assert np.isfinite(f.motor_torque_n_m).all() and math.isfinite(f.summary.lift_to_weight)
 

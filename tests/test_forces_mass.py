@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from force_helpers import trimesh_bodies
-from hypothesis import given, settings
+from hypothesis import event, given, settings
 from kin_helpers import designs
 
 from app.forces import mass_properties
@@ -48,7 +48,9 @@ def test_closed_forms_equal_trimesh_for_any_design(design):
         with pytest.raises(DesignError) as info:
             mass_properties(design)
         assert info.value.reason == err.reason
+        event(f"rejected: {err.reason}")
         return
+    event("built")
     _assert_close(mass_properties(design), reference)
     _assert_close(mesh_mass_properties(design),
                   {b: (m.mass_kg, m.com_mm, m.inertia_kg_m2)

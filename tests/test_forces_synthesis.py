@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 import pytest
-from hypothesis import given, settings
+from hypothesis import event, given, settings
 from hypothesis import strategies as st
 
 from app.forces import solve_forces
@@ -44,7 +44,9 @@ def test_a_proposal_that_runs_lifts_the_target(target, parameter):
     p = synthesize_lift(design, target, parameter)
     if p.design is None:
         assert p.note and (not p.in_range or "but then" in p.note)
+        event("no design: " + ("out of range" if not p.in_range else "slides too far"))
         return
+    event("proposed")
     assert getattr(p.design, parameter) == pytest.approx(p.value)
     assert p.lift_to_weight == pytest.approx(target, rel=1e-8)
     assert solve_forces(p.design).summary.lift_to_weight == pytest.approx(target, rel=1e-8)

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import event, given
 from hypothesis import strategies as st
 
 from app.kinematics import PRESETS, DesignError, solve
@@ -21,7 +21,9 @@ def test_synthesis_hits_the_target_on_the_prototype(target, parameter):
         p = synthesize(PROTOTYPE, target, parameter)
     except DesignError as err:
         assert err.reason in {"stroke-exceeded", "invalid-parameter"}
+        event(f"rejected: {err.reason}")
         return
+    event("synthesized")
     assert p.method == "exact"
     assert solve(p.design).summary.flap_pp_deg == pytest.approx(target, abs=1e-9)
     assert getattr(p.design, parameter) == p.value

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, event, given, reject, settings
 from hypothesis import strategies as st
 from kin_helpers import closure_residuals, designs, periodic_rate, workable_designs
 
@@ -15,11 +15,16 @@ from app.kinematics import PRESETS, REASONS, Cycle, DesignError, solve
 MOVING = [n for n in PRESETS if n != "table-1-literal"]
 
 
-def _solve_or_none(design, samples=360) -> Cycle | None:
+def _solved(design, samples=360) -> Cycle:
+    """The cycle of a drawn design; a rejected one is not an example (hypothesis counts
+    the rejections by reason, and fails the test if too few designs were solved)."""
     try:
-        return solve(design, samples)
-    except DesignError:
-        return None
+        cycle = solve(design, samples)
+    except DesignError as err:
+        event(f"rejected: {err.reason}")
+        reject()
+    event("solved")
+    return cycle
 
 
 @pytest.mark.parametrize("name", MOVING)
@@ -45,18 +50,17 @@ def test_any_design_is_solved_or_rejected_with_a_reason(design):
     try:
         cycle = solve(design, 120)
     except DesignError as err:
+        event(f"rejected: {err.reason}")
         assert err.reason in REASONS and err.message.endswith(".")
         return
+    event("solved")
     _assert_finite_and_closed(cycle)
 
 
 @settings(max_examples=100)
 @given(workable_designs())
 def test_workable_designs_close_and_are_finite(design):
-    cycle = _solve_or_none(design, 120)
-    if cycle is None:
-        return
-    _assert_finite_and_closed(cycle)
+    _assert_finite_and_closed(_solved(design, 120))
 
 
 def _assert_finite_and_closed(cycle: Cycle) -> None:
@@ -80,9 +84,7 @@ def test_closed_form_matches_newton_at_every_sample(name):
 @settings(max_examples=15)
 @given(workable_designs())
 def test_closed_form_matches_newton_for_any_design(design):
-    closed = _solve_or_none(design, 48)
-    if closed is None:
-        return
+    closed = _solved(design, 48)
     newton = solve(design, 48, method="numeric")
     assert np.abs(closed.flap_deg - newton.flap_deg).max() < 1e-7
     assert np.abs(closed.slides_mm - newton.slides_mm).max() < 1e-7
@@ -96,9 +98,7 @@ def test_numeric_solver_holds_the_idle_slide_at_zero(design):
     """The planar reading's rod and frame can slide together along the parallel axes; both
     methods hold that idle freedom at 0, so their c1 and c3 slides agree, not only their
     difference (the continuation used to drift along it by ~1e-6 mm)."""
-    closed = _solve_or_none(design, 48)
-    if closed is None:
-        return
+    closed = _solved(design, 48)
     newton = solve(design, 48, method="numeric")
     assert np.abs(newton.slides_mm[:, [0, 2]]).max() < 1e-10
     assert np.abs(closed.slides_mm - newton.slides_mm).max() < 1e-9
@@ -129,9 +129,8 @@ def test_rates_are_the_derivatives_of_the_positions(name):
 @settings(max_examples=25)
 @given(workable_designs())
 def test_rates_match_finite_differences_for_any_design(design):
-    cycle = _solve_or_none(design, 4000)
-    if cycle is None or cycle.summary.flap_pp_deg < 1.0:
-        return
+    cycle = _solved(design, 4000)
+    assume(cycle.summary.flap_pp_deg >= 1.0)      # too small a swing for finite differences
     _assert_rates_match(cycle, 2e-3)
 
 

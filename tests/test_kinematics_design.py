@@ -6,7 +6,7 @@ import dataclasses
 import math
 
 import pytest
-from hypothesis import given
+from hypothesis import event, given
 from hypothesis import strategies as st
 
 from app.kinematics import DESCRIPTIONS, GROUPS, PRESETS, Design, DesignError, solve
@@ -73,14 +73,16 @@ def test_out_of_range_values_are_rejected_by_name(name):
         assert parameter_words(name) in info.value.message and name not in info.value.message
 
 
-@given(st.sampled_from(NUMERIC), st.one_of(st.floats(), st.integers(), st.text(max_size=3),
-                                           st.none()))
+@given(st.sampled_from(NUMERIC), st.one_of(st.floats(), st.floats(-1.0, 100.0), st.integers(),
+                                           st.text(max_size=3), st.none()))
 def test_any_value_is_a_design_or_a_named_rejection(name, value):
     try:
         d = Design(**{name: value})
     except DesignError as err:
         assert err.reason == "invalid-parameter" and err.parameter == name
+        event("rejected")
         return
+    event("accepted")
     rng = parameter_range(name)
     assert rng.min <= getattr(d, name) <= rng.max
 

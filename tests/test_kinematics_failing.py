@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import event, given, settings
 from kin_helpers import closure_residuals, designs
 
 from app.kinematics import PRESETS, DesignError, solve
@@ -133,10 +133,13 @@ def test_any_design_loose_is_the_strict_one_or_its_reasons(design):
             loose = solve(design, 72, require=False)
         except DesignError as again:
             assert again.reason in ("invalid-parameter", "not-assemblable", "jams")
+            event(f"cannot turn: {again.reason}")
             return
         assert err.reason in {f.reason for f in loose.failures}
         assert max(closure_residuals(loose).values()) < 1e-8
+        event(f"fails: {err.reason}")
         return
+    event("works")
     assert solve(design, 72, require=False).summary == strict.summary
 
 

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import assume, given
+from hypothesis import assume, event, given
 from hypothesis import strategies as st
 from kin_helpers import closure_residuals
 
@@ -31,23 +31,26 @@ def test_perpendicular_hinge_flaps_twice_the_tilt(crank, ratio, c2_offset, width
     try:
         s = solve(d).summary
     except DesignError as err:
+        event(f"rejected: {err.reason}")
         assert err.reason == "stroke-exceeded"
         return
+    event("solved")
     assert s.flap_pp_deg == pytest.approx(2 * math.degrees(math.asin(1 / ratio)), abs=1e-9)
 
 
 @given(st.floats(0.5, 2.5), st.floats(6.0, 15.0), st.floats(20.0, 89.0))
 def test_inclined_hinge_rocks_by_the_sine_law(crank, rod, hinge):
     delta = math.asin(crank / rod)
-    if math.radians(hinge) < delta + 0.05:
-        return
+    assume(math.radians(hinge) >= delta + 0.05)     # the hinge inclined beyond the tilt
     d = PROTOTYPE.replace(crank_radius_mm=crank, rod_length_mm=rod, hinge_angle_deg=hinge,
                           stroke_limit_mm=10.0)
     try:
         s = solve(d).summary
     except DesignError as err:
+        event(f"rejected: {err.reason}")
         assert err.reason == "stroke-exceeded"
         return
+    event("solved")
     expected = math.degrees(math.asin(math.sin(delta) / math.sin(math.radians(hinge))))
     assert s.flap_max_deg == pytest.approx(expected, abs=1e-8)
     assert s.flap_min_deg == pytest.approx(-expected, abs=1e-8)
@@ -55,8 +58,7 @@ def test_inclined_hinge_rocks_by_the_sine_law(crank, rod, hinge):
 
 @given(st.floats(0.5, 3.0), st.floats(6.0, 20.0), st.floats(0.0, 2.0))
 def test_planar_swing_with_slot_offset(crank, hinge_distance, offset):
-    if crank + offset >= hinge_distance - 0.1:
-        return
+    assume(crank + offset < hinge_distance - 0.1)    # the pin stays inside the hinge
     d = PRESETS["planar-reading"].replace(crank_radius_mm=crank, rod_length_mm=hinge_distance,
                                           frame_width_mm=offset, stroke_limit_mm=10.0)
     s = solve(d).summary

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from app.kinematics import PRESETS, REASONS, DesignError, solve
@@ -68,8 +68,7 @@ def test_a_map_marks_invalid_cells_and_change_points():
 @given(st.sampled_from(numeric_names()), st.sampled_from(numeric_names()),
        st.sampled_from(sorted(PRESETS)), st.integers(2, 6), st.integers(2, 6))
 def test_any_two_parameters_of_any_preset(x_param, y_param, preset, nx, ny):
-    if x_param == y_param:
-        return
+    assume(x_param != y_param)
     m = sweep(PRESETS[preset], x_param, axis_values(x_param, nx),
               y_param, axis_values(y_param, ny), samples=24)
     assert m.flap_pp_deg.shape == m.reason.shape == (ny, nx)

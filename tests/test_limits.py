@@ -22,8 +22,6 @@ from app.server import bind_socket, serve
 from app.turn_recorder import TurnRecorder
 from app.web import create_app
 from app.web.limits import (
-    BODY_TIMEOUT_S,
-    HEADER_TIMEOUT_S,
     BodyLimit,
     TimedH11Protocol,
     uvicorn_config,
@@ -57,11 +55,17 @@ def answer(data: bytes) -> tuple[int, dict]:
     return int(head.split()[1]), json.loads(body)
 
 
-def test_the_public_server_config_has_the_timeouts():
+def test_the_public_server_config_has_the_documented_limits():
+    """The figures docs/using.md gives users (10 s for a request's head or body, 64 KiB of
+    body), written here as the specification rather than read from the module: changing one
+    is a change of what users were told."""
     config = uvicorn_config(create_app(Room()))
-    assert config.header_timeout_s == HEADER_TIMEOUT_S and config.timeout_keep_alive > 0
-    assert config.ws_ping_interval and config.ws_ping_timeout
-    assert 0 < HEADER_TIMEOUT_S <= 30 and 0 < BODY_TIMEOUT_S <= 30
+    assert config.http is TimedH11Protocol and config.header_timeout_s == 10.0
+    assert config.timeout_keep_alive == 5
+    assert config.ws_ping_interval == config.ws_ping_timeout == 20.0
+    assert uvicorn_config(create_app(Room()), header_timeout_s=3.0).header_timeout_s == 3.0
+    limit = BodyLimit(echo)
+    assert (limit.limit, limit.timeout_s) == (64 * 1024, 10.0)
 
 
 def test_a_connection_that_sends_nothing_is_closed(host):

@@ -44,10 +44,7 @@ def serving(app, sock: socket.socket | None = None, **config):
     server = uvicorn.Server(uvicorn_config(app, **config))
     thread = threading.Thread(target=server.run, kwargs={"sockets": [sock]}, daemon=True)
     thread.start()
-    deadline = time.monotonic() + DEADLINE_S
-    while not server.started and time.monotonic() < deadline:
-        time.sleep(0.02)
-    assert server.started, "uvicorn did not start"
+    wait_for(lambda: server.started, "uvicorn to start", DEADLINE_S)
     try:
         yield f"127.0.0.1:{sock.getsockname()[1]}"
     finally:
@@ -178,7 +175,11 @@ def frame_messages(frame: bytes) -> list[dict]:
 
 def wait_for(condition, what: str | None = None, timeout: float = 20.0):
     """Poll `condition` until it is truthy or `timeout` s pass; returns its last value.
-    With `what`, a timeout fails the test naming what it waited for."""
+    With `what`, a timeout fails the test naming what it waited for.
+
+    The tests' one way to wait: for the condition, with a bound, never a fixed sleep (a sleep
+    is too short on a loaded machine and too long on an idle one); a test sleeps only where
+    the pause is the thing tested (a slow client, a quiet window)."""
     deadline = time.monotonic() + timeout
     value = condition()
     while not value and time.monotonic() < deadline:
