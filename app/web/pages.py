@@ -30,6 +30,7 @@ from urllib.parse import urlencode
 from fastapi import APIRouter, Request
 from fastapi.responses import FileResponse, HTMLResponse, RedirectResponse, Response
 
+from .. import compat
 from ..kinematics import Design, DesignError
 from ..rooms import RoomRegistry, RoomsBusy, RoomsFull, new_room_id, valid_room_id
 from .headers import VIEWER_POLICY
@@ -63,8 +64,8 @@ def viewer_page() -> bytes:
     script served as files the page's Content-Security-Policy allows
     (`app.web.viser_client`), with FlapLab's icon, title and page assets."""
     files = client_files()
-    head = re.sub(r'<link\s+rel="icon"\s+href="[^"]*"\s*/>', PAGE_ICON, files.head, count=1)
-    head = head.replace("<title>Viser</title>", "<title>FlapLab</title>", 1)
+    head = re.sub(compat.CLIENT_PAGE_ICON_PATTERN, PAGE_ICON, files.head, count=1)
+    head = head.replace(compat.CLIENT_PAGE_TITLE, "<title>FlapLab</title>", 1)
     return (f'<!doctype html>\n<html lang="en">\n  <head>{head}'
             f'<link rel="stylesheet" href="{files.path("client.css")}">\n  </head>\n'
             '  <body>\n    <noscript>You need to enable JavaScript to run this app.</noscript>\n'
