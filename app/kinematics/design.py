@@ -14,14 +14,11 @@ import functools
 import inspect
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from .errors import DesignError
-
-if TYPE_CHECKING:
-    from .geometry import JointAxis
 
 READINGS = ("spatial", "planar", "table-1")
 
@@ -155,12 +152,6 @@ class Design:
     def replace(self, **changes: Any) -> Design:
         """A copy with some parameters changed (validated like any `Design`)."""
         return dataclasses.replace(self, **changes)
-
-    def joint_axes(self) -> dict[str, JointAxis]:
-        """The crank, c1, c2 and c3 axis lines at the reference (crank angle 0)."""
-        from .geometry import reference_geometry
-
-        return reference_geometry(self).axes
 
     def active_parameters(self) -> tuple[str, ...]:
         """The parameters that change this reading's mechanism (others are ignored)."""
@@ -330,8 +321,11 @@ def batch_of(design: Design, **overrides: np.ndarray) -> Batch:
     Without overrides: a batch of one.
     """
     size = max((np.size(v) for v in overrides.values()), default=1)
-    values = {name: np.full(size, float(getattr(design, name))) for name in numeric_names()}
-    values["branch"] = np.full(size, float(design.branch))
+    names = numeric_names()
+    table = np.empty((len(names) + 1, size))     # one array, a row per parameter
+    table[:] = np.array([getattr(design, name) for name in names] + [design.branch],
+                        dtype=float)[:, None]
+    values = dict(zip(names + ("branch",), table))
     for name, value in overrides.items():
         if name not in values or name == "branch":
             raise DesignError("invalid-parameter", f"{name} is not a numeric parameter of the "
