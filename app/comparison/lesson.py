@@ -13,9 +13,9 @@ from typing import Any
 
 LAWS = {
     "rccc": (
-        "R-C-C-C: tan(psi) = tan(delta) sin(theta), with tan(delta) = crank radius / L7 and "
-        "sin(delta) = crank radius / rod length; peak-to-peak 2 delta = 2 asin(crank radius / "
-        "rod length) (hinge angle 90 deg). Both strokes take half the turn."),
+        "R-C-C-C: tan(psi) = tan(delta) sin(theta), the tilt delta of c1 given by sin(delta) = "
+        "crank radius / rod length; peak-to-peak 2 delta = 2 asin(crank radius / rod length) "
+        "(hinge angle 90 deg). Both strokes take half the turn."),
     "four-bar": (
         "Four-bar: the rocker turns back at the two toggle positions, where crank and coupler "
         "lie in one line. Extended (crank + coupler) and folded (coupler - crank): the law of "
@@ -30,7 +30,8 @@ LAWS = {
         "atan(crank radius sin(theta) / lever arm); peak-to-peak 2 atan(crank radius / lever "
         "arm). Why the strokes are equal: sin(theta) is the same at theta and 180 deg - "
         "theta, so the wing is highest at exactly 90 deg and lowest at exactly 270 deg, half "
-        "a turn apart (the R-C-C-C's law, with lever arm = L7)."),
+        "a turn apart. It is the R-C-C-C's law, with lever arm = sqrt(rod length^2 - crank "
+        "radius^2)."),
     "slider-crank": (
         "Slider-crank: the slider sits at s = crank radius cos(theta) + sqrt(rod length^2 - "
         "(offset - crank radius sin(theta))^2) and psi = atan((s - s_mid) / lever arm). Its "
