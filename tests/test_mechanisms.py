@@ -397,3 +397,16 @@ def test_designs_are_frozen_presets_with_replace():
         assert d.replace(crank_hz=20.0).crank_hz == 20.0 and d.crank_hz == 38.0, name
     with pytest.raises(DesignError):
         FourBar().replace(rocker_mm=-1.0)
+
+
+def test_every_field_has_a_sentence_and_a_range_or_choices():
+    from app.kinematics.mechanisms import field_docs
+    from app.kinematics.mechanisms.common import field_choices
+
+    for name, cls in MECHANISMS.items():
+        if name == "rccc":
+            continue
+        docs = field_docs(cls)
+        for f in cls.__dataclass_fields__:
+            assert docs.get(f, "").endswith(")") or docs.get(f, "").endswith("."), (name, f)
+            assert field_range(cls, f) is not None or field_choices(cls, f), (name, f)

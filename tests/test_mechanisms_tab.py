@@ -70,6 +70,8 @@ def test_scene_follows_the_crank_angle(panel):
     assert np.allclose(frame.position, pose[:3, 3])
     turn = 2 * math.atan2(frame.wxyz[3], frame.wxyz[0])
     assert math.isclose(turn, math.atan2(pose[1, 0], pose[0, 0]), abs_tol=1e-9)
+    mu = round(float(cycle.transmission_deg[90]))
+    assert panel._mu_label.text.endswith(f"transmission angle {mu} deg")
 
 
 def test_teaching_notes_carry_the_laws_numbers():

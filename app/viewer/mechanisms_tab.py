@@ -64,6 +64,8 @@ class MechanismsPanel:
         self.comparison: Comparison | None = None
         self._frames: dict[str, dict[str, Any]] = {}
         self._crank_rad = 0.0
+        self._mu_label: Any = None
+        self._mu_shown: int | None = None
         lo, hi = TARGET_RANGE_DEG
         gui = server.gui
         with tab:
@@ -173,8 +175,10 @@ class MechanismsPanel:
                 scene.add_mesh_simple(f"{base}/{part.body}/{part_name}", part.vertices,
                                       part.faces, color=part.color, opacity=part.opacity,
                                       side="double" if part.opacity < 1 else "front")
-            scene.add_label(f"{ROOT}/{name}_label", TITLES[name],
-                            position=(k * SPACING_MM, -12.0, 10.0))
+            label = scene.add_label(f"{ROOT}/{name}_label", TITLES[name],
+                                    position=(k * SPACING_MM, -12.0, 10.0))
+            if name == "four-bar":
+                self._mu_label, self._mu_shown = label, None
             self._marks(base, name, cycle)
             self._frames[name] = frames
 
@@ -221,3 +225,12 @@ class MechanismsPanel:
                 pose = cycle.poses[body][k]
                 frame.position = pose[:3, 3]
                 frame.wxyz = vtf.SO3.from_matrix(pose[:3, :3]).wxyz
+            if name == "four-bar":
+                self._show_mu(float(cycle.transmission_deg[k]))
+
+    def _show_mu(self, mu: float) -> None:
+        """The four-bar's transmission angle now, in its label (sent when it changes)."""
+        shown = round(mu)
+        if shown != self._mu_shown:
+            self._mu_shown = shown
+            self._mu_label.text = f"{TITLES['four-bar']}: transmission angle {shown} deg"
