@@ -47,7 +47,8 @@ INTRO = ("### Why this mechanism?\nThe paper argues for its R-C-C-C in words (li
          "Scotch yoke, the slider-crank and the slotted lever, each sized to the target "
          "peak-to-peak by one dimension, with the same 36 x 20 mm wing at 38 Hz. The scene "
          "shows the five side by side; the red and blue balls mark the crank pin where the "
-         "wing turns back.")
+         "wing turns back. Where both reach the target, the Scotch yoke's flap curve lies "
+         "exactly on the R-C-C-C's: the two obey the same law.")
 
 
 class MechanismsPanel:
