@@ -1,10 +1,20 @@
 """A room: one design space that everyone in it sees (a design review, per room).
 
-Changes may arrive from several threads at once (viser runs callbacks on a thread pool, the
-API on its own workers). `Room.propose` serialises the recompute under one lock and numbers
-every accepted design with a generation; listeners are told in generation order, so an older
-result never overwrites a newer one. A rejected proposal changes nothing: the last valid
-design and its cycle stay.
+Changes may arrive from several threads at once (viser's event loop and thread pool, the API
+on its own workers). The newest value wins:
+
+- `Room.offer` (a browser's widget value, from viser's event loop in order of arrival) never
+  waits: it replaces any change of the same key (widget) still waiting, and the room's worker
+  thread solves what waits, in order of arrival, and publishes the newest. A drag never
+  builds a queue: while the listeners draw one design, the hand's newer values replace each
+  other, and the next draw is of the last one.
+- `Room.propose` (the API, Python) solves at once, after any offer that arrived before it,
+  and answers with the snapshot it made (or raises the `DesignError`).
+- Every accepted design is numbered with a generation. Listeners are told outside the
+  solving lock, by one thread at a time, the newest snapshot only (a snapshot made while
+  they draw another is told next; those in between are skipped), so an older result never
+  overwrites a newer one. A rejected change changes nothing: the last valid design and its
+  cycle stay.
 
 A room may be a review: then it has an editor token, and only requests or browsers that
 present it may change the design (`Room.is_editor`); everyone else follows. The room's face
@@ -14,19 +24,24 @@ room itself knows nothing of viser or FastAPI.
 
 from __future__ import annotations
 
+import dataclasses
+import logging
 import re
 import secrets
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Hashable
 from dataclasses import dataclass
 from typing import Any, Protocol
 
 from ..kinematics import Cycle, Design, DesignError, solve
+from ..kinematics.design import parameter_group
 
 DEFAULT_SAMPLES = 360
 ROOM_ID_BYTES = 12                       # 16 URL-safe characters, 96 random bits
 ROOM_ID_PATTERN = re.compile(r"[A-Za-z0-9_-]{8,40}")
 TOKEN_BYTES = 24
+WORKER_IDLE_S = 5.0                      # a room's worker ends after this long without offers
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -40,6 +55,8 @@ class Snapshot:
 
 
 Listener = Callable[[Snapshot], None]
+#: done(snapshot, error): an offered change was solved (error None) or rejected.
+Done = Callable[[Snapshot, "DesignError | None"], None]
 
 
 class Face(Protocol):
@@ -83,6 +100,26 @@ def room_cycle(design: Design, samples: int = DEFAULT_SAMPLES, require: bool = T
     return solve(design, samples) if require else solve(design, samples, require=False)
 
 
+#: Fields the kinematics never read: a change of only these keeps the solved motion.
+MOTIONLESS_GROUPS = ("mass", "aero")
+
+
+def changed_fields(old: Design, new: Design) -> frozenset[str]:
+    """The names of the design fields that differ between `old` and `new`."""
+    a, b = old.as_dict(), new.as_dict()
+    return frozenset(n for n in a if a[n] != b[n])
+
+
+def _kinematics_same(current: Snapshot, candidate: Design, require: bool) -> bool:
+    """Whether `candidate` moves exactly as the current design (only fields of
+    `MOTIONLESS_GROUPS` changed), so its cycle is the current one with the new design. Not
+    when the current cycle fails a requirement that this proposal requires."""
+    if require and getattr(current.cycle, "failures", ()):
+        return False
+    return all(parameter_group(n) in MOTIONLESS_GROUPS
+               for n in changed_fields(current.design, candidate))
+
+
 def new_room_id() -> str:
     """A fresh random room id (96 bits): knowing it is the right to join the room."""
     return secrets.token_urlsafe(ROOM_ID_BYTES)
@@ -115,8 +152,15 @@ class Room:
         self.editor_token = editor_token
         self.face: Face | None = None
         self.samples = samples
-        self._lock = threading.RLock()
+        self._lock = threading.RLock()          # solving: one design at a time
         self._listeners: list[Listener] = []
+        self._cond = threading.Condition()      # the offers and the publishing state below
+        self._pending: dict[Hashable, _Offer] = {}     # newest offer per key, by arrival
+        self._solving: set[Hashable] = set()
+        self._awaiting: dict[Hashable, int] = {}       # key -> generation not yet told
+        self._published = -1                    # newest generation told to the listeners
+        self._publishing = False
+        self._worker: threading.Thread | None = None
         try:
             cycle = room_cycle(design, samples)
         except DesignError:      # one that moves but fails (`--preset table-1-literal`) is
@@ -165,27 +209,34 @@ class Room:
 
     def propose(self, design: Design | None = None, source: str = "", require: bool = True,
                 **changes: Any) -> Snapshot:
-        """Make `design` (or the current design with `changes`) this room's design.
+        """Make `design` (or the current design with `changes`) this room's design, now.
+
+        Changes offered before it (`offer`) are solved first, in their order of arrival;
+        the listeners are then told (outside the lock) unless another thread is telling
+        them already, which then tells them the newest snapshot.
 
         Args:
             require: see `room_cycle` (the viewer proposes with False: failing designs that
                 can move are shown failing).
 
+        Returns:
+            The snapshot this proposal made (or the current one, if it changed nothing).
+
         Raises:
             DesignError: the design is rejected; the room's design is unchanged.
         """
+        rejection: DesignError | None = None
         with self._lock:
-            base = design if design is not None else self._snapshot.design
-            candidate = base.replace(**changes) if changes else base
-            if candidate == self._snapshot.design:
-                return self._snapshot
-            cycle = room_cycle(candidate, self.samples, require)
-            snap = Snapshot(self._snapshot.generation + 1, candidate, cycle, source)
-            self._snapshot = snap
-            listeners = list(self._listeners)
-            for listener in listeners:
-                listener(snap)
-            return snap
+            earlier = self._solve_offers_locked()
+            try:
+                snap = self._accept_locked(design, changes, source, require)
+            except DesignError as err:
+                rejection = err
+        self._tell_offers(earlier)
+        self._publish()
+        if rejection is not None:
+            raise rejection
+        return snap
 
     def try_propose(self, design: Design | None = None, source: str = "", require: bool = True,
                     **changes: Any) -> tuple[Snapshot, DesignError | None]:
@@ -194,3 +245,156 @@ class Room:
             return self.propose(design, source, require, **changes), None
         except DesignError as err:
             return self._snapshot, err
+
+    # ------------------------------------------------------------------ newest value wins
+
+    def offer(self, key: Hashable, changes: dict[str, Any] | None = None,
+              design: Design | None = None, source: str = "", require: bool = False,
+              done: Done | None = None) -> None:
+        """Offer a change without waiting for it (a dragged slider): it replaces any change
+        with the same `key` still waiting, and the room's worker solves and publishes the
+        newest. Returns at once (safe in viser's event loop).
+
+        Args:
+            key: what the change is of (e.g. one widget): the newest offer per key wins.
+            changes: fields to change in the design current when it is solved; or `design`,
+                a whole design.
+            done: `done(snapshot, error)`, told in the worker thread once the change is
+                solved (error: its `DesignError`, or None); never for a replaced offer.
+        """
+        offer = _Offer(key, changes or {}, design, source, require, done)
+        with self._cond:
+            self._pending.pop(key, None)           # replaced (and moved to the end)
+            self._pending[key] = offer
+            if self._worker is None:
+                self._worker = threading.Thread(target=self._work, daemon=True,
+                                                name=f"flaplab-room-{self.id[:6]}")
+                self._worker.start()
+            self._cond.notify_all()
+
+    def waiting(self, key: Hashable, generation: int | None = None) -> bool:
+        """Whether a change of `key` is waiting, or was accepted into a snapshot newer than
+        `generation` (default: the newest told to the listeners) that is not yet told: a
+        widget of `key` must not be set to an older design meanwhile."""
+        with self._cond:
+            if key in self._pending or key in self._solving:
+                return True
+            shown = self._published if generation is None else generation
+            return self._awaiting.get(key, -1) > shown
+
+    def busy(self) -> bool:
+        """Whether any offered change is waiting or being solved, or listeners are being told."""
+        with self._cond:
+            return bool(self._pending or self._solving) or self._publishing
+
+    def wait_idle(self, timeout: float) -> bool:
+        """Wait until every offered change is solved and the newest snapshot told; False on
+        timeout."""
+        with self._cond:
+            return self._cond.wait_for(lambda: not (self._pending or self._solving
+                                                    or self._publishing), timeout)
+
+    def _work(self) -> None:
+        """The room's worker: solve what was offered, publish the newest; ends when idle."""
+        while True:
+            with self._cond:
+                if not self._pending:
+                    self._cond.wait(WORKER_IDLE_S)
+                if not self._pending:
+                    self._worker = None
+                    self._cond.notify_all()
+                    return
+            try:
+                with self._lock:
+                    solved = self._solve_offers_locked()
+                self._tell_offers(solved)
+                self._publish()
+            except Exception:             # a bug: logged, and the room keeps working
+                log.exception("room %s: solving offered changes failed", self.id)
+
+    def _solve_offers_locked(self) -> list[tuple[_Offer, Snapshot, DesignError | None]]:
+        """Solve every waiting offer in order of arrival (the room's lock is held)."""
+        with self._cond:
+            batch = list(self._pending.values())
+            self._pending.clear()
+            self._solving.update(o.key for o in batch)
+        out = []
+        for o in batch:
+            try:
+                snap, err = self._accept_locked(o.design, o.changes, o.source, o.require), None
+            except DesignError as error:
+                snap, err = self._snapshot, error
+            with self._cond:
+                if err is None:
+                    self._awaiting[o.key] = snap.generation
+            out.append((o, snap, err))
+        return out
+
+    def _tell_offers(self, solved: list[tuple[_Offer, Snapshot, DesignError | None]]) -> None:
+        with self._cond:
+            for o, _, _ in solved:
+                self._solving.discard(o.key)
+            self._cond.notify_all()
+        for o, snap, err in solved:
+            if o.done is not None:
+                try:
+                    o.done(snap, err)
+                except Exception:
+                    log.exception("room %s: telling an offer's result failed", self.id)
+
+    def _accept_locked(self, design: Design | None, changes: dict[str, Any], source: str,
+                       require: bool) -> Snapshot:
+        base = design if design is not None else self._snapshot.design
+        candidate = base.replace(**changes) if changes else base
+        current = self._snapshot
+        if candidate == current.design:
+            return current
+        if _kinematics_same(current, candidate, require):    # mass, aero: the same motion
+            cycle = dataclasses.replace(current.cycle, design=candidate)
+        else:
+            cycle = room_cycle(candidate, self.samples, require)
+        self._snapshot = Snapshot(self._snapshot.generation + 1, candidate, cycle, source)
+        return self._snapshot
+
+    def _publish(self) -> None:
+        """Tell the listeners the newest snapshot, outside the lock, one thread at a time:
+        a thread that finds another telling them leaves it to that one, which tells the
+        newest again before it stops (so snapshots made meanwhile are told once, newest)."""
+        with self._cond:
+            if self._publishing or self._snapshot.generation <= self._published:
+                return
+            self._publishing = True
+        try:
+            while True:
+                snap = self._snapshot
+                with self._lock:
+                    listeners = list(self._listeners)
+                for listener in listeners:
+                    try:
+                        listener(snap)
+                    except Exception:
+                        log.exception("room %s: a listener failed on generation %d", self.id,
+                                      snap.generation)
+                with self._cond:
+                    self._published = snap.generation
+                    self._awaiting = {k: g for k, g in self._awaiting.items()
+                                      if g > snap.generation}
+                    if self._snapshot is snap:
+                        self._publishing = False
+                        self._cond.notify_all()
+                        return
+        except BaseException:
+            with self._cond:
+                self._publishing = False
+                self._cond.notify_all()
+            raise
+
+
+@dataclass(frozen=True)
+class _Offer:
+    key: Hashable
+    changes: dict[str, Any]
+    design: Design | None
+    source: str
+    require: bool
+    done: Done | None
