@@ -6,7 +6,9 @@
 """
 
 from .gui import GuiHandles, make_gui
-from .viewer import DEFAULT_SLOWDOWN, FPS, Viewer, start_viewer
+from .panel import Panel
+from .playback import FPS
+from .viewer import DEFAULT_SLOWDOWN, PANELS, Viewer, start_viewer
 
-__all__ = ["DEFAULT_SLOWDOWN", "FPS", "GuiHandles", "Viewer", "make_gui",
+__all__ = ["DEFAULT_SLOWDOWN", "FPS", "PANELS", "GuiHandles", "Panel", "Viewer", "make_gui",
            "start_viewer"]

@@ -1,7 +1,8 @@
-"""The exploration panels' behaviour: sweep map, synthesis and Jacobian.
+"""The exploration panels' behaviour: sweep map and synthesis (their tabs, and the Jacobian:
+`app.viewer.tabpanels`).
 
 Each panel reads the shared design when asked and writes only its own widgets. The sweep map
-and the Jacobian run in a `LatestJob` (one computation at a time, the newest request wins),
+runs in a `LatestJob` (one computation at a time, the newest request wins),
 never in a GUI callback; a synthesis is quick enough (a closed form, or a bisection of a
 few ms) to run in the callback's own pool thread.
 
@@ -22,11 +23,11 @@ import numpy as np
 
 from ..forces.sweep import FORCE_QUANTITIES, force_sweep
 from ..kinematics import Design, DesignError
-from ..kinematics.analysis import SYNTHESIS_PARAMETERS, Proposal, jacobian_at, synthesize
+from ..kinematics.analysis import SYNTHESIS_PARAMETERS, Proposal, synthesize
 from ..kinematics.design import numeric_names, parameter_range
 from ..kinematics.sweep import SweepMap, sweep
 from ..rooms import Room
-from .analysis import jacobian_markdown, proposal_markdown
+from .analysis import proposal_markdown
 from .jobs import LatestJob
 from .mapview import QUANTITIES, map_html, marker_html, parse_pick, png_uri
 from .panels import MapAxisHandles, MapHandles, SynthesisHandles
@@ -287,27 +288,3 @@ class SynthesisPanel:
         self.proposal = None
         self.h.apply.disabled = True
         self.h.result.content = "The design changed after this proposal: **Propose** again."
-
-
-class JacobianPanel:
-    """The Jacobian at one crank angle, evaluated in the background when asked."""
-
-    def __init__(self, handle, flush: Callable[[], None]):
-        self.handle, self._flush = handle, flush
-        self.job = LatestJob(lambda req, _: jacobian_at(*req), self._deliver,
-                             name="flaplab-jacobian")
-        self._asked: tuple[Design, float] | None = None
-
-    def request(self, design: Design, crank_deg: float) -> None:
-        """Evaluate at (`design`, `crank_deg`) unless that is what is shown or queued."""
-        if self._asked == (design, crank_deg):
-            return
-        self._asked = (design, crank_deg)
-        self.job.submit(self._asked)
-
-    def _deliver(self, request: tuple[Design, float], report) -> None:
-        self.handle.content = jacobian_markdown(report, request[1])
-        self._flush()     # now, not at the end of viser's send window
-
-    def stop(self) -> None:
-        self.job.stop()

@@ -2,11 +2,12 @@
 take to hover, and force arrows in the scene.
 
 `add_forces` builds the tab's widgets (a `ForcesHandles`); `ForcesPanel` fills them from the
-`ForceCycle` of every accepted design (`forces_of(cycle)`, a few ms, in the update), works out
-the hover frequency and amplitude in the background (`LatestJob`: the newest design wins,
-never in a GUI callback, a quarter second after the last change), and poses the arrows of
-the four joint reactions and of the lift at the shown crank angle. The viewer calls
-`on_cycle`, `show_sample` and `stop`; nothing else.
+`ForceCycle` of every accepted design (`forces_of(cycle)`, a few ms, in the background while
+someone looks: `LatestJob`, the newest design wins), works out the hover frequency and
+amplitude after it (never in a GUI callback, a quarter second after the last change), and
+poses the arrows of the four joint reactions and of the lift at the shown crank angle. It is
+a `Panel` (`app.viewer.panel`): the viewer calls `on_snapshot`, `on_visible`, `on_frame`
+and `stop`.
 """
 
 from __future__ import annotations
@@ -23,10 +24,11 @@ import viser
 from ..forces import JOINTS, ForceCycle, forces_of
 from ..forces.synthesis import synthesize_lift
 from ..kinematics import Cycle, Design, DesignError
+from ..rooms import Room, Snapshot
 from .forcetext import FORCE_PLOTS, PENDING, arrow_note, figures, headline, validity
 from .jobs import LatestJob
 from .scene import AXIS_COLORS
-from .updates import assign, assign_series
+from .updates import assign, assign_array, assign_series
 
 PLOT_HEIGHT = 170
 HOVER_DELAY_S = 0.25           # the hover synthesis waits this long for a newer design
@@ -102,39 +104,81 @@ def arrow_table(f: ForceCycle, scales: tuple[float, float]) -> np.ndarray:
 
 
 class ForcesPanel:
-    """Fills the Forces tab and the arrows from each accepted cycle."""
+    """The Forces tab (a `Panel`): fills the tab and the arrows from each accepted cycle.
 
-    def __init__(self, handles: ForcesHandles, server: viser.ViserServer,
-                 flush: Callable[[], None] | None = None):
-        self.h, self._server = handles, server
-        self._flush = flush or server.flush
+    The forces of a cycle are worked out in the background (`LatestJob`, newest wins), only
+    while some browser shows the tab or the arrows are ticked; the hover synthesis follows.
+    """
+
+    name = "Forces"
+    icon = viser.Icon.FEATHER
+
+    def __init__(self, server: viser.ViserServer, tab: viser.GuiTabHandle, room: Room):
+        self._server = server
+        with tab:
+            self.h = handles = add_forces(server.gui)
         self.forces: ForceCycle | None = None
         self.hover: tuple | DesignError | None = None       # of self.forces' design
         self._lock = threading.Lock()
         self._table: np.ndarray | None = None
         self._sample = 0
+        self._visible = False
+        self._latest: Cycle = room.snapshot.cycle      # the newest cycle told
+        self._asked: Cycle | None = None               # the newest cycle submitted
         self.arrows = server.scene.add_arrows(
             "/forces/arrows", np.zeros((len(ARROW_COLORS), 2, 3)) + [[0, 0, 0], [0, 0, 1e-4]],
             ARROW_COLORS, shaft_radius=0.16, head_radius=0.45, head_length=1.0, visible=False)
+        self.cycle_job = LatestJob(lambda cycle, _: forces_of(cycle), self._show,
+                                   name="flaplab-forces")
         self.job = LatestJob(self._hover, self._deliver, name="flaplab-lift-synthesis")
         handles.show_arrows.on_update(lambda e: self.show_arrows(e.target.value))
 
+    # the Panel protocol
+    def on_snapshot(self, snap: Snapshot) -> None:
+        self._latest = snap.cycle
+        self._catch_up()
+
+    def on_visible(self, visible: bool) -> None:
+        self._visible = visible
+        self._catch_up()
+
+    def on_frame(self, crank_rad: float) -> None:
+        table = self._table
+        n = len(table) if table is not None else self._latest.samples
+        self.show_sample(int(round(crank_rad / (2.0 * math.pi) * n)) % n)
+
+    def _catch_up(self) -> None:
+        """Work out the newest cycle's forces if someone looks (the tab or the arrows)."""
+        wanted = self._latest
+        if (self._visible or self.h.show_arrows.value) and wanted is not self._asked:
+            self._asked = wanted
+            self.cycle_job.submit(wanted)
+
     def on_cycle(self, cycle: Cycle) -> ForceCycle:
-        """Show the forces of a newly accepted cycle (and start its hover synthesis)."""
+        """Show the forces of `cycle` now, in this thread (tests and benchmarks)."""
         f = forces_of(cycle)
+        self._latest = self._asked = cycle
+        self._show(cycle, f)
+        return f
+
+    def _show(self, cycle: Cycle, f: ForceCycle | DesignError) -> None:
+        """Fill the tab with a cycle's forces (and start its hover synthesis)."""
+        if not isinstance(f, ForceCycle) or cycle is not self._asked:
+            return
         scales = arrow_scales(f)
         with self._lock:
             self.forces, self.hover = f, None
             self._table = arrow_table(f, scales)
-        for key, spec in FORCE_PLOTS.items():
-            assign_series(self.h.plots[key], "data", spec.data(f))
-        assign(self.h.headline, content=headline(f, None))
-        assign(self.h.figures, content=figures(f))
-        assign(self.h.validity, content=validity(f))
-        assign(self.h.arrow_note, content=arrow_note(scales, ARROW_MM))
-        self.show_sample(self._sample)
+        with self._server.atomic():
+            for key, spec in FORCE_PLOTS.items():
+                assign_series(self.h.plots[key], "data", spec.data(f))
+            assign(self.h.headline, content=headline(f, None))
+            assign(self.h.figures, content=figures(f))
+            assign(self.h.validity, content=validity(f))
+            assign(self.h.arrow_note, content=arrow_note(scales, ARROW_MM))
+            self.show_sample(self._sample)
+        self._server.flush()
         self.job.submit(f.design)
-        return f
 
     def show_sample(self, sample: int) -> None:
         """Pose the arrows at `sample` of the shown cycle (only while they are shown)."""
@@ -142,18 +186,20 @@ class ForcesPanel:
         table = self._table
         if table is None or not self.h.show_arrows.value:
             return
-        self.arrows.points = table[sample % len(table)]
+        assign_array(self.arrows, "points", table[sample % len(table)])
 
     def show_arrows(self, visible: bool) -> None:
         self.arrows.visible = visible
+        self._catch_up()
         self.show_sample(self._sample)
-        self._flush()
+        self._server.flush()
 
     def wait_idle(self, timeout: float) -> bool:
-        """Wait until the hover synthesis of the shown design is on screen."""
-        return self.job.wait_idle(timeout)
+        """Wait until the forces and the hover synthesis of the shown design are on screen."""
+        return self.cycle_job.wait_idle(timeout) and self.job.wait_idle(timeout)
 
     def stop(self) -> None:
+        self.cycle_job.stop()
         self.job.stop()
 
     # background: what it would take to hover
@@ -178,4 +224,4 @@ class ForcesPanel:
                 return
             self.hover = result
         self.h.headline.content = headline(f, result)
-        self._flush()
+        self._server.flush()

@@ -3,11 +3,11 @@
 Right (main) panel: the review notice (hidden unless in review mode), the status banner (the
 one place a rejection is told), readouts, compare, playback, this browser's view controls,
 share and export, then the design: preset, reset, reading, the lesson, and one folder of
-sliders per parameter group. Left panel, four tabs: the trail legend, the stroke-plane figure
-and the four plots; the forces (`app.viewer.forces`); the sweep map; synthesis and the
-Jacobian. Callbacks are attached by the viewer. Also here: how widget values map to design
-values and back (`to_gui`, `from_gui`, the preset box), refusing what a widget cannot hold
-with a `DesignError`.
+sliders per parameter group. Left panel: the Plots tab (the trail legend, the stroke-plane
+figure and the four plots), then one tab per `Panel` (Forces, Map, Analysis: built by the
+viewer, `app.viewer.tabpanels`). Callbacks are attached by the viewer. Also here: how widget
+values map to design values and back (`to_gui`, `from_gui`, the preset box), refusing what a
+widget cannot hold with a `DesignError`.
 """
 
 from __future__ import annotations
@@ -32,19 +32,17 @@ from ..kinematics.design import (
     parameter_names,
     parameter_range,
 )
-from .forces import ForcesHandles, add_forces
+from .forces import ForcesHandles
 from .panels import (
     CompareHandles,
     MapHandles,
     ShareHandles,
     SynthesisHandles,
     add_compare,
-    add_jacobian,
-    add_map,
     add_share,
-    add_synthesis,
 )
 from .plots import PLOTS
+from .tabs import tab_marker
 from .text import legend_html, speed_note
 
 #: Playback slow motion on a log scale: the slider holds log10 of the factor (1x to 2000x).
@@ -86,10 +84,12 @@ class GuiHandles:
     plots: dict[str, viser.GuiUplotHandle]
     share: ShareHandles
     compare: CompareHandles
-    map: MapHandles
-    synthesis: SynthesisHandles
-    jacobian: viser.GuiMarkdownHandle
-    forces: ForcesHandles
+    left: viser.PanelHandle          # the left panel: Plots, then one tab per `Panel`
+    # Filled by the panels the viewer builds in their tabs (`app.viewer.tabpanels`):
+    map: MapHandles | None = None
+    synthesis: SynthesisHandles | None = None
+    jacobian: viser.GuiMarkdownHandle | None = None
+    forces: ForcesHandles | None = None
 
 
 @dataclass
@@ -239,7 +239,7 @@ def make_gui(server: viser.ViserServer, design: Design, slowdown: float,
         with gui.add_folder(group.capitalize()):
             for name in _group_names(group):
                 params[name] = _param_input(gui, name, getattr(design, name))
-    left = _left_panel(gui, design)
+    left = _left_panel(gui)
     return GuiHandles(notice=notice, status=status, readouts=readouts, lesson=lesson_h,
                       **playback, view=view, preset=preset_h, reset=reset, params=params,
                       share=share, compare=compare, **left)
@@ -315,10 +315,11 @@ def number_digits(step: float) -> int:
     return len(text.split(".")[1]) + EXTRA_DIGITS
 
 
-def _left_panel(gui: viser.GuiApi, design: Design) -> dict[str, Any]:
-    """Tabs of the left panel: plots, sweep map, analysis (synthesis and Jacobian)."""
+def _left_panel(gui: viser.GuiApi) -> dict[str, Any]:
+    """The left panel with its first tab, the plots; the viewer adds one tab per panel."""
     panel = gui.add_panel()
     with panel.add_tab("Plots", viser.Icon.CHART_LINE):
+        gui.add_html(tab_marker("Plots"))
         legend = gui.add_html(legend_html(1.0))
         stroke_plane = gui.add_html("")
         plots = {key: gui.add_uplot(
@@ -326,16 +327,6 @@ def _left_panel(gui: viser.GuiApi, design: Design) -> dict[str, Any]:
             axes=spec.axes, scales={"x": {"time": False}, **(spec.scales or {})},
             height=PLOT_HEIGHT, legend={"show": True})
             for key, spec in PLOTS.items()}
-    with panel.add_tab("Forces", viser.Icon.FEATHER):     # app.viewer.forces
-        forces = add_forces(gui)
-    with panel.add_tab("Map", viser.Icon.GRID_DOTS):
-        map_h = add_map(gui, label)
-    with panel.add_tab("Analysis", viser.Icon.MATH_FUNCTION):
-        with gui.add_folder("Synthesis: target amplitude"):
-            synthesis = add_synthesis(gui, design, label)
-        with gui.add_folder("Jacobian of the serial chain"):
-            jacobian = add_jacobian(gui)
     panel.dock_left()
     panel.set_width(LEFT_PANEL_PX)
-    return dict(legend=legend, stroke_plane=stroke_plane, plots=plots, map=map_h,
-                synthesis=synthesis, jacobian=jacobian, forces=forces)
+    return dict(legend=legend, stroke_plane=stroke_plane, plots=plots, left=panel)

@@ -49,6 +49,10 @@ MAX_TEXT = 2000          # characters a text box accepts from a browser
 
 #: check(handle, value) -> why the value is refused, or None.
 Check = Callable[[viser.GuiInputHandle, Any], "DesignError | None"]
+#: take(client, handle) -> whether it took the value viser just applied (in the event loop,
+#: in order of arrival; must not wait). With a taker, values are not counted as pending
+#: here: the taker knows which are still on their way.
+Take = Callable[["viser.ClientHandle", viser.GuiInputHandle], bool]
 #: refused(client, handle, value, err): in a pool thread, after the value was dropped.
 Refused = Callable[["viser.ClientHandle | None", viser.GuiInputHandle, Any, DesignError], None]
 
@@ -66,10 +70,11 @@ class InboundGuard:
     """
 
     def __init__(self, server: viser.ViserServer, check: Check, refused: Refused,
-                 received: Callable[[], None] = lambda: None):
+                 received: Callable[[], None] = lambda: None, take: Take | None = None):
         self._server = server
         self._gui = server.gui
         self._check, self._refused, self._received = check, refused, received
+        self._take = take
         self._lock = threading.Lock()
         self._arrivals: dict[str, deque[float]] = defaultdict(deque)
         self._busy = 0          # callbacks running, refusals being told
@@ -151,10 +156,13 @@ class InboundGuard:
             self._received()
             return
         if client is not None and _changes(handle, value):
-            with self._lock:
-                self._arrivals[handle._impl.uuid].append(time.monotonic())
+            if self._take is None:              # counted until its callback starts
+                with self._lock:
+                    self._arrivals[handle._impl.uuid].append(time.monotonic())
             self._note_change(handle._impl.uuid, client_id)
         await self._viser_handler(client_id, message)
+        if self._take is not None and client is not None:
+            self._take(client, handle)
         self._received()
 
 

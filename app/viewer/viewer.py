@@ -1,140 +1,166 @@
 """`start_viewer`: the live mechanism for every browser in one room (`app.rooms.Room`).
 
-Every change, from any browser or from outside (the REST API), goes through
-`Room.propose`; the viewer listens and redraws everything from the accepted snapshot,
-newest generation only. The screen never disagrees with the design:
+Every change, from any browser or from outside (the REST API), goes through the room
+(`Room.offer` for a browser's widget value, newest first; `Room.propose` otherwise); the
+viewer listens and draws the room's newest snapshot: the scene, the plots and the words
+itself, then each `Panel` (`app.viewer.panel`: the left panel's tabs after Plots) in turn.
+This module only wires; each job has its module:
 
-- Widgets are set to the room's design on every snapshot; such an assignment runs the
-  widget's callback at once in the same thread, which a thread-local flag turns into a no-op
-  (no feedback loop, and a stale widget value is never proposed back). A widget with a
-  browser value still waiting for its callback is left alone (`InboundGuard.pending`): its own
-  callback brings it in line, so an older design never rewrites a newer value.
-- A value no widget can hold is refused before viser applies it (`InboundGuard`); a value the
-  design rejects snaps its widget back at once, in every browser including the sender's
-  (viser echoes a change to the others only). Either way the status banner says what was
-  tried and why, until the next change.
-- After every burst of browser changes, once they have all been handled and a moment has
-  passed, a widget is sent again to each browser that may show another value (one whose
-  own value arrived after changes it did not make, see `app.viewer.inbound`), so every
-  browser ends on the design.
-- Designs that turn but fail a requirement are proposed with `require=False`: the room holds
-  them, and the screen shows how they really move, with the failure drawn and told.
+- `inputs`: widgets <-> the room (newest value wins, never an older design over a newer
+  value); `refusals`: what is refused is told and put back, browsers settle on the design;
+- `playback`: the animation; `camera`: each browser's camera and a new page's;
+- `sharing`: links, downloads, the reference; `face`: what the web proxy asks;
+- `tabs`: which tabs some browser shows (a hidden panel does no work).
+
+Only what changed is drawn: the parts move only when a mesh field changed, the motion's
+figures only when a kinematic field did (a mass or aero change keeps the motion: the room
+hands over the same cycle arrays), the failure marks only when the failures change. A
+room without browsers draws nothing; the first page to open catches it up.
 """
 
 from __future__ import annotations
 
+import logging
 import threading
 import time
-from collections.abc import Callable
-from typing import Any
 
 import viser
 
 from ..export.files import TurnRecorder
 from ..export.names import design_label
-from ..export.share import share_path
 from ..guarded_viser import InternalServer, start_server
-from ..kinematics import PRESETS, Cycle, Design, DesignError
+from ..kinematics import Cycle, Design
 from ..rooms import Room, Snapshot
-from .compare import chart_data, chart_series, compare_markdown
-from .downloads import DOWNLOADS
-from .explore import JacobianPanel, MapPanel, SynthesisPanel
-from .failures import FailureOverlay
+from .camera import Cameras
+from .compare import chart_data, compare_markdown
+from .face import ProxyFace
+from .failures import FailureOverlay, failures_of
 from .forces import ForcesPanel
-from .gui import (
-    GuiHandles,
-    ViewHandles,
-    add_view_controls,
-    from_gui,
-    input_handles,
-    label,
-    make_gui,
-    preset_box,
-    preset_from_gui,
-    resend_value,
-    reset_target,
-    slowdown_factor,
-    to_gui,
-    widget_error,
-)
+from .gui import GuiHandles, ViewHandles, add_view_controls, make_gui, reset_target
 from .inbound import InboundGuard
+from .inputs import InputSync
 from .jobs import LatestJob
 from .lessons import lesson
+from .loopsafe import loop_of, make_loop_safe
+from .panel import Panel, PanelFactory
+from .playback import Playback
 from .plots import PLOTS
-from .scene import MechanismScene, camera_view, tips_view
+from .refusals import SETTLE_S, Refusals
+from .scene import MechanismScene
+from .sharing import Sharing
 from .strokeplane import stroke_plane_html
-from .text import legend_html, readouts, rejection, speed_note, status, tried_words
+from .tabpanels import AnalysisTab, MapTab
+from .tabs import TabWatch, tab_marker
+from .text import legend_html, readouts, status
 from .updates import assign, assign_series
 
-FPS = 30.0                    # animation frames per second sent to the browsers
 DEFAULT_SLOWDOWN = 100.0      # 38 Hz shown at 0.38 turns per second
-FOLLOW_S = 0.25               # the crank-angle box follows the animation this often
-SETTLE_S = 0.5                # quiet time after browser changes before every widget is resent
-SETTLE_POLL_S = 0.02
-SETTLE_MAX_WAIT_S = 3.0
-NOTIFY_SECONDS = 8.0
 JOIN_TIMEOUT_S = 2.0
-READ_ONLY_NOTICE = ("**Review mode**: only the editor's link can change the design; every "
-                    "other browser follows it (its changes are refused).")
+#: The left panel's tabs after Plots, in order: wiring one more panel is one more entry.
+PANELS: tuple[PanelFactory, ...] = (ForcesPanel, MapTab, AnalysisTab)
+#: Stages of one update, timed in CPU seconds of the drawing thread (`Viewer.stage_cpu_s`).
+STAGES = ("scene", "plots", "text", "panels")
+log = logging.getLogger(__name__)
 
 
-class Viewer:
+class Viewer(InputSync, Refusals, Playback, Cameras, Sharing, ProxyFace):
     """One viser server showing one room's design. Build it with `start_viewer`.
 
     Attributes:
-        server: the `viser.ViserServer`.
-        address: the Unix socket it listens on (only the proxy may connect: see
-            `app.guarded_viser`).
+        room: the `Room` it shows and edits.
+        server: the `viser.ViserServer`; address: the Unix socket it listens on (only the
+            proxy may connect: see `app.guarded_viser`).
         gui: every shared GUI handle (`GuiHandles`); `views`: each browser's own view
             controls (`ViewHandles`) by client id.
         scene: the 3D scene (`MechanismScene`); `failure`: the marks of a failing design.
-        shared: the `Room` it shows and edits.
+        panels: the left panel's `Panel`s (`forces`, `map_tab`, `analysis` among them).
+        tabs: which tabs some browser shows (`TabWatch`).
+        draw_unwatched: draw even without a browser (tests that look at the server's side).
+        stage_cpu_s: CPU seconds of each stage of the last update drawn (`STAGES`).
         public_url: where browsers reach the service (share links are absolute if given).
         invite_link: the address of this room (the "invite to this room" link), or "".
         reference: the pinned reference cycle, or None.
-        map_panel, synthesis, jacobian: the exploration panels (`app.viewer.explore`).
         guard: the check of every browser's widget value (`InboundGuard`).
     """
 
-    def __init__(self, shared: Room, internal: InternalServer,
+    def __init__(self, room: Room, internal: InternalServer,
                  slowdown: float = DEFAULT_SLOWDOWN, public_url: str | None = None,
-                 recorder: TurnRecorder | None = None, invite_link: str = ""):
-        snap = shared.snapshot
-        self.shared = shared
+                 recorder: TurnRecorder | None = None, invite_link: str = "",
+                 draw_unwatched: bool = False):
+        snap = room.snapshot
+        self.room = room
         self._internal = internal
         self.server = server = internal.viser
         self.address = internal.address
-        self.public_url = public_url
-        self.invite_link = invite_link
+        self.public_url, self.invite_link = public_url, invite_link
         self.reference: Cycle | None = None
+        self.draw_unwatched = draw_unwatched
         self._recorder = recorder or TurnRecorder()    # records HTML turns off the live server
         self._owns_recorder = recorder is None
+        self._loop_safe()
         self.scene = MechanismScene(server, snap.cycle)
         self.failure = FailureOverlay(server, self.scene.meshes)
         self.gui: GuiHandles = make_gui(server, snap.design, slowdown,
                                         self.share_link(snap.design), invite_link)
+        self.panels: list[Panel] = [self._add_panel(factory) for factory in PANELS]
         self.views: dict[int, ViewHandles] = {}
-        self.map_panel = MapPanel(self.gui.map, shared, label, server.flush)
-        self.synthesis = SynthesisPanel(self.gui.synthesis, shared, label)
-        self.jacobian = JacobianPanel(self.gui.jacobian, server.flush)
-        self.forces = ForcesPanel(self.gui.forces, server)     # the Forces tab and arrows
+        self.stage_cpu_s: dict[str, float] = {}
         self._phase = 0.0              # crank turns shown, 0..1
         self._applied = -1             # newest generation on screen
         self._refusal: str | None = None    # banner of the last refused change, if newer
+        self._framed_for: int | None = None     # the parts a new page's camera was fit to
+        self._frame_mark = -1          # the broadcast message id of the last frame sent
         self._apply_lock = threading.RLock()
         self._syncing = threading.local()   # set while this thread sets widgets itself
         self._stop = threading.Event()
+        self._param_names = {h._impl.uuid: n for n, h in self.gui.params.items()}
         self.settle_s = SETTLE_S            # quiet time before every widget is sent again
         self.settled_at = 0.0               # receive time of the last browser change settled
         self._settle = LatestJob(self._settle_when_quiet, self._settled, name="flaplab-settle")
         self.guard = InboundGuard(server, self._check_input, self._refused,
-                                  received=lambda: self._settle.submit(time.monotonic()))
+                                  received=lambda: self._settle.submit(time.monotonic()),
+                                  take=self._take)
+        self.tabs = TabWatch(self.panels, everything=draw_unwatched)
         self._wire()
-        shared.subscribe(self._on_snapshot)
-        self._apply(shared.snapshot)        # the newest, even if it changed meanwhile
-        self._thread = threading.Thread(target=self._animate, name="flaplab-animation",
-                                        daemon=True)
+        room.subscribe(self._on_snapshot)
+        self._draw(room.snapshot)           # the newest, even if it changed meanwhile
+        self._thread = threading.Thread(target=self._animate, daemon=True,
+                                        name=f"flaplab-animation-{room.id[:6]}")
         self._thread.start()
+
+    def _add_panel(self, factory: PanelFactory) -> Panel:
+        """A tab of the left panel (after Plots) and the panel that fills it."""
+        tab = self.gui.left.add_tab(factory.name, getattr(factory, "icon", None))
+        with tab:
+            self.server.gui.add_html(tab_marker(factory.name))
+        return factory(self.server, tab, self.room)
+
+    @property
+    def forces(self) -> ForcesPanel:
+        return self._panel(ForcesPanel)
+
+    @property
+    def map_tab(self) -> MapTab:
+        return self._panel(MapTab)
+
+    @property
+    def map_panel(self):
+        return self.map_tab.panel
+
+    @property
+    def analysis(self) -> AnalysisTab:
+        return self._panel(AnalysisTab)
+
+    @property
+    def synthesis(self):
+        return self.analysis.synthesis
+
+    @property
+    def jacobian(self):
+        return self.analysis.jacobian
+
+    def _panel(self, kind: type):
+        return next(p for p in self.panels if isinstance(p, kind))
 
     @property
     def generation(self) -> int:
@@ -142,29 +168,28 @@ class Viewer:
         return self._applied
 
     def stop(self) -> None:
-        """Stop listening to the room, the animation thread, the background panels and the
-        server."""
+        """Stop listening to the room, the animation thread, the panels and the server."""
         self._stop.set()
-        self.shared.unsubscribe(self._on_snapshot)
+        self.room.unsubscribe(self._on_snapshot)
         self._thread.join(JOIN_TIMEOUT_S)
-        self.map_panel.stop()
-        self.jacobian.stop()
-        self.forces.stop()
+        for panel in self.panels:
+            stop = getattr(panel, "stop", None)
+            if stop is not None:
+                stop()
         self._settle.stop()
         if self._owns_recorder:
             self._recorder.close()
         self._internal.stop()
 
-    # ------------------------------------------------------------------ callbacks
+    # ------------------------------------------------------------------ wiring
 
     def _wire(self) -> None:
         g = self.gui
-        for name, handle in g.params.items():
-            handle.on_update(self._from_browser(lambda e, n=name: self.propose(
-                n, e.target.value, e.client)))
-        g.preset.on_update(self._from_browser(lambda e: self.load_preset(e.target.value,
-                                                                         e.client)))
-        g.reset.on_click(lambda e: self.load_preset(reset_target(self.shared.design), e.client))
+        for name, handle in g.params.items():        # browsers' values come through _take
+            handle.on_update(lambda e, n=name: e.client is None and self.propose(
+                n, e.target.value))
+        g.preset.on_update(lambda e: e.client is None and self.load_preset(e.target.value))
+        g.reset.on_click(lambda e: self.load_preset(reset_target(self.room.design), e.client))
         g.playing.on_update(lambda e: self.set_playing(e.target.value))
         g.crank_angle.on_update(lambda e: self.scrub(e.target.value))
         g.slowdown.on_update(lambda e: self._show_speed_note())
@@ -174,460 +199,140 @@ class Viewer:
             button.on_click(lambda e, k=kind: self.send_download(k, e.client))
         g.compare.pin.on_click(lambda e: self.pin_reference())
         g.compare.clear.on_click(lambda e: self.clear_reference())
+        g.forces, g.map = self.forces.h, self.map_tab.h
+        g.synthesis, g.jacobian = self.analysis.synthesis_h, self.analysis.jacobian_h
+        g.map.pick.on_update(lambda e: self.pick_cell(e.target.value, e.client))
+        self.server._websock_server.on_client_connect(self._page_opens)   # viser 1.1.1
         self.server.on_client_connect(self._add_view)
-        self.server.on_client_disconnect(lambda client: self.views.pop(client.client_id, None))
-        self._wire_explore()
+        self.server.on_client_disconnect(self._remove_view)
 
-    def _from_browser(self, callback: Callable[[Any], Any]) -> Callable[[Any], None]:
-        """A design widget's callback: it tells the guard a browser value is taken up."""
-        def run(event: Any) -> None:
-            if event.client is None:
-                callback(event)
-                return
-            self.guard.started(event.target)
-            try:
-                callback(event)
-            finally:
-                self.guard.finished()
-        return run
+    def _loop_safe(self) -> None:
+        """viser's asyncio events are set on its own loop (`app.viewer.loopsafe`)."""
+        self._loop, self._loop_thread = loop_of(self.server)
+        make_loop_safe(self.server._websock_server._broadcast_buffer, self._loop,
+                       self._loop_thread)
 
-    def _wire_explore(self) -> None:
-        m, s = self.gui.map, self.gui.synthesis
-        for axis in (m.x, m.y):
-            axis.param.on_update(lambda e, a=axis: self.map_panel.reset_axis(a))
-        m.quantity.on_update(lambda e: self.map_panel.redraw())
-        m.compute.on_click(lambda e: self.map_panel.compute())
-        m.live.on_update(lambda e: self.map_panel.set_live(e.target.value))
-        m.pick.on_update(lambda e: self.pick_cell(e.target.value, e.client))
-        s.propose.on_click(lambda e: self.synthesis.propose())
-        s.apply.on_click(lambda e: self.synthesis.apply())
+    def _page_opens(self, connection) -> None:
+        """A page's socket opened (in viser's loop, before it is sent anything): its
+        buffer's events are made loop-safe and the camera it opens with is fitted."""
+        make_loop_safe(connection.get_message_buffer(), self._loop, self._loop_thread)
+        try:
+            self._frame_new_page()
+        except Exception:
+            log.exception("room %s: fitting the opening camera failed", self.room.id)
 
     def _add_view(self, client: viser.ClientHandle) -> None:
-        """A new browser: its own view controls and a camera on the whole mechanism."""
+        """A new browser: its own view controls and tab report; the screen catches up with
+        the room if nobody was watching."""
         view = add_view_controls(client, self.gui.view)
         view.show_axes.on_update(lambda e: self.scene.show_axes(e.target.value, client))
         view.show_trails.on_update(lambda e: self.scene.show_trails(e.target.value, client))
         view.frame_view.on_click(lambda e: self.frame_view(client))
         view.zoom_tips.on_click(lambda e: self.zoom_to_tips(client))
         self.views[client.client_id] = view
+        self.tabs.add(client, self.gui.view)
+        self._draw(self.room.snapshot)
 
-    def propose(self, name: str, gui_value: Any, client: viser.ClientHandle | None = None
-                ) -> DesignError | None:
-        """Propose one parameter change from a widget; returns the refusal, if any."""
-        if getattr(self._syncing, "active", False):     # our own widget sync: no proposal
-            return None
-        handle = self.gui.params[name]
-        err = widget_error(name, gui_value)
-        if err is not None:
-            self._refuse(tried_words(name, gui_value), err, client, handle)
-            return err
-        value = from_gui(name, gui_value)
-        if getattr(self.shared.design, name) == value:   # nothing changes
-            self._snap_back(handle)
-            return None
-        _, err = self.shared.try_propose(source="viewer", require=False, **{name: value})
-        if err is not None:
-            self._refuse(tried_words(name, value), err, client, handle)
-        return err
+    def _remove_view(self, client: viser.ClientHandle) -> None:
+        self.views.pop(client.client_id, None)
+        self.tabs.remove(client.client_id)
 
-    def pick_cell(self, text: str, client: viser.ClientHandle | None = None
-                  ) -> DesignError | None:
-        """Make the map cell that a click named (the map's pick input) the shared design;
-        returns the refusal, if any."""
-        changes = self.map_panel.pick(text)
-        if changes is None:
-            return None
-        _, err = self.shared.try_propose(source="map", require=False, **changes)
-        if err is not None:
-            tried = " and ".join(tried_words(n, v) for n, v in changes.items())
-            self._refuse(f"the map cell {tried}", err, client)
-        return err
-
-    def load_preset(self, value: Any, client: viser.ClientHandle | None = None
-                    ) -> DesignError | None:
-        """Make the preset the box names the shared design; returns the refusal, if any."""
-        if getattr(self._syncing, "active", False):
-            return None
-        try:
-            name = preset_from_gui(value)
-        except DesignError as err:
-            self._refuse(f"preset {value!r}", err, client, self.gui.preset)
-            return err
-        if name is None or PRESETS[name] == self.shared.design:   # nothing to load
-            self._snap_back(self.gui.preset)
-            return None
-        _, err = self.shared.try_propose(PRESETS[name], source=f"preset {name}",
-                                         require=False)
-        if err is not None:
-            self._refuse(f"preset {name}", err, client, self.gui.preset)
-        elif client is not None:
-            self.frame_view(client)
-        return err
-
-    def set_playing(self, playing: bool) -> None:
-        """Play or pause; the crank-angle slider scrubs only while paused."""
-        g = self.gui
-        g.crank_angle.disabled = playing
-        if not playing:
-            self._show_crank_angle()
-            self._request_jacobian()
-
-    def scrub(self, angle_deg: float) -> None:
-        """Show crank angle `angle_deg` (ignored while playing or while we set the box)."""
-        if self.gui.playing.value or getattr(self._syncing, "active", False):
-            return
-        self._phase = (angle_deg / 360.0) % 1.0
-        self._show_sample()
-        self._request_jacobian()
-
-    def crank_deg(self) -> float:
-        """The crank angle on screen (deg), at a sample of the shown cycle."""
-        return float(self.scene.cycle.crank_deg[self._sample()])
-
-    def slowdown(self) -> float:
-        """The slow-motion factor of the playback (the slider holds its log10)."""
-        return slowdown_factor(self.gui.slowdown.value)
-
-    # ------------------------------------------------------------------ camera (per browser)
-
-    def frame_view(self, client: viser.ClientHandle) -> None:
-        """Point one browser's camera at the whole mechanism, trails included."""
-        self._aim(client, *camera_view(self.scene.cycle))
-
-    def zoom_to_tips(self, client: viser.ClientHandle) -> None:
-        """Bring one browser's camera close to the tip trails, face on."""
-        self._aim(client, *tips_view(self.scene.cycle))
-
-    @staticmethod
-    def _aim(client: viser.ClientHandle, position, look_at) -> None:
-        with client.atomic():
-            client.camera.up_direction = (0.0, 0.0, 1.0)
-            client.camera.position = tuple(position)
-            client.camera.look_at = tuple(look_at)
-        client.flush()
-
-    def _frame_new_browsers(self, cycle: Cycle) -> None:
-        """The camera a newly opened page starts with: on the whole mechanism."""
-        position, look_at = camera_view(cycle)
-        cam = self.server.initial_camera
-        cam.up, cam.position, cam.look_at, cam.far = (0.0, 0.0, 1.0), position, look_at, 5e3
-
-    # ------------------------------------------------------------------ share, export
-
-    def share_link(self, design: Design | None = None) -> str:
-        """The link that opens `design` (default: the shared one); absolute with public_url."""
-        path = share_path(design or self.shared.design)
-        return self.public_url.rstrip("/") + path if self.public_url else path
-
-    def download(self, kind: str) -> tuple[str, bytes]:
-        """(file name, content) of download `kind` (see `DOWNLOADS`) of the design shown."""
-        spec, crank_deg, cycle = DOWNLOADS[kind], self.crank_deg(), self.scene.cycle
-        return spec.name(cycle.design, crank_deg), spec.content(cycle, crank_deg,
-                                                                self._recorder)
-
-    def send_download(self, kind: str, client: viser.ClientHandle | None) -> None:
-        """Send download `kind` to the browser that asked (nothing without one)."""
-        if client is None:
-            return
-        try:
-            name, data = self.download(kind)
-        except DesignError as err:       # e.g. a failing design has no posed export
-            client.add_notification(f"No {DOWNLOADS[kind].label} ({err.reason})",
-                                    err.message, color="red",
-                                    auto_close_seconds=NOTIFY_SECONDS)
-            return
-        client.send_file_download(name, data, save_immediately=True)
-
-    def _show_link(self) -> None:
-        """The link fields show the room's address and the shown design's link (edits to
-        them are put back)."""
-        self.gui.share.link.value = self.share_link(self.scene.cycle.design)
-        self.gui.share.invite.value = self.invite_link
-
-    # ------------------------------------------------------------------ compare
-
-    def pin_reference(self) -> None:
-        """Keep the design shown now as the reference the plots, trail and readouts compare to."""
-        with self._apply_lock:
-            self._set_reference(self.scene.cycle)
-
-    def clear_reference(self) -> None:
-        with self._apply_lock:
-            self._set_reference(None)
-
-    def _set_reference(self, reference: Cycle | None) -> None:
-        g, cycle = self.gui, self.scene.cycle
-        self.reference = reference
-        with self.server.atomic():
-            for key, spec in PLOTS.items():
-                g.plots[key].series = chart_series(spec, reference is not None)
-                assign_series(g.plots[key], "data", chart_data(spec, cycle, reference))
-            self.scene.set_reference(reference)
-            g.compare.diffs.content = compare_markdown(cycle, reference)
-            g.compare.clear.disabled = reference is None
-            g.stroke_plane.content = stroke_plane_html(cycle, reference)
-        self.server.flush()
-
-    # ------------------------------------------------------------------ review mode
-
-    def resync(self) -> None:
-        """Send every control's current value (shared design, viewer state) to every browser
-        again, so a browser whose change was refused snaps back to what everyone sees."""
-        with self._apply_lock:
-            self._sync_inputs(self.scene.cycle.design)
-            with self.server.atomic():
-                for handle in input_handles(self.gui):
-                    resend_value(handle)
-        self.server.flush()
-
-    def show_read_only_notice(self, visible: bool = True, text: str = READ_ONLY_NOTICE) -> None:
-        """Show (or hide) the review-mode line at the top of the panel, for every browser."""
-        self.gui.notice.content = text
-        self.gui.notice.visible = visible
-
-    def read_only_notice_update(self, text: str = READ_ONLY_NOTICE) -> tuple[str, dict]:
-        """(element uuid, properties) that show the review-mode line in one browser only:
-        a proxy that knows a browser is read-only can send it as a GUI update to that
-        browser (the shared GUI keeps the line hidden for the editor). The notice is a
-        markdown element, whose text viser sends as `_markdown`."""
-        return self.notice_id, {"_markdown": text, "visible": True}
-
-    @property
-    def notice_id(self) -> str:
-        """Element id of the (hidden) notice line at the top of the panel."""
-        return self.gui.notice._impl.uuid
-
-    def control_ids(self) -> frozenset[str]:
-        """Element ids of every control that changes the room: inputs and buttons, but not
-        the two link fields (a read-only browser may still select and copy them) nor the
-        `personal_ids`."""
-        links = {self.gui.share.link._impl.uuid, self.gui.share.invite._impl.uuid}
-        every = frozenset(h._impl.uuid for h in input_handles(self.gui, buttons=True))
-        return every - links - self.personal_ids()
-
-    def personal_ids(self) -> frozenset[str]:
-        """Element ids of the buttons that act for the pressing browser only (downloads):
-        a read-only browser may press them."""
-        return frozenset(b._impl.uuid for b in self.gui.share.downloads.values())
-
-    def gui_state(self, uuid: str) -> dict[str, Any] | None:
-        """{"value": v} of the input widget with this element uuid (None for a button or an
-        unknown element): what a refused browser's widget must snap back to."""
-        handle = next((h for h in input_handles(self.gui) if h._impl.uuid == uuid), None)
-        return None if handle is None else {"value": handle.value}
-
-    def _request_jacobian(self) -> None:
-        self.jacobian.request(self.scene.cycle.design, self.crank_deg())
-
-    # ------------------------------------------------------------------ refusals
-
-    def _check_input(self, handle: viser.GuiInputHandle, value: Any) -> DesignError | None:
-        """The design's own check of a browser value for one of its widgets."""
-        name = next((n for n, h in self.gui.params.items() if h is handle), None)
-        if name is not None:
-            return widget_error(name, value)
-        if handle is self.gui.preset:
-            try:
-                preset_from_gui(value)
-            except DesignError as err:
-                return err
-        return None
-
-    def _refused(self, client: viser.ClientHandle | None, handle: viser.GuiInputHandle,
-                 value: Any, err: DesignError) -> None:
-        """A browser value the guard dropped: say why, and send that browser the value."""
-        name = next((n for n, h in self.gui.params.items() if h is handle), None)
-        if name is not None or handle is self.gui.preset:
-            tried = tried_words(name, value) if name else f"preset {value!r}"
-            self._refuse(tried, err, client, handle)
-            return
-        if client is not None:
-            resend_value(handle, client)
-            client.flush()
-            client.add_notification(f"Refused: {handle.label}", err.message, color="red",
-                                    auto_close_seconds=NOTIFY_SECONDS)
-
-    def _refuse(self, tried: str, err: DesignError, client: viser.ClientHandle | None,
-                handle: viser.GuiInputHandle | None = None) -> None:
-        """A refused change: the banner says so until the next change, the widget (if any)
-        snaps back in every browser, the sender gets a toast."""
-        with self._apply_lock:
-            self._refusal = rejection(err, tried, design_label(self.scene.cycle.design))
-            assign(self.gui.status, content=self._refusal)
-            if handle is not None:
-                self._snap_back(handle)
-        self.server.flush()
-        if client is not None:
-            client.add_notification(f"Refused: {tried}", err.message, color="red",
-                                    auto_close_seconds=NOTIFY_SECONDS)
-
-    def _snap_back(self, handle: viser.GuiInputHandle) -> None:
-        """Put a design widget back on the shared design, in every browser, unless a newer
-        browser value for it is still on its way (its own callback will)."""
-        with self._apply_lock:
-            if self.guard.pending(handle):
-                return
-            self._sync_inputs(self.scene.cycle.design)
-            resend_value(handle)
-            self.guard.changed(handle)
-
-    def _settle_when_quiet(self, _: float, check: Callable[[], None]) -> None:
-        """Once browser changes stop (and are all handled), send every widget again."""
-        quiet_since, waited = time.monotonic(), 0.0
-        while waited < SETTLE_MAX_WAIT_S:
-            check()                               # a newer change restarts the wait
-            if self._stop.is_set():
-                return
-            if time.monotonic() - quiet_since >= self.settle_s and not self.guard.any_pending():
-                break
-            time.sleep(SETTLE_POLL_S)
-            waited += SETTLE_POLL_S
-        self._resend_to_suspects()
-
-    def _resend_to_suspects(self) -> None:
-        """Send each widget a browser may show wrongly to that browser (its server value)."""
-        clients = self.server.get_clients()
-        handles = self.server.gui._gui_input_handle_from_uuid
-        with self._apply_lock:
-            for client_id, uuid in self.guard.take_suspects():
-                if client_id in clients and uuid in handles:
-                    resend_value(handles[uuid], clients[client_id])
-        for client in clients.values():
-            client.flush()
-
-    def _settled(self, received_at: float, _: None) -> None:
-        self.settled_at = max(self.settled_at, received_at)
-
-    # ------------------------------------------------------------------ design updates
+    # ------------------------------------------------------------------ the update fan-out
 
     def _on_snapshot(self, snap: Snapshot) -> None:
         if not self._stop.is_set():
-            self._apply(snap)
+            self._draw(snap)
 
-    def _apply(self, snap: Snapshot) -> None:
-        """Show an accepted snapshot everywhere (meshes only if the geometry changed)."""
+    def _watched(self) -> bool:
+        return self.draw_unwatched or bool(self.server.get_clients())
+
+    def _draw(self, snap: Snapshot) -> None:
+        """Show an accepted snapshot everywhere: only what changed, and nothing for nobody."""
         with self._apply_lock:
-            if snap.generation <= self._applied:
+            if snap.generation <= self._applied or not self._watched():
                 return
-            first, self._applied = self._applied < 0, snap.generation
-            cycle, g = snap.cycle, self.gui
-            rebuild = _geometry(cycle.design) != _geometry(self.scene.cycle.design)
+            old, self._applied = self.scene.cycle, snap.generation
+            first = not self.stage_cpu_s
+            moved = first or old.flap_deg is not snap.cycle.flap_deg   # a new motion
+            rebuild = _geometry(snap.design) != _geometry(old.design)
+            stages, t = {}, time.thread_time()
             with self.server.atomic():
-                self.scene.set_cycle(cycle, rebuild)
-                self.failure.show(cycle)
-                for key, spec in PLOTS.items():
-                    assign_series(g.plots[key], "data", chart_data(spec, cycle, self.reference))
-                assign(g.stroke_plane, content=stroke_plane_html(cycle, self.reference))
-                assign(g.readouts, content=readouts(cycle))
-                assign(g.compare.diffs, content=compare_markdown(cycle, self.reference))
-                assign(g.legend, content=legend_html(self.scene.speed_top_m_s))
-                self._refusal = None                       # the next change clears it
-                assign(g.status, content=status(cycle, snap.generation,
-                                                design_label(cycle.design)))
-                assign(g.lesson, content=lesson(cycle))
-                self._show_speed_note()
-                self._sync_inputs(cycle.design)
-                self._show_link()
-                self.synthesis.on_design(cycle.design)
-                self.map_panel.on_design(cycle.design)
-                self.forces.on_cycle(cycle)
-                if not g.playing.value:
+                self._draw_scene(snap.cycle, old, moved, rebuild, first)
+                t = _lap(stages, "scene", t)
+                if moved or first:
+                    self._draw_plots(snap.cycle)
+                t = _lap(stages, "plots", t)
+                self._draw_text(snap, moved or first)
+                t = _lap(stages, "text", t)
+                for panel in self.panels:
+                    panel.on_snapshot(snap)
+                if not self.gui.playing.value:
                     self._show_sample(flush=False)
-            if rebuild or first:
-                self._frame_new_browsers(cycle)
+                t = _lap(stages, "panels", t)
             self.server.flush()
-            self._request_jacobian()
+            self.stage_cpu_s = stages
 
-    def _sync_inputs(self, design: Design) -> None:
-        """Widgets follow the shared design (the preset box and Reset too); parameters this
-        reading ignores are disabled. A widget with a browser value still pending is left
-        for its own callback."""
+    def _draw_scene(self, cycle: Cycle, old: Cycle, moved: bool, rebuild: bool,
+                    first: bool) -> None:
+        if moved or rebuild or first:
+            self.scene.set_cycle(cycle, rebuild)
+        else:
+            self.scene.cycle = cycle             # the same motion: nothing on screen moves
+        if first or failures_of(cycle) != failures_of(old) or (rebuild and failures_of(cycle)):
+            self.failure.show(cycle)
+
+    def _draw_plots(self, cycle: Cycle) -> None:
         g = self.gui
-        active = set(design.active_parameters())
-        self._syncing.active = True
-        try:
-            for name, handle in g.params.items():
-                if not self.guard.pending(handle):
-                    self._set_widget(handle, to_gui(name, getattr(design, name)))
-                assign(handle, disabled=name not in active)
-            value, options = preset_box(design)
-            if not self.guard.pending(g.preset):
-                if g.preset.options != options:
-                    g.preset.options = options
-                self._set_widget(g.preset, value)
-            target = reset_target(design)
-            assign(g.reset, label=f"Reset to {target}", disabled=PRESETS[target] == design)
-        finally:
-            self._syncing.active = False
+        for key, spec in PLOTS.items():
+            assign_series(g.plots[key], "data", chart_data(spec, cycle, self.reference))
+        assign(g.stroke_plane, content=stroke_plane_html(cycle, self.reference))
+        assign(g.legend, content=legend_html(self.scene.speed_top_m_s))
 
-    def _set_widget(self, handle: viser.GuiInputHandle, value: Any) -> None:
-        """Set a widget for every browser (counted by the guard when it changes)."""
-        if handle.value != value:
-            handle.value = value
-            self.guard.changed(handle)
-
-    def _show_speed_note(self) -> None:
-        assign(self.gui.speed_note, content=speed_note(self.scene.cycle.design,
-                                                       self.slowdown()))
-
-    def _show_crank_angle(self) -> None:
-        """The crank-angle box shows the angle on screen (set by us: no scrub)."""
-        self._syncing.active = True
-        try:
-            assign(self.gui.crank_angle, value=float(round(self._phase * 360.0) % 360))
-        finally:
-            self._syncing.active = False
-
-    # ------------------------------------------------------------------ animation
-
-    def _sample(self) -> int:
-        return int(round(self._phase * self.scene.cycle.samples)) % self.scene.cycle.samples
-
-    def _show_sample(self, flush: bool = True) -> None:
-        """Pose the force arrows and the bodies at the crank angle shown (the scene's flush
-        sends both; without `flush`, the caller's does)."""
-        sample = self._sample()
-        self.forces.show_sample(sample)
-        self.scene.show_sample(sample, flush)
-
-    def _animate(self) -> None:
-        """Background loop: advance the crank at crank_hz / slowdown, pose the bodies, and
-        now and then show the crank angle in its box."""
-        period = 1.0 / FPS
-        last = shown = time.perf_counter()
-        while not self._stop.wait(max(0.0, period - (time.perf_counter() - last))):
-            now = time.perf_counter()
-            dt, last = min(now - last, 0.25), now
-            if self.gui.playing.value and self.server.get_clients():   # nobody: no work
-                turns_per_s = self.scene.cycle.design.crank_hz / self.slowdown()
-                self._phase = (self._phase + dt * turns_per_s) % 1.0
-                self._show_sample()
-                if now - shown >= FOLLOW_S:
-                    shown = now
-                    self._show_crank_angle()
+    def _draw_text(self, snap: Snapshot, moved: bool) -> None:
+        g, cycle = self.gui, snap.cycle
+        if moved:
+            assign(g.readouts, content=readouts(cycle))
+            assign(g.compare.diffs, content=compare_markdown(cycle, self.reference))
+        self._refusal = None                       # the next change clears it
+        assign(g.status, content=status(cycle, snap.generation, design_label(cycle.design)))
+        assign(g.lesson, content=lesson(cycle))
+        self._show_speed_note()
+        self._sync_inputs(cycle.design, snap.generation)
+        self._show_link()
 
 
-def start_viewer(shared: Room, slowdown: float = DEFAULT_SLOWDOWN,
+def start_viewer(room: Room, slowdown: float = DEFAULT_SLOWDOWN,
                  public_url: str | None = None, recorder: TurnRecorder | None = None,
-                 invite_link: str = "") -> Viewer:
-    """Serve the viewer of room `shared` on a private internal server and return it.
+                 invite_link: str = "", draw_unwatched: bool = False) -> Viewer:
+    """Serve the viewer of `room` on a private internal server and return it.
 
     The server has no TCP port: only the public service's proxy can reach it (see
     `app.guarded_viser`), at `Viewer.address`. `public_url` (e.g. "http://127.0.0.1:8000/")
     makes the share link absolute; `invite_link` is the room's own address, shown as the
     "invite to this room" link. `recorder` records the HTML downloads (default: the
     viewer's own, started on first use); it never records on the live server.
+    `draw_unwatched` draws every change even with no browser open, every panel as shown
+    (tests that look at the server's side without a page).
     """
     internal = start_server(label="FlapLab")
     try:
-        return Viewer(shared, internal, slowdown, public_url, recorder, invite_link)
+        return Viewer(room, internal, slowdown, public_url, recorder, invite_link,
+                      draw_unwatched)
     except BaseException:
         internal.stop()
         raise
 
 
 def _geometry(design: Design) -> dict:
-    """Everything the meshes depend on: the design without its drive frequency."""
+    """Everything the meshes depend on: the design without its drive, mass and aero."""
     out = design.as_dict()
-    out.pop("crank_hz")
+    for name in ("crank_hz", "part_density_g_cm3", "wing_areal_density_g_m2",
+                 "vehicle_mass_g", "wing_pitch_deg"):
+        out.pop(name, None)
     return out
+
+
+def _lap(stages: dict[str, float], name: str, since: float) -> float:
+    now = time.thread_time()
+    stages[name] = now - since
+    return now

@@ -53,7 +53,8 @@ def room_path(room_id: str) -> str:
 PAGE_ICON = '<link rel="icon" href="/favicon.ico" type="image/svg+xml" />'
 PAGE_ASSETS = ('<link rel="stylesheet" href="/static/viewer.css">\n'
                '<script src="/static/viewer-keys.js"></script>\n'
-               '<script src="/static/viewer-title.js"></script>\n')
+               '<script src="/static/viewer-title.js"></script>\n'
+               '<script src="/static/viewer-tabs.js"></script>\n')
 
 
 @functools.cache

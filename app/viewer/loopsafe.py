@@ -1,0 +1,50 @@
+"""Keep viser's asyncio events on viser's own event loop thread.
+
+viser 1.1.1's message buffers call `asyncio.Event.set()` directly from whichever thread
+queues a message (`AsyncMessageBuffer.push`), as well as via `call_soon_threadsafe`. An
+`asyncio.Event` is not thread-safe: set from another thread while the loop adds or removes
+a waiter, it raised `RuntimeError: deque mutated during iteration` inside viser and killed a
+room's animation thread (issue 21). `make_loop_safe` gives a buffer's events a `set` that,
+off the loop's thread, hands the call to the loop (`call_soon_threadsafe`) instead.
+Checked on viser 1.1.1 (`infra/_async_message_buffer.py`: `message_event`, `flush_event`).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import threading
+from typing import Any
+
+EVENTS = ("message_event", "flush_event")
+
+
+class LoopSafeEvent(asyncio.Event):
+    """An `asyncio.Event` whose `set()` runs on its loop's thread."""
+
+    _flaplab_loop: asyncio.AbstractEventLoop
+    _flaplab_thread: int | None
+
+    def set(self) -> None:
+        if threading.get_ident() == self._flaplab_thread or self._flaplab_loop.is_closed():
+            super().set()
+            return
+        with contextlib.suppress(RuntimeError):   # a loop closed meanwhile: nobody waits
+            self._flaplab_loop.call_soon_threadsafe(super().set)
+
+
+def make_loop_safe(buffer: Any, loop: asyncio.AbstractEventLoop, loop_thread: int | None
+                   ) -> None:
+    """Make the events of one viser message buffer loop-safe (idempotent)."""
+    for name in EVENTS:
+        event = getattr(buffer, name, None)
+        if isinstance(event, asyncio.Event) and not isinstance(event, LoopSafeEvent):
+            event.__class__ = LoopSafeEvent
+            event._flaplab_loop, event._flaplab_thread = loop, loop_thread
+
+
+def loop_of(server: Any) -> tuple[asyncio.AbstractEventLoop, int | None]:
+    """(event loop, its thread id) of a `viser.ViserServer` (private in viser 1.1.1)."""
+    infra = server._websock_server
+    thread = getattr(infra, "_server_thread", None)
+    return infra._background_event_loop, getattr(thread, "ident", None)
