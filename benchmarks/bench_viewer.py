@@ -233,7 +233,7 @@ def measure_mesh_steps(viewer, pages: list[Page], designs) -> dict:
     finally:
         for handle in legacy.values():
             handle.remove()
-        scene._place(viewer.shared.design)
+        scene._place(viewer.room.design)
     return out
 
 
@@ -254,7 +254,7 @@ def measure_live_map(viewer, pages: list[Page], radii: list[float]) -> dict:
     for radius in radii:
         settle(pages, quiet=QUIET_S)
         t0 = time.perf_counter()
-        viewer.shared.propose(viewer.shared.design.replace(crank_radius_mm=radius))
+        viewer.room.propose(viewer.room.design.replace(crank_radius_mm=radius))
         asked = time.perf_counter()          # the update is on screen, the map requested
         assert panel.job.wait_idle(30.0)
         out["repaint"].append(1e3 * (time.perf_counter() - t0))
@@ -444,9 +444,9 @@ def main() -> None:
     try:
         settle(pages, quiet=0.5)
         print(f"viewer on {viewer_address(viewer)}, 1 page connected, "
-              f"{viewer.shared.samples} samples per cycle; load average {load:.1f} "
+              f"{viewer.room.samples} samples per cycle; load average {load:.1f} "
               f"(2 cores: above 2, every time here is stretched)")
-        base = viewer.shared.design
+        base = viewer.room.design
         radii = slider_values("crank_radius_mm", args.repeats)
         floor, floor_cpu = measure_solve([base.replace(crank_radius_mm=r) for r in radii])
         print(f"\nfloor: solve(360) of the same designs (ms)        {stats(floor)}")

@@ -7,7 +7,6 @@ from hypothesis import HealthCheck, settings
 
 from app.kinematics import PRESETS
 from app.rooms import Room, RoomRegistry
-from app.state import SharedDesign
 from app.viewer import start_viewer
 from app.web import create_app
 
@@ -50,7 +49,7 @@ def lab_client(rooms):
 @pytest.fixture
 def viewer():
     """A viewer of a fresh paper-prototype room (its viser server on a private socket)."""
-    v = start_viewer(SharedDesign())
+    v = start_viewer(Room(), draw_unwatched=True)
     try:
         yield v
     finally:

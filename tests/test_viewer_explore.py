@@ -12,17 +12,18 @@ import numpy as np
 import pytest
 import trimesh
 import viser
+from web_helpers import SocketBrowser, wait_for
 
 from app.export.files import mechanism_stl
 from app.export.report import cycle_csv
 from app.kinematics import PRESETS, DesignError, solve
 from app.kinematics.analysis import jacobian_at, synthesize
 from app.kinematics.sweep import sweep
-from app.state import SharedDesign
+from app.rooms import Room
 from app.viewer import start_viewer
 from app.viewer.analysis import jacobian_markdown, proposal_markdown
 from app.viewer.compare import compare_markdown, differences
-from app.viewer.gui import input_handles, label
+from app.viewer.gui import label
 from app.viewer.mapview import map_html, map_rgb, marker_html
 from app.viewer.panels import MAP_DEFAULT
 from app.viewer.plots import PLOTS
@@ -51,7 +52,7 @@ def click(button, client=None):
 
 @pytest.fixture
 def viewer():
-    v = start_viewer(SharedDesign(), public_url="http://127.0.0.1:8000/")
+    v = start_viewer(Room(), public_url="http://127.0.0.1:8000/", draw_unwatched=True)
     try:
         yield v
     finally:
@@ -76,7 +77,7 @@ def test_share_link_is_put_back_after_an_edit(viewer):
 
 
 def test_share_link_without_public_url_is_the_path():
-    v = start_viewer(SharedDesign())
+    v = start_viewer(Room(), draw_unwatched=True)
     try:
         assert v.gui.share.link.value == share_path(BASE)
     finally:
@@ -96,7 +97,7 @@ def test_every_download_button_sends_its_file_to_the_client_that_clicked(viewer)
                      f"{stem}-cycle.html"]
     assert all(now for _, _, now in client.files)
     files = {n.rsplit(".", 1)[1]: data for n, data, _ in client.files}
-    cycle = viewer.shared.snapshot.cycle
+    cycle = viewer.room.snapshot.cycle
     assert files["csv"].decode() == cycle_csv(cycle)
     assert json.loads(files["json"])["summary"]["flap_pp_deg"] == cycle.summary.flap_pp_deg
     assert files["stl"] == mechanism_stl(cycle.design, 90.0)
@@ -114,12 +115,12 @@ def test_a_download_without_a_browser_sends_nothing(viewer):
 def test_pin_then_change_shows_differences_overlays_and_the_ghost(viewer):
     g = viewer.gui
     click(g.compare.pin)
-    reference = viewer.shared.snapshot.cycle
+    reference = viewer.room.snapshot.cycle
     assert not g.compare.clear.disabled
     g.params["crank_radius_mm"].value = 2.0
-    current = viewer.shared.snapshot.cycle
+    current = viewer.room.snapshot.cycle
     assert g.compare.diffs.content == compare_markdown(current, reference)
-    diff = differences(current, solve(BASE, viewer.shared.samples))
+    diff = differences(current, solve(BASE, viewer.room.samples))
     assert f"**{diff['flap peak-to-peak']:+.2f}**°" in g.compare.diffs.content
     assert f"**{diff['max wing-tip speed']:+.3f}** m/s" in g.compare.diffs.content
     flap = g.plots["flap"]
@@ -201,7 +202,7 @@ def test_the_ring_follows_the_design_across_the_map(viewer):
     serial = viewer.map_panel.job.serial
     viewer.gui.params["crank_radius_mm"].value = 2.0          # an axis of the map
     m = viewer.gui.map
-    want = marker_html(viewer.map_panel.map, viewer.shared.design, label, m.pick._impl.uuid,
+    want = marker_html(viewer.map_panel.map, viewer.room.design, label, m.pick._impl.uuid,
                        live=True)
     assert m.marker.content == want and "left:" in want
     assert "changed since" not in want
@@ -246,8 +247,8 @@ def test_propose_shows_what_synthesize_gives_and_apply_makes_it_shared(viewer):
     assert s.result.content == proposal_markdown(want, BASE.rod_length_mm, "rod length")
     assert not s.apply.disabled
     click(s.apply)
-    assert viewer.shared.design == want.design
-    assert viewer.shared.snapshot.cycle.summary.flap_pp_deg == pytest.approx(22.0, abs=1e-6)
+    assert viewer.room.design == want.design
+    assert viewer.room.snapshot.cycle.summary.flap_pp_deg == pytest.approx(22.0, abs=1e-6)
     assert s.apply.disabled and "Applied" in s.result.content
 
 
@@ -277,7 +278,7 @@ def test_a_proposal_goes_stale_when_the_design_changes(viewer):
     viewer.gui.params["wing_span_mm"].value = 40.0
     assert s.apply.disabled and "changed after this proposal" in s.result.content
     click(s.apply)
-    assert viewer.shared.design.rod_length_mm == BASE.rod_length_mm
+    assert viewer.room.design.rod_length_mm == BASE.rod_length_mm
 
 
 # ---------------------------------------------------------------- Jacobian
@@ -290,43 +291,30 @@ def test_jacobian_follows_the_scrubbed_angle_and_the_design(viewer):
     assert viewer.gui.jacobian.content.startswith("**Jacobian at crank angle 90°**")
     viewer.gui.params["crank_radius_mm"].value = 2.0
     assert viewer.jacobian.job.wait_idle(WAIT_S)
-    report = jacobian_at(viewer.shared.design, 90.0)
+    report = jacobian_at(viewer.room.design, 90.0)
     assert viewer.gui.jacobian.content == jacobian_markdown(report)
     assert f"{report.velocity_ratio:+.4f}" in viewer.gui.jacobian.content
     assert f"{report.manipulability:.4g}" in viewer.gui.jacobian.content
 
 
 def test_jacobian_is_not_recomputed_every_frame(viewer):
-    viewer.gui.slowdown.value = 1.0                  # 10x slower: 3.8 turns/s
-    assert viewer.jacobian.job.wait_idle(WAIT_S)
-    serial = viewer.jacobian.job.serial
-    time.sleep(0.3)                   # ~9 frames of animation
-    assert viewer.jacobian.job.serial == serial
+    with SocketBrowser(viewer.address):             # a page: the animation runs only for one
+        wait_for(lambda: viewer.server.get_clients(), what="the page to connect")
+        viewer.gui.slowdown.value = 1.0             # 10x slower: 3.8 turns/s
+        assert viewer.jacobian.job.wait_idle(WAIT_S)
+        evaluations, phase = viewer.jacobian.evaluations, viewer._phase
+        time.sleep(0.5)                             # ~15 frames of animation
+        assert viewer._phase != phase, "the animation did not run"
+        assert viewer.jacobian.evaluations == evaluations
+        viewer.gui.playing.value = False            # at rest: evaluated once, at its angle
+        wait_for(lambda: viewer.jacobian.evaluations == evaluations + 1,
+                 what="the Jacobian at the paused angle")
+        assert viewer.jacobian.job.wait_idle(WAIT_S)
+        angle = f"crank angle {viewer.crank_deg():.0f}°"
+        assert angle in viewer.gui.jacobian.content
 
 
 # ---------------------------------------------------------------- review-mode hooks
-
-def test_resync_sends_every_input_and_keeps_the_design(viewer):
-    assert viewer.jacobian.job.wait_idle(WAIT_S)        # nothing else is being sent
-    sent = []
-    viewer.server.gui._websock_interface.queue_message = sent.append   # capture the queue
-    viewer.resync()
-    uuids = {m.uuid for m in sent if type(m).__name__ == "GuiUpdateMessage"}
-    inputs = {h._impl.uuid for h in input_handles(viewer.gui)}
-    assert len(inputs) > 30 and inputs <= uuids
-    by_uuid = {m.uuid: m.updates["value"] for m in sent if hasattr(m, "updates")}
-    radius = viewer.gui.params["crank_radius_mm"]
-    assert by_uuid[radius._impl.uuid] == BASE.crank_radius_mm
-    assert viewer.shared.snapshot.generation == 0
-
-
-def test_read_only_notice(viewer):
-    assert not viewer.gui.notice.visible
-    viewer.show_read_only_notice()
-    assert viewer.gui.notice.visible and "Review mode" in viewer.gui.notice.content
-    viewer.show_read_only_notice(False)
-    assert not viewer.gui.notice.visible
-
 
 def test_gui_state_gives_every_input_its_value(viewer):
     m = viewer.gui.map
@@ -335,10 +323,3 @@ def test_gui_state_gives_every_input_its_value(viewer):
     assert viewer.gui_state(radius._impl.uuid) == {"value": BASE.crank_radius_mm}
     assert viewer.gui_state(m.compute._impl.uuid) is None          # a button
     assert viewer.gui_state("no-such-element") is None
-
-
-def test_read_only_notice_update_targets_the_hidden_notice(viewer):
-    uuid, props = viewer.read_only_notice_update()
-    assert uuid == viewer.gui.notice._impl.uuid
-    assert props["visible"] and "Review mode" in props["_markdown"]
-    assert not viewer.gui.notice.visible

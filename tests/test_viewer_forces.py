@@ -17,8 +17,14 @@ WAIT_S = 20.0
 BASE = PRESETS["paper-prototype"]
 
 
+def _set(viewer, name, value):
+    """Set a design slider from Python and wait for the panel's background work."""
+    viewer.gui.params[name].value = value
+    assert viewer.forces.wait_idle(WAIT_S)
+
+
 def _shown(viewer):
-    return solve_forces(viewer.shared.design, viewer.shared.samples)
+    return solve_forces(viewer.room.design, viewer.room.samples)
 
 
 def _assert_plots_show(viewer, f):
@@ -51,7 +57,7 @@ def test_a_slider_changes_every_number_of_the_panel(viewer):
     assert viewer.forces.wait_idle(WAIT_S)
     h = viewer.gui.forces
     before = (h.headline.content, h.figures.content, h.plots["torque"].data[1].copy())
-    viewer.gui.params["wing_chord_mm"].value = 30.0
+    _set(viewer, "wing_chord_mm", 30.0)
     f = _shown(viewer)
     assert f.design.wing_chord_mm == 30.0
     _assert_plots_show(viewer, f)
@@ -64,18 +70,41 @@ def test_a_slider_changes_every_number_of_the_panel(viewer):
 
 
 def test_mass_sliders_move_the_torque_not_the_lift(viewer):
+    assert viewer.forces.wait_idle(WAIT_S)
     lift = viewer.gui.forces.plots["lift"].data[1].copy()
     torque = viewer.gui.forces.plots["torque"].data[1].copy()
-    viewer.gui.params["wing_areal_density_g_m2"].value = 60.0
+    motion = viewer.room.snapshot.cycle.flap_deg
+    _set(viewer, "wing_areal_density_g_m2", 60.0)
+    assert viewer.room.snapshot.cycle.flap_deg is motion       # the same motion, not solved
     assert np.allclose(viewer.gui.forces.plots["lift"].data[1], lift)
     assert np.abs(viewer.gui.forces.plots["torque"].data[1]).max() > np.abs(torque).max()
-    viewer.gui.params["vehicle_mass_g"].value = 0.8
+    _set(viewer, "vehicle_mass_g", 0.8)
     assert "of its 0.8 g" in viewer.gui.forces.headline.content
 
 
-def test_headline_waits_for_the_synthesis_off_the_callback_thread(viewer):
-    f = _shown(viewer)
-    assert headline(f, None).endswith(PENDING)
+def test_forces_and_the_hover_synthesis_run_off_the_callback_thread(viewer, monkeypatch):
+    import threading
+
+    import app.viewer.forces as forces_module
+
+    ran_in = []
+    real_forces, real_lift = forces_module.forces_of, forces_module.synthesize_lift
+
+    def forces_of(cycle):
+        ran_in.append(("forces", threading.current_thread()))
+        return real_forces(cycle)
+
+    def synthesize(*args, **kwargs):
+        ran_in.append(("hover", threading.current_thread()))
+        return real_lift(*args, **kwargs)
+
+    monkeypatch.setattr(forces_module, "forces_of", forces_of)
+    monkeypatch.setattr(forces_module, "synthesize_lift", synthesize)
+    viewer.forces.cycle_job._compute = lambda cycle, _: forces_of(cycle)
+    _set(viewer, "wing_chord_mm", 25.0)              # this thread stands for viser's callback
+    assert {what for what, _ in ran_in} == {"forces", "hover"}
+    assert all(t is not threading.current_thread() for _, t in ran_in), ran_in
+    assert headline(_shown(viewer), None).endswith(PENDING)    # said while it works
 
 
 def test_arrows_toggle_and_follow_the_crank_angle(viewer):
@@ -87,6 +116,7 @@ def test_arrows_toggle_and_follow_the_crank_angle(viewer):
     assert arrows.visible
     f = _shown(viewer)
     table = arrow_table(f, arrow_scales(f))
+    assert viewer.forces.wait_idle(WAIT_S)
     g.crank_angle.value = 90.0
     assert np.allclose(arrows.points, table[90], atol=1e-4)
     # Each joint's arrow starts on its axis and points along its reaction force.
@@ -135,5 +165,5 @@ def test_map_colours_by_lift_to_weight(viewer):
 def test_a_rejected_change_keeps_the_last_forces(viewer):
     data = viewer.gui.forces.plots["power"].data[1].copy()
     viewer.propose("crank_radius_mm", 1e9)                    # no slider holds it
-    assert viewer.shared.design.crank_radius_mm == 1.5
+    assert viewer.room.design.crank_radius_mm == 1.5
     assert np.array_equal(viewer.gui.forces.plots["power"].data[1], data)

@@ -18,14 +18,14 @@ from web_helpers import visiting
 
 from app.kinematics import PRESETS, solve
 from app.meshes import part_meshes
-from app.state import SharedDesign
+from app.rooms import Room
 from app.viewer import start_viewer
 from app.viewer.plots import PLOTS
 from app.viewer.scene import instance_color, pose_table, trail_samples, trail_segments
 
 
 def _expected(viewer, **changes):
-    return solve(PRESETS["paper-prototype"].replace(**changes), viewer.shared.samples)
+    return solve(PRESETS["paper-prototype"].replace(**changes), viewer.room.samples)
 
 
 def _plot(viewer, key):
@@ -39,7 +39,7 @@ def test_listens_on_a_private_unix_socket_only(viewer):
 
 
 def test_start_shows_the_shared_design(viewer):
-    cycle = viewer.shared.snapshot.cycle
+    cycle = viewer.room.snapshot.cycle
     assert np.allclose(_plot(viewer, "flap")[1], cycle.flap_deg)
     assert f"{cycle.summary.flap_pp_deg:.2f}°" in viewer.gui.readouts.content
     assert viewer.gui.params["crank_radius_mm"].value == pytest.approx(1.5)
@@ -50,8 +50,8 @@ def test_geometry_slider_updates_plots_trail_readouts_and_meshes(viewer):
     before = disc.batched_scales.copy()
     viewer.gui.params["crank_radius_mm"].value = 2.0
     expected = _expected(viewer, crank_radius_mm=2.0)
-    assert viewer.shared.design.crank_radius_mm == 2.0
-    assert viewer.generation == viewer.shared.snapshot.generation == 1
+    assert viewer.room.design.crank_radius_mm == 2.0
+    assert viewer.generation == viewer.room.snapshot.generation == 1
     for key, spec in PLOTS.items():
         for got, want in zip(_plot(viewer, key), spec.data(expected)):
             assert np.allclose(got, want), key
@@ -89,7 +89,7 @@ def test_a_design_that_cannot_turn_is_refused_and_its_slider_snaps_back(viewer):
     flap_before = _plot(viewer, "flap")[1].copy()
     readouts_before = viewer.gui.readouts.content
     viewer.gui.params["twist_c2_c3_deg"].value = 45.0     # now c2 cannot bridge c1 and c3
-    assert viewer.shared.design.twist_c2_c3_deg == 90.0
+    assert viewer.room.design.twist_c2_c3_deg == 90.0
     assert viewer.generation == 1
     status = viewer.gui.status.content
     assert "Refused: c2-c3 angle 45 deg" in status and "last valid design" in status
@@ -103,7 +103,7 @@ def test_a_design_that_cannot_turn_is_refused_and_its_slider_snaps_back(viewer):
 
 def test_a_stroke_beyond_the_limit_is_shown_moving_with_the_joint_in_red(viewer):
     viewer.gui.params["crank_radius_mm"].value = 4.9
-    snap = viewer.shared.snapshot
+    snap = viewer.room.snapshot
     assert snap.design.crank_radius_mm == 4.9 and viewer.generation == 1
     (failure,) = snap.cycle.failures
     assert failure.reason == "stroke-exceeded"
@@ -123,17 +123,17 @@ def _sleeve_colors(viewer, joint: str) -> set[tuple[int, ...]]:
 
 
 def test_external_change_updates_every_widget_without_echo(viewer):
-    viewer.shared.propose(PRESETS["figure-eight"], source="api")
-    assert viewer.shared.snapshot.generation == 1     # widget echoes proposed nothing new
+    viewer.room.propose(PRESETS["figure-eight"], source="api")
+    assert viewer.room.snapshot.generation == 1     # widget echoes proposed nothing new
     assert viewer.gui.params["hinge_offset_mm"].value == pytest.approx(2.0)
     assert viewer.gui.params["c2_offset_mm"].value == pytest.approx(0.0)
     assert "figure-eight" in viewer.gui.readouts.content
-    assert np.allclose(_plot(viewer, "flap")[1], viewer.shared.snapshot.cycle.flap_deg)
+    assert np.allclose(_plot(viewer, "flap")[1], viewer.room.snapshot.cycle.flap_deg)
 
 
 def test_table_1_preset_animates_its_frame_shuttling_with_its_lesson(viewer):
     viewer.gui.preset.value = "table-1-literal"
-    snap = viewer.shared.snapshot
+    snap = viewer.room.snapshot
     assert snap.design == PRESETS["table-1-literal"]
     assert viewer.gui.params["reading"].value == "table-1"
     assert viewer.gui.preset.value == "table-1-literal"
@@ -149,7 +149,7 @@ def test_table_1_preset_animates_its_frame_shuttling_with_its_lesson(viewer):
 
 def test_planar_reading_warns_and_disables_unused_sliders(viewer):
     viewer.gui.preset.value = "planar-reading"
-    assert viewer.shared.design.reading == "planar"
+    assert viewer.room.design.reading == "planar"
     assert viewer.gui.params["reading"].value == "planar"
     assert viewer.gui.params["hinge_angle_deg"].disabled
     assert not viewer.gui.params["crank_radius_mm"].disabled
@@ -159,7 +159,7 @@ def test_planar_reading_warns_and_disables_unused_sliders(viewer):
 
 def test_branch_dropdown_maps_to_the_design(viewer):
     viewer.gui.params["branch"].value = "-1"
-    assert viewer.shared.design.branch == -1
+    assert viewer.room.design.branch == -1
 
 
 def test_concurrent_proposals_end_on_the_newest_design(viewer):
@@ -170,7 +170,7 @@ def test_concurrent_proposals_end_on_the_newest_design(viewer):
         t.start()
     for t in threads:
         t.join(10)
-    final = viewer.shared.snapshot
+    final = viewer.room.snapshot
     assert viewer.generation == final.generation
     assert np.allclose(_plot(viewer, "flap")[1], final.cycle.flap_deg)
     assert viewer.gui.params["crank_radius_mm"].value == final.design.crank_radius_mm
@@ -182,7 +182,7 @@ def test_pause_and_scrub_pose_the_bodies(viewer):
     g.playing.value = False
     assert not g.crank_angle.disabled
     g.crank_angle.value = 90.0
-    wxyz, position = pose_table(viewer.shared.snapshot.cycle)["frame"]
+    wxyz, position = pose_table(viewer.room.snapshot.cycle)["frame"]
     assert np.allclose(viewer.scene.bodies["frame"].wxyz, wxyz[90])
     assert np.allclose(viewer.scene.bodies["frame"].position, position[90])
     g.playing.value = True
@@ -202,6 +202,6 @@ def test_animation_turns_the_crank_while_playing(viewer):
 
 
 def test_stop_ends_the_animation_thread():
-    v = start_viewer(SharedDesign())
+    v = start_viewer(Room(), draw_unwatched=True)
     v.stop()
     assert not v._thread.is_alive()

@@ -68,7 +68,7 @@ def test_a_live_map_recomputes_when_another_parameter_changes(viewer):
     _compute(viewer)
     viewer.gui.params["crank_radius_mm"].value = 2.0          # not an axis of this map
     assert viewer.map_panel.job.wait_idle(WAIT_S)
-    design = viewer.shared.design
+    design = viewer.room.design
     assert viewer.map_panel.map.base == design
     _same_map(viewer.map_panel.map, _want(design))
     assert viewer.gui.map.status.content.startswith(f"Live: {CELLS[0] * CELLS[1]} designs")
@@ -95,7 +95,7 @@ def test_without_live_the_map_waits_for_compute(viewer):
     assert "compute it again, or tick Live" in viewer.gui.map.marker.content
     viewer.gui.map.live.value = True                          # ticking it catches up
     assert viewer.map_panel.job.wait_idle(WAIT_S)
-    _same_map(viewer.map_panel.map, _want(viewer.shared.design))
+    _same_map(viewer.map_panel.map, _want(viewer.room.design))
 
 
 def test_while_dragging_the_newest_design_wins_and_nothing_queues_up(viewer, monkeypatch):
@@ -120,7 +120,7 @@ def test_while_dragging_the_newest_design_wins_and_nothing_queues_up(viewer, mon
     assert viewer.map_panel.job.wait_idle(WAIT_S)
     assert computed == [drag[0], drag[-1]]
     assert viewer.map_panel.map.base.crank_radius_mm == drag[-1]
-    _same_map(viewer.map_panel.map, _want(viewer.shared.design))
+    _same_map(viewer.map_panel.map, _want(viewer.room.design))
 
 
 def test_hover_data_reads_out_every_cell_as_the_panel_prints_it(viewer):
@@ -156,17 +156,17 @@ def test_a_pick_sets_both_parameters_to_the_cells_values(viewer):
     iy, ix = accepted[3]
     grid = viewer.map_panel.request.grid
     viewer.gui.map.pick.value = f"cell {grid} {ix} {iy} 1700000000001"
-    design = viewer.shared.design
+    design = viewer.room.design
     assert getattr(design, X) == sm.x_values[ix] and getattr(design, Y) == sm.y_values[iy]
-    assert viewer.shared.snapshot.source == "map"
+    assert viewer.room.snapshot.source == "map"
     assert viewer.gui.params[X].value == pytest.approx(sm.x_values[ix])
     assert viewer.gui.params[Y].value == pytest.approx(sm.y_values[iy])
     # The same cell again (a new click: another nonce) is no change; another cell is.
     viewer.gui.map.pick.value = f"cell {grid} {ix} {iy} 1700000000002"
-    assert viewer.shared.design == design
+    assert viewer.room.design == design
     iy, ix = accepted[-1]
     viewer.gui.map.pick.value = f"cell {grid} {ix} {iy} 1700000000003"
-    assert (getattr(viewer.shared.design, X), getattr(viewer.shared.design, Y)) == (
+    assert (getattr(viewer.room.design, X), getattr(viewer.room.design, Y)) == (
         sm.x_values[ix], sm.y_values[iy])
 
 
@@ -184,9 +184,9 @@ def test_a_pick_of_a_cell_the_lab_cannot_show_says_why_and_keeps_the_design(view
     cannot_turn = np.argwhere(~np.isin(sm.reason, moving))
     assert len(cannot_turn), "the map has a design that cannot turn"
     iy, ix = cannot_turn[0]
-    before = viewer.shared.design
+    before = viewer.room.design
     viewer.gui.map.pick.value = f"cell {viewer.map_panel.request.grid} {ix} {iy} 5"
-    assert viewer.shared.design == before
+    assert viewer.room.design == before
     assert f"({sm.reason[iy, ix]})" in viewer.gui.status.content
     assert "Refused: the map cell" in viewer.gui.status.content
 
@@ -197,7 +197,7 @@ def test_a_pick_of_a_cell_that_turns_but_fails_shows_it_failing(viewer):
     assert len(moving), "the map has a design that turns but fails"
     iy, ix = moving[0]
     viewer.gui.map.pick.value = f"cell {viewer.map_panel.request.grid} {ix} {iy} 6"
-    failures = viewer.shared.snapshot.cycle.failures
+    failures = viewer.room.snapshot.cycle.failures
     assert [f.reason for f in failures][:1] == [sm.reason[iy, ix]]
     assert "cannot flap" in viewer.gui.status.content
 
@@ -207,9 +207,9 @@ def test_a_pick_of_a_cell_that_turns_but_fails_shows_it_failing(viewer):
 def test_a_pick_that_names_no_cell_of_this_map_changes_nothing(viewer, text):
     _compute(viewer)
     assert viewer.map_panel.request.grid == 1
-    before = viewer.shared.snapshot
+    before = viewer.room.snapshot
     viewer.gui.map.pick.value = text
-    assert viewer.shared.snapshot is before
+    assert viewer.room.snapshot is before
 
 
 def test_a_pick_on_a_map_replaced_by_new_axes_is_ignored(viewer):
@@ -217,9 +217,9 @@ def test_a_pick_on_a_map_replaced_by_new_axes_is_ignored(viewer):
     old_grid = viewer.map_panel.request.grid
     _compute(viewer)                                   # Compute again: a new grid number
     assert viewer.map_panel.request.grid == old_grid + 1
-    before = viewer.shared.snapshot
+    before = viewer.room.snapshot
     viewer.gui.map.pick.value = f"cell {old_grid} 0 0 7"
-    assert viewer.shared.snapshot is before
+    assert viewer.room.snapshot is before
 
 
 def test_a_live_map_coloured_by_a_force_computes_and_keeps_the_forces(viewer):
@@ -237,6 +237,6 @@ def test_a_live_map_coloured_by_a_force_computes_and_keeps_the_forces(viewer):
     assert viewer.map_panel.job.wait_idle(WAIT_S)
     got = viewer.map_panel.map
     assert got.base.crank_radius_mm == 1.8 and hasattr(got, "lift_to_weight")
-    want = force_sweep(viewer.shared.design, X, np.linspace(*X_RANGE, CELLS[0]), Y,
+    want = force_sweep(viewer.room.design, X, np.linspace(*X_RANGE, CELLS[0]), Y,
                        np.linspace(*Y_RANGE, CELLS[1]))
     _same_map(got, want)

@@ -18,7 +18,8 @@ INVITE = "http://127.0.0.1:8000/r/abcdefghijklmnop/"
 
 @pytest.fixture
 def viewer():
-    v = start_viewer(Room(), public_url="http://127.0.0.1:8000/", invite_link=INVITE)
+    v = start_viewer(Room(), public_url="http://127.0.0.1:8000/", invite_link=INVITE,
+                     draw_unwatched=True)
     try:
         yield v
     finally:
@@ -46,7 +47,7 @@ def test_a_browser_starts_the_animation_and_leaving_stops_it(viewer):
 
 def test_stop_lets_go_of_the_room_and_removes_the_socket():
     room = Room()
-    v = start_viewer(room)
+    v = start_viewer(room, draw_unwatched=True)
     v.stop()
     assert not os.path.exists(v.address) and not v._thread.is_alive()
     room.propose(crank_radius_mm=2.0)                 # a stopped viewer is not told
@@ -60,7 +61,7 @@ def test_the_two_links_are_the_room_and_a_copy_of_its_design(viewer):
     assert share.link.value.startswith("http://127.0.0.1:8000/share?preset=paper-prototype")
     share.invite.value = "edited"
     assert share.invite.value == INVITE               # put back
-    viewer.shared.propose(PRESETS["figure-eight"])
+    viewer.room.propose(PRESETS["figure-eight"])
     assert share.invite.value == INVITE and "figure-eight" in share.link.value
 
 
@@ -74,8 +75,3 @@ def test_read_only_browsers_get_every_control_disabled_but_links_and_downloads(v
         assert handle._impl.uuid not in controls
     assert personal == {b._impl.uuid for b in g.share.downloads.values()}
     assert viewer.notice_id == g.notice._impl.uuid and viewer.notice_id not in controls
-
-
-def test_the_notice_update_is_what_viser_sends_for_markdown(viewer):
-    uuid, props = viewer.read_only_notice_update("hello")
-    assert uuid == viewer.notice_id and props == {"_markdown": "hello", "visible": True}

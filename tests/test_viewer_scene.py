@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from app.kinematics import PRESETS, DesignError, solve
 from app.kinematics.design import parameter_range
 from app.meshes import mechanism_scene, part_meshes
-from app.state import SharedDesign
+from app.rooms import Room
 from app.viewer import start_viewer
 from app.viewer.scene import TRAIL_SEGMENTS, instance_color, trail_samples, trail_segments
 
@@ -27,7 +27,7 @@ TOL_MM = 1e-4          # viser stores placements as float32
 
 @pytest.fixture(scope="module")
 def viewer():
-    v = start_viewer(SharedDesign())
+    v = start_viewer(Room(), draw_unwatched=True)
     v.gui.playing.value = False
     try:
         yield v
@@ -38,7 +38,7 @@ def viewer():
 @pytest.fixture(autouse=True)
 def back_to_base(viewer):
     yield
-    viewer.shared.try_propose(BASE, source="test")
+    viewer.room.try_propose(BASE, source="test")
 
 
 def _scene_vertices(viewer, name: str) -> np.ndarray:
@@ -104,7 +104,7 @@ def test_a_geometry_change_moves_and_scales_the_nodes_it_built_once(viewer):
     radius_before = float(disc.batched_scales[0, 0])
     with captured(viewer) as sent:
         viewer.gui.params["crank_radius_mm"].value = 2.0
-    assert viewer.shared.design.crank_radius_mm == 2.0
+    assert viewer.room.design.crank_radius_mm == 2.0
     assert viewer.scene.meshes == handles                     # the same nodes, none re-added
     for key, h in handles.items():
         assert np.array_equal(h.vertices, shapes[key]), key   # shapes never resent
@@ -122,14 +122,14 @@ def test_a_geometry_change_moves_and_scales_the_nodes_it_built_once(viewer):
 def test_a_drive_change_sends_no_placement(viewer):
     with captured(viewer) as sent:
         viewer.gui.params["crank_hz"].value = 20.0
-    assert viewer.shared.design.crank_hz == 20.0
+    assert viewer.room.design.crank_hz == 20.0
     assert not {p for p in _updated_props(sent) if p.startswith("batched")}
 
 
 @pytest.mark.parametrize("name", ["paper-prototype", "figure-eight", "quick-return",
                                   "planar-reading"])
 def test_every_preset_is_shown_as_its_exported_parts(viewer, name):
-    viewer.shared.propose(PRESETS[name], source="test")
+    viewer.room.propose(PRESETS[name], source="test")
     for sample in (0, 97, 250):
         _assert_scene_is_the_export(viewer, sample)
 
@@ -154,7 +154,7 @@ def test_any_accepted_design_is_shown_as_its_exported_parts(viewer, changes, sam
         solve(design, 36)
     except DesignError:
         return
-    viewer.shared.propose(design, source="test")
+    viewer.room.propose(design, source="test")
     assert viewer.scene.cycle.design == design
     _assert_scene_is_the_export(viewer, sample)
 
@@ -165,10 +165,10 @@ def test_parts_that_lose_and_regain_pieces_follow(viewer):
     narrow = BASE.replace(frame_width_mm=parameter_range("frame_width_mm").min)
     if len(part_meshes(narrow)["frame"].solid.pieces) > 1:
         pytest.fail("the narrowest frame should have no arms (test premise)")
-    viewer.shared.propose(narrow, source="test")
+    viewer.room.propose(narrow, source="test")
     assert arms not in viewer.scene.meshes
     _assert_scene_is_the_export(viewer, 40)
-    viewer.shared.propose(BASE, source="test")
+    viewer.room.propose(BASE, source="test")
     assert arms in viewer.scene.meshes
     _assert_scene_is_the_export(viewer, 40)
 

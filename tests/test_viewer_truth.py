@@ -24,7 +24,7 @@ from web_helpers import SocketBrowser, wait_for
 from app.export.names import design_label
 from app.kinematics import PRESETS, READINGS, DesignError, parameter_range
 from app.kinematics.design import numeric_names
-from app.state import SharedDesign
+from app.rooms import Room
 from app.viewer import start_viewer
 from app.viewer.compare import chart_data
 from app.viewer.gui import preset_box, reset_target, to_gui
@@ -40,7 +40,7 @@ WAIT_S = 10.0
 
 @pytest.fixture(scope="module")
 def lab():
-    viewer = start_viewer(SharedDesign(PROTOTYPE))
+    viewer = start_viewer(Room(PROTOTYPE), draw_unwatched=True)
     viewer.settle_s = SETTLE_S
     page = SocketBrowser(viewer.address)
     wait_for(lambda: viewer.server.get_clients(), what="the socket page to connect")
@@ -55,7 +55,8 @@ def lab():
 
 def assert_screen_is_the_design(viewer, refused: str | None = None) -> None:
     """Every widget and every view of the viewer shows the shared design."""
-    snap = viewer.shared.snapshot
+    assert viewer.room.wait_idle(WAIT_S)
+    snap = viewer.room.snapshot
     design, cycle, g = snap.design, snap.cycle, viewer.gui
     assert viewer.generation == snap.generation
     for name, handle in g.params.items():
@@ -126,6 +127,15 @@ ACTIONS = st.one_of(
 
 
 def act(viewer, page, action) -> tuple[str | None, bool]:
+    """Do one action and wait until the room has solved and drawn what it offered (the
+    coalesced path: a page's values go through `Room.offer`); returns (the words a refusal
+    of it names, whether it must be refused)."""
+    out = _act(viewer, page, action)
+    assert viewer.room.wait_idle(WAIT_S), "the room did not settle"
+    return out
+
+
+def _act(viewer, page, action) -> tuple[str | None, bool]:
     """Do one action; returns (the words a refusal of it names, whether it must be refused).
 
     A value no widget can hold must be refused; a valid one may be refused too (a design
@@ -160,9 +170,9 @@ def act(viewer, page, action) -> tuple[str | None, bool]:
     if kind == "reset":
         click(g.reset)
     elif kind == "api":                       # PUT /api/design {"preset": ...}: rejects failing
-        viewer.shared.try_propose(PRESETS[arg], source="api")
+        viewer.room.try_propose(PRESETS[arg], source="api")
     elif kind == "share":                     # a share link: opens failing designs failing
-        viewer.shared.try_propose(PRESETS[arg], source="share", require=False)
+        viewer.room.try_propose(PRESETS[arg], source="share", require=False)
     return None, False
 
 
@@ -176,19 +186,19 @@ def click(button) -> None:
 @given(actions=st.lists(ACTIONS, min_size=1, max_size=7))
 def test_random_actions_leave_every_widget_on_the_design(lab, actions):
     viewer, page = lab
-    viewer.shared.propose(PROTOTYPE.replace(crank_hz=37.0), source="test reset")
-    viewer.shared.propose(PROTOTYPE, source="test reset")       # a change: no refusal shown
+    viewer.room.propose(PROTOTYPE.replace(crank_hz=37.0), source="test reset")
+    viewer.room.propose(PROTOTYPE, source="test reset")       # a change: no refusal shown
     shown_refusal = None
     for action in actions:
-        before = viewer.shared.snapshot
+        before = viewer.room.snapshot
         tried, must_refuse = act(viewer, page, action)
         refused = tried is not None and \
             f"Refused: {html.escape(tried)}" in viewer.gui.status.content
         assert refused or not must_refuse, (action, viewer.gui.status.content)
         if refused:
-            assert viewer.shared.snapshot is before          # a refusal changes nothing
+            assert viewer.room.snapshot is before          # a refusal changes nothing
             shown_refusal = tried
-        elif viewer.shared.snapshot is not before:
+        elif viewer.room.snapshot is not before:
             shown_refusal = None                             # the next change clears it
         assert_screen_is_the_design(viewer, refused=shown_refusal)
         if action[2]:
@@ -199,14 +209,14 @@ def test_random_actions_leave_every_widget_on_the_design(lab, actions):
 
 def test_a_huge_value_from_a_page_is_refused_named_and_never_shown(lab):
     viewer, page = lab
-    viewer.shared.propose(PROTOTYPE, source="test reset")
+    viewer.room.propose(PROTOTYPE, source="test reset")
     handle = viewer.gui.params["crank_radius_mm"]
     with SocketBrowser(viewer.address) as other:
         wait_for(lambda: other.shows(handle) == 1.5, what="the other page's slider")
         since = time.monotonic()
         page.send(handle, 1e9)
         settle(viewer, since)
-        assert viewer.shared.design.crank_radius_mm == 1.5 and handle.value == 1.5
+        assert viewer.room.design.crank_radius_mm == 1.5 and handle.value == 1.5
         assert "Refused: crank radius 1e+09 mm" in viewer.gui.status.content
         assert "outside the range this lab covers (0.2 to 5 mm)" in viewer.gui.status.content
         assert_page_shows_the_design(viewer, page)
@@ -221,7 +231,7 @@ def test_a_huge_value_from_a_page_is_refused_named_and_never_shown(lab):
 ])
 def test_malformed_values_from_a_page_are_refused_with_a_reason(lab, widget, value, words):
     viewer, page = lab
-    viewer.shared.propose(PROTOTYPE, source="test reset")
+    viewer.room.propose(PROTOTYPE, source="test reset")
     g = viewer.gui
     handle = g.preset if widget == "preset" else g.params[widget]
     since = time.monotonic()
@@ -229,19 +239,19 @@ def test_malformed_values_from_a_page_are_refused_with_a_reason(lab, widget, val
     settle(viewer, since)
     text = g.status.content
     assert f"Refused: {html.escape(words)}" in text and "invalid-parameter" in text
-    assert viewer.shared.design == PROTOTYPE
+    assert viewer.room.design == PROTOTYPE
     assert_screen_is_the_design(viewer, refused=words)
     assert_page_shows_the_design(viewer, page)
 
 
 def test_a_rejected_value_from_a_page_snaps_back_in_that_page(lab):
     viewer, page = lab
-    viewer.shared.propose(PROTOTYPE.replace(twist_c1_c2_deg=45.0), source="test")
+    viewer.room.propose(PROTOTYPE.replace(twist_c1_c2_deg=45.0), source="test")
     handle = viewer.gui.params["twist_c2_c3_deg"]
     since = time.monotonic()
     page.send(handle, 45.0)                    # c2 can no longer bridge c1 and c3
     settle(viewer, since)
-    assert viewer.shared.design.twist_c2_c3_deg == 90.0
+    assert viewer.room.design.twist_c2_c3_deg == 90.0
     assert "Refused: c2-c3 angle 45 deg" in viewer.gui.status.content
     assert_page_shows_the_design(viewer, page)
     assert page.shows(handle) == 90.0
@@ -249,31 +259,31 @@ def test_a_rejected_value_from_a_page_snaps_back_in_that_page(lab):
 
 def test_the_preset_box_names_the_design_or_what_it_was_modified_from(lab):
     viewer, _ = lab
-    viewer.shared.propose(PRESETS["figure-eight"], source="api")
+    viewer.room.propose(PRESETS["figure-eight"], source="api")
     assert viewer.gui.preset.value == "figure-eight" and viewer.gui.reset.disabled
-    viewer.shared.propose(PRESETS["figure-eight"].replace(wing_span_mm=50.0), source="api")
+    viewer.room.propose(PRESETS["figure-eight"].replace(wing_span_mm=50.0), source="api")
     assert viewer.gui.preset.value == "modified from figure-eight"
     assert viewer.gui.reset.label == "Reset to figure-eight" and not viewer.gui.reset.disabled
-    viewer.load_preset(reset_target(viewer.shared.design))
-    assert viewer.shared.design == PRESETS["figure-eight"]
+    viewer.load_preset(reset_target(viewer.room.design))
+    assert viewer.room.design == PRESETS["figure-eight"]
     assert viewer.gui.preset.options == tuple(PRESETS)
 
 
 def test_an_older_design_never_rewrites_a_widget_with_a_newer_value_pending(lab):
     viewer, _ = lab
-    viewer.shared.propose(PROTOTYPE, source="test reset")
+    viewer.room.propose(PROTOTYPE, source="test reset")
     handle = viewer.gui.params["crank_radius_mm"]
     with viewer._apply_lock:                   # as if a browser value arrived, not yet handled
         viewer.guard._arrivals[handle._impl.uuid].append(time.monotonic())
         handle._impl.value = 1.8
     try:
-        viewer.shared.propose(wing_span_mm=40.0, source="api")    # an older value of it
+        viewer.room.propose(wing_span_mm=40.0, source="api")    # an older value of it
         assert handle.value == 1.8             # left for its own callback
     finally:
         viewer.guard.started(handle)
         viewer.guard.finished()
     viewer.propose("crank_radius_mm", 1.8)     # its callback
-    assert viewer.shared.design.crank_radius_mm == 1.8
+    assert viewer.room.design.crank_radius_mm == 1.8
     assert_screen_is_the_design(viewer)
 
 

@@ -158,7 +158,7 @@ class Room:
         self._pending: dict[Hashable, _Offer] = {}     # newest offer per key, by arrival
         self._solving: set[Hashable] = set()
         self._awaiting: dict[Hashable, int] = {}       # key -> generation not yet told
-        self._published = -1                    # newest generation told to the listeners
+        self._published = 0                     # newest generation told to the listeners
         self._publishing = False
         self._worker: threading.Thread | None = None
         try:

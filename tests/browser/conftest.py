@@ -122,7 +122,7 @@ def open_page(chromium, lab: Lab, viewer: Viewer, page_errors: list[str]):
     pages = []
 
     def _open():
-        pages.append(open_lab(chromium, lab.room_url(viewer.shared), page_errors,
+        pages.append(open_lab(chromium, lab.room_url(viewer.room), page_errors,
                               _dom_id(viewer.gui.params["crank_radius_mm"])))
         return pages[-1]
 

@@ -37,8 +37,8 @@ def test_forces_tab_shows_numbers_that_follow_a_slider(viewer, open_page, page_e
     page = open_page()
     page.set_viewport_size({"width": 1400, "height": 900})
     page.get_by_role("tab", name="Forces").click()
-    f = solve_forces(viewer.shared.design, viewer.shared.samples)
-    hover = synthesize_lift(viewer.shared.design, 1.0, "crank_hz")
+    f = solve_forces(viewer.room.design, viewer.room.samples)
+    hover = synthesize_lift(viewer.room.design, 1.0, "crank_hz")
     lift = f"Lift {f.summary.lift_to_weight:.2g} of its 1.6 g"
     wait_for(lambda: _text_shown(page, lift), what=lift)
     wait_for(lambda: _text_shown(page, f"{hover.value:.0f} Hz"), what="the hover frequency")
@@ -56,16 +56,16 @@ def test_forces_tab_shows_numbers_that_follow_a_slider(viewer, open_page, page_e
     for _ in range(4):               # 4 steps of 1 mm; >50 ms apart (browser throttle)
         page.keyboard.press("ArrowRight")
         page.wait_for_timeout(120)
-    wait_for(lambda: viewer.shared.design.wing_chord_mm == 24.0,
+    wait_for(lambda: viewer.room.design.wing_chord_mm == 24.0,
              what="the server to receive a 24 mm chord")
-    after = solve_forces(viewer.shared.design, viewer.shared.samples)
+    after = solve_forces(viewer.room.design, viewer.room.samples)
     assert after.summary.lift_to_weight > 1.15 * f.summary.lift_to_weight
     new_lift = f"Lift {after.summary.lift_to_weight:.2g} of its 1.6 g"
     wait_for(lambda: _text_shown(page, new_lift), what=new_lift)
     new_torque = f"{after.summary.motor_torque_peak_mn_m:.3g} mN·m"
     wait_for(lambda: _text_shown(page, new_torque), what=new_torque)
     assert not _text_shown(page, lift)
-    hz = synthesize_lift(viewer.shared.design, 1.0, "crank_hz").value
+    hz = synthesize_lift(viewer.room.design, 1.0, "crank_hz").value
     wait_for(lambda: _text_shown(page, f"{hz:.0f} Hz"), what="the new hover frequency")
     page.get_by_text("Lift and drag of one wing").first.scroll_into_view_if_needed()
     page.wait_for_timeout(1000)

@@ -36,7 +36,7 @@ def shown(chromium):
         viewer = lab.rooms.create().face
         viewer.gui.playing.value = False
         radius = viewer.gui.params["crank_radius_mm"]._impl.uuid
-        page = open_lab(chromium, lab.room_url(viewer.shared), errors, radius)
+        page = open_lab(chromium, lab.room_url(viewer.room), errors, radius)
         page.get_by_role("tab", name="Map").click()
         m = viewer.gui.map
         m.x.param.value, m.y.param.value = label("hinge_angle_deg"), label("rod_length_mm")
@@ -89,10 +89,10 @@ def test_pointing_reads_out_a_cell_and_clicking_makes_it_the_design(shown):
              what="the rejected cell's reason")
     # The click: both parameters become the cell's, for every browser; the ring follows.
     page.mouse.click(x, y)
-    wait_for(lambda: viewer.shared.design.hinge_angle_deg == sm.x_values[ix]
-             and viewer.shared.design.rod_length_mm == sm.y_values[iy],
+    wait_for(lambda: viewer.room.design.hinge_angle_deg == sm.x_values[ix]
+             and viewer.room.design.rod_length_mm == sm.y_values[iy],
              what="the clicked cell to become the design")
-    assert viewer.shared.snapshot.source == "map"
+    assert viewer.room.snapshot.source == "map"
     ring = page.locator(".flaplab-map-marker")
     wait_for(lambda: ring.is_visible(), what="the ring")
 
@@ -111,7 +111,7 @@ def test_pointing_reads_out_a_cell_and_clicking_makes_it_the_design(shown):
 
 def test_dragging_crank_radius_repaints_the_live_map(shown):
     viewer, page, errors = shown
-    viewer.shared.propose(viewer.shared.design.replace(crank_radius_mm=1.5), source="test")
+    viewer.room.propose(viewer.room.design.replace(crank_radius_mm=1.5), source="test")
     wait_for(lambda: viewer.map_panel.map.base.crank_radius_mm == 1.5, timeout=WAIT_S,
              what="the map of crank radius 1.5")
     uuid = viewer.gui.params["crank_radius_mm"]._impl.uuid
@@ -135,7 +135,7 @@ def test_dragging_crank_radius_repaints_the_live_map(shown):
     finally:
         page.mouse.up()
     assert len(seen) >= 3, "the map repainted fewer than twice during the drag"
-    radius = viewer.shared.design.crank_radius_mm
+    radius = viewer.room.design.crank_radius_mm
     assert radius < 1.5
     wait_for(lambda: viewer.map_panel.map.base.crank_radius_mm == radius, timeout=WAIT_S,
              what="the map of the last dragged value")

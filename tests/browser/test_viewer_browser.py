@@ -68,9 +68,9 @@ def test_slider_in_the_page_updates_readouts_plots_and_a_second_page(viewer, ope
         first.wait_for_timeout(120)
     shown = float(wait_for(lambda: slider.get_attribute("aria-valuenow"), what="slider"))
     assert shown == pytest.approx(1.7)
-    wait_for(lambda: abs(viewer.shared.design.crank_radius_mm - 1.7) < 1e-9,
+    wait_for(lambda: abs(viewer.room.design.crank_radius_mm - 1.7) < 1e-9,
               what="the server to receive 1.7 mm")
-    expected = solve(viewer.shared.design, viewer.shared.samples).summary
+    expected = solve(viewer.room.design, viewer.room.samples).summary
     text = f"{expected.flap_pp_deg:.2f}°"
     for page in (first, second):
         wait_for(lambda p=page: p.get_by_text(text, exact=False).count() > 0,

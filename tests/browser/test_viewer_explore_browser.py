@@ -32,7 +32,7 @@ def shown(chromium):
     with running_lab() as lab:
         viewer = lab.rooms.create().face
         radius = viewer.gui.params["crank_radius_mm"]._impl.uuid
-        page = open_lab(chromium, lab.room_url(viewer.shared), errors, radius)
+        page = open_lab(chromium, lab.room_url(viewer.room), errors, radius)
         try:
             yield viewer, page, errors
         finally:
@@ -79,7 +79,7 @@ def test_download_button_delivers_the_cycle_csv(shown, tmp_path):
     assert download.suggested_filename == "flaplab-paper-prototype-cycle.csv"
     target = tmp_path / download.suggested_filename
     download.save_as(target)
-    assert Path(target).read_text() == cycle_csv(viewer.shared.snapshot.cycle)
+    assert Path(target).read_text() == cycle_csv(viewer.room.snapshot.cycle)
     assert page_errors == []
 
 

@@ -38,7 +38,7 @@ class Lab:
         if size is not None:
             page.set_viewport_size(size)
         page.on("pageerror", lambda e: self.errors.append(str(e)))
-        page.goto(f"{self.base}/r/{self.viewer.shared.id}/", wait_until="domcontentloaded")
+        page.goto(f"{self.base}/r/{self.viewer.room.id}/", wait_until="domcontentloaded")
         page.wait_for_selector(
             f'[id="{self.viewer.gui.params["crank_radius_mm"]._impl.uuid}"]',
             state="attached", timeout=WAIT_MS)
@@ -76,7 +76,7 @@ def page_values(page) -> dict[str, tuple[float, float]]:
 
 def disagreements(page, viewer) -> list[str]:
     """Every design slider and number box of the page that does not show the design."""
-    design, out = viewer.shared.design, []
+    design, out = viewer.room.design, []
     values = page_values(page)
     for name, handle in viewer.gui.params.items():
         if handle._impl.uuid not in values:
@@ -142,7 +142,7 @@ def test_three_pages_storming_keys_end_on_the_design_within_a_second(lab):
     # pages (SwiftShader, ~9 fps) on 2 shared cores are allowed a margin, so a loaded CI
     # machine does not fail a screen that is right.
     assert last_change - last_key <= SETTLE_S
-    assert viewer.shared.design.crank_radius_mm != 1.5 or viewer.shared.design.wing_span_mm != 36
+    assert viewer.room.design.crank_radius_mm != 1.5 or viewer.room.design.wing_span_mm != 36
 
 
 def test_arrow_keys_on_a_slider_move_the_slider_and_not_the_camera(lab):
@@ -181,7 +181,7 @@ def test_the_preset_box_follows_an_api_change_and_reset_goes_there(lab):
     wait_for(lambda: page.title() == "FlapLab - figure-eight (modified)", what="the title")
     reset = page.get_by_role("button", name="Reset to figure-eight")
     reset.click()
-    wait_for(lambda: viewer.shared.design == PRESETS["figure-eight"], what="the reset")
+    wait_for(lambda: viewer.room.design == PRESETS["figure-eight"], what="the reset")
     wait_for(lambda: box.input_value() == "figure-eight", what="the preset box after reset")
     wait_for(lambda: not disagreements(page, viewer), what="the sliders after reset")
 
@@ -190,7 +190,7 @@ def test_table_1_animates_the_frame_shuttling_without_turning(lab):
     viewer, page = lab.viewer, lab.open()
     page.locator(f'[id="{viewer.gui.preset._impl.uuid}"]').click()     # a Mantine select
     page.get_by_role("option", name="table-1-literal", exact=True).click()
-    wait_for(lambda: viewer.shared.design == PRESETS["table-1-literal"], what="table-1")
+    wait_for(lambda: viewer.room.design == PRESETS["table-1-literal"], what="table-1")
     status = page.locator(".flaplab-error").first
     status.wait_for(timeout=WAIT_MS)
     assert "cannot flap" in status.inner_text()
@@ -213,7 +213,7 @@ def test_table_1_animates_the_frame_shuttling_without_turning(lab):
 def test_a_refused_value_snaps_back_in_the_page_that_typed_it(lab):
     viewer, page = lab.viewer, lab.open()
     handle = viewer.gui.params["twist_c1_c2_deg"]
-    viewer.shared.propose(twist_c1_c2_deg=45.0, source="test")
+    viewer.room.propose(twist_c1_c2_deg=45.0, source="test")
     wait_for(lambda: not disagreements(page, viewer), what="the page on the design")
     box = number_box(page, viewer.gui.params["twist_c2_c3_deg"])
     box.fill("45")
@@ -223,7 +223,7 @@ def test_a_refused_value_snaps_back_in_the_page_that_typed_it(lab):
     wait_for(lambda: page.get_by_text("Refused: c2-c3 angle 45 deg", exact=False).count(),
              what="the refusal in the page")
     wait_for(lambda: not disagreements(page, viewer), what="the box back at 90")
-    assert handle.value == 45.0 and viewer.shared.design.twist_c2_c3_deg == 90.0
+    assert handle.value == 45.0 and viewer.room.design.twist_c2_c3_deg == 90.0
 
 
 def test_view_controls_are_each_pages_own(lab):
@@ -253,7 +253,7 @@ def test_view_controls_are_each_pages_own(lab):
 def test_every_number_box_shows_its_whole_value_and_sliders_fit_hands(lab):
     viewer, page = lab.viewer, lab.open()
     for design in PRESETS.values():
-        viewer.shared.propose(design, source="test", require=False)
+        viewer.room.propose(design, source="test", require=False)
         wait_for(lambda: not disagreements(page, viewer), what="the page on the preset")
         cut = page.evaluate("""() => [...document.querySelectorAll(
             'input.mantine-NumberInput-input')].filter(i => i.offsetWidth > 0
