@@ -5,20 +5,20 @@ from __future__ import annotations
 import csv
 import io
 import json
-import time
 
 import numpy as np
 import pytest
 from fastapi.testclient import TestClient
 from hypothesis import given, settings
 from test_api_fuzz import check, design_bodies, send
+from web_helpers import wait_for
 
 from app.export.report import forces_to_dict
 from app.forces import solve_forces
 from app.forces.sweep import force_sweep
 from app.forces.synthesis import synthesize_lift
 from app.kinematics import PRESETS, solve
-from app.state import SharedDesign
+from app.rooms import Room
 from app.web import create_app
 
 PROTOTYPE = PRESETS["paper-prototype"]
@@ -61,7 +61,7 @@ def test_rejections_are_those_of_solve(client, payload):
 
 @pytest.fixture(scope="module")
 def fuzz_client():
-    with TestClient(create_app(SharedDesign(PROTOTYPE, samples=32)),
+    with TestClient(create_app(Room(PROTOTYPE, samples=32)),
                     raise_server_exceptions=False, base_url="http://127.0.0.1") as c:
         yield c
 
@@ -114,12 +114,8 @@ def test_sweep_with_forces_is_force_sweep(client):
 
 def test_force_sweep_job_reports_the_same_map(client):
     start = client.post("/api/sweeps", json={**XY, "nx": 4, "ny": 3, "forces": True}).json()
-    deadline = time.monotonic() + 30
-    while time.monotonic() < deadline:
-        job = client.get(f"/api/sweeps/{start['id']}").json()
-        if job["state"] == "done":
-            break
-        time.sleep(0.05)
+    job = wait_for(lambda: (j := client.get(f"/api/sweeps/{start['id']}").json())["state"]
+                   in ("done", "failed", "cancelled") and j, "the job to finish", 30)
     assert job["state"] == "done"
     result = job["result"]
     assert np.shape(result["lift_to_weight"]) == (3, 4)

@@ -5,11 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from force_helpers import trimesh_bodies
-from hypothesis import given, settings
+from hypothesis import event, given, settings
 from kin_helpers import designs
+from mass_oracle import mesh_mass_properties
 
 from app.forces import mass_properties
-from app.forces.mass import batch_mass, mesh_mass_properties
+from app.forces.mass import UNIT_BALL_MOMENT, UNIT_BALL_VOLUME, batch_mass
 from app.kinematics import PRESETS, DesignError
 from app.kinematics.design import batch_of
 from app.kinematics.geometry import build_geometry
@@ -43,7 +44,9 @@ def test_closed_forms_equal_trimesh_for_any_design(design):
         with pytest.raises(DesignError) as info:
             mass_properties(design)
         assert info.value.reason == err.reason
+        event(f"rejected: {err.reason}")
         return
+    event("built")
     _assert_close(mass_properties(design), reference)
     _assert_close(mesh_mass_properties(design),
                   {b: (m.mass_kg, m.com_mm, m.inertia_kg_m2)
@@ -96,3 +99,17 @@ def test_no_reference_assembly_is_the_kinematic_rejection():
     with pytest.raises(DesignError) as info:
         mass_properties(bad)
     assert info.value.reason in ("not-assemblable", "jams")
+
+
+def test_the_ball_figures_are_those_of_the_drawn_icosphere():
+    """The unit ball's volume and moment the masses use are trimesh's integration of the
+    icosphere `app.meshes` draws balls with (so solving forces need not load trimesh)."""
+    import trimesh
+
+    from app.meshes import unit_sphere
+
+    ball = trimesh.Trimesh(*unit_sphere(), process=False)
+    assert ball.is_volume
+    assert ball.volume == pytest.approx(UNIT_BALL_VOLUME, rel=1e-12)
+    assert np.trace(ball.moment_inertia) / 3.0 == pytest.approx(UNIT_BALL_MOMENT, rel=1e-12)
+    assert ball.volume < 4.0 / 3.0 * np.pi          # inscribed in the true unit sphere

@@ -34,6 +34,7 @@ def _assert_plots_show(viewer, f):
 
 
 def test_panel_shows_the_prototypes_forces_and_what_hover_takes(viewer):
+    assert viewer.forces.wait_idle(WAIT_S)
     f = _shown(viewer)
     _assert_plots_show(viewer, f)
     h = viewer.gui.forces

@@ -1,6 +1,6 @@
 """The screen never disagrees with the design (issue 8, point 2), in the headless GUI.
 
-A viewer on a fresh `SharedDesign`, with a browser stand-in on viser's websocket
+A viewer on a fresh `Room`, with a browser stand-in on viser's websocket
 (`SocketBrowser`: it sends values as the page does and keeps what the server tells it).
 Random sequences of the actions a person takes (a slider from the page or from Python, a
 preset, Reset, the reading, a share link, an API change, a synthesis), valid and invalid,

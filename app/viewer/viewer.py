@@ -26,11 +26,11 @@ import time
 
 import viser
 
-from ..export.files import TurnRecorder
 from ..export.names import design_label
 from ..guarded_viser import InternalServer, start_server
 from ..kinematics import Cycle, Design
 from ..rooms import Room, Snapshot
+from ..turn_recorder import TurnRecorder
 from .camera import Cameras
 from .compare import chart_data, compare_markdown
 from .face import ProxyFace
