@@ -252,7 +252,8 @@ def measure(quick: bool) -> dict:
             time.sleep(0.01)
         page.quiet(0.5)
         install(viewer, timers)
-        radii = [round(1.5 + 0.05 * (i % 10 + 1), 3) for i in range(repeats)]
+        # Every geometry a new one (no cache helps), as in a drag across the range.
+        radii = [round(1.55 + 3.0 * i / repeats, 4) for i in range(repeats)]
         raw = {"geometry": updates(viewer, page, timers, "crank_radius_mm", radii),
                "mass": updates(viewer, page, timers, "wing_areal_density_g_m2",
                                [30.0 + (i % 10 + 1) for i in range(repeats)]),

@@ -16,9 +16,9 @@ import numpy as np
 import viser
 
 from ..kinematics import Cycle, DesignError, joint_axes
-from ..meshes import PARTS, part_meshes
+from ..meshes import PARTS
 from ..parts import SLEEVE_OUTER
-from .scene import instance_color
+from .scene import instance_color, placed_parts
 
 FAILURE_RED = (214, 30, 40)
 STOP_COLOR = (20, 20, 20)
@@ -122,7 +122,7 @@ def travel_segments(cycle: Cycle, joint: str) -> tuple[np.ndarray, np.ndarray]:
     design = cycle.design
     axis = joint_axes(design)[joint]
     u = np.asarray(axis.direction, float)
-    centre = part_meshes(design)[f"{joint}_sleeve"].vertices.mean(axis=0)
+    centre = placed_parts(design)[0][f"{joint}_sleeve"].vertices.mean(axis=0)
     side = np.array([0.0, 0.0, 1.0]) - u[2] * u     # above the sleeve, across its axis
     if np.linalg.norm(side) < 0.3:                  # a steep axis: step aside instead
         side = np.cross(u, [1.0, 0.0, 0.0])

@@ -12,6 +12,7 @@ widget cannot hold with a `DesignError`.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass, fields, is_dataclass
@@ -54,6 +55,7 @@ MAIN_PANEL_PX = 420
 #: Decimals a number box shows beyond its step (rod length 9.6177 on a 0.01 step).
 EXTRA_DIGITS = 2
 MODIFIED = "modified from "
+NAMING_CACHE = 64     # designs whose preset naming is kept (every update names it twice)
 
 #: Slider label: words and unit, e.g. 'crank radius (mm)' (the core's one name-to-words map).
 label = parameter_label
@@ -155,6 +157,7 @@ def preset_from_gui(value: Any) -> str | None:
                       f"are {', '.join(PRESETS)}.", "preset")
 
 
+@functools.lru_cache(maxsize=NAMING_CACHE)
 def preset_box(design: Design) -> tuple[str, tuple[str, ...]]:
     """(value, options) of the preset box for `design`: the preset it equals, or "modified
     from <the preset its share link starts from>" as an extra option."""
@@ -165,6 +168,7 @@ def preset_box(design: Design) -> tuple[str, tuple[str, ...]]:
     return entry, (*PRESETS, entry)
 
 
+@functools.lru_cache(maxsize=NAMING_CACHE)
 def reset_target(design: Design) -> str:
     """The preset "Reset" goes to: the one the preset box names."""
     return equal_preset(design) or nearest_preset(design)

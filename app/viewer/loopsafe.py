@@ -24,13 +24,24 @@ class LoopSafeEvent(asyncio.Event):
 
     _flaplab_loop: asyncio.AbstractEventLoop
     _flaplab_thread: int | None
+    _flaplab_scheduled = False
 
     def set(self) -> None:
         if threading.get_ident() == self._flaplab_thread or self._flaplab_loop.is_closed():
             super().set()
             return
+        # Off the loop: one wake-up at a time (each is a write to the loop's self-pipe, and
+        # an update queues dozens of messages). Already set, or a set already on its way:
+        # the loop will see every message pushed before this call.
+        if self.is_set() or self._flaplab_scheduled:
+            return
+        self._flaplab_scheduled = True
         with contextlib.suppress(RuntimeError):   # a loop closed meanwhile: nobody waits
-            self._flaplab_loop.call_soon_threadsafe(super().set)
+            self._flaplab_loop.call_soon_threadsafe(self._set_on_loop)
+
+    def _set_on_loop(self) -> None:
+        self._flaplab_scheduled = False
+        super().set()
 
 
 def make_loop_safe(buffer: Any, loop: asyncio.AbstractEventLoop, loop_thread: int | None

@@ -14,6 +14,7 @@ Scene tree (mm, z up = the crank axis):
 
 from __future__ import annotations
 
+import functools
 import math
 import threading
 from typing import NamedTuple
@@ -67,6 +68,24 @@ class Instances(NamedTuple):
     wxyzs: np.ndarray
     positions: np.ndarray
     scales: np.ndarray
+
+
+PLACED_CACHE = 64           # designs whose placed parts are kept (a drag back and forth)
+
+
+@functools.lru_cache(maxsize=PLACED_CACHE)
+def placed_parts(design: Design) -> tuple[dict[str, PartMesh], dict[tuple[str, str], Instances]]:
+    """(part meshes, their instances) of `design`, kept for the last `PLACED_CACHE` designs
+    (a dragged slider goes back over the same values; every user of a design's parts in the
+    viewer asks here). Treat both as read-only."""
+    parts = part_meshes(design)
+    return parts, part_instances(parts)
+
+
+@functools.lru_cache(maxsize=PLACED_CACHE)
+def joint_segments(design: Design) -> dict[str, tuple]:
+    """The joint axis lines of `design` (`app.meshes.axis_segments`), kept like its parts."""
+    return axis_segments(design)
 
 
 def part_instances(parts: dict[str, PartMesh]) -> dict[tuple[str, str], Instances]:
@@ -143,7 +162,7 @@ def mechanism_points(cycle: Cycle, poses: int = VIEW_POSES) -> np.ndarray:
     n = cycle.samples
     ks = np.unique(np.linspace(0, n, poses, endpoint=False).astype(int))
     out = [cycle.wing_tip_mm, cycle.lever_tip_mm]
-    for part in part_meshes(cycle.design).values():
+    for part in placed_parts(cycle.design)[0].values():
         if part.body == "ground":
             out.append(part.vertices)
             continue
@@ -222,9 +241,9 @@ class MechanismScene:
         scene.set_up_direction("+z")
         self.bodies = {b: scene.add_frame(f"/mechanism/{b}", show_axes=False)
                        for b in ("ground", *BODIES)}
-        self.parts = part_meshes(cycle.design)
+        self.parts, instances = placed_parts(cycle.design)
         self.meshes: dict[tuple[str, str], viser.BatchedMeshHandle] = {
-            key: self._add_mesh(key, inst) for key, inst in part_instances(self.parts).items()}
+            key: self._add_mesh(key, inst) for key, inst in instances.items()}
         self.axes = self._add_axes(cycle.design)
         self.trails = {tip: scene.add_line_segments(
             f"/trails/{tip}", np.zeros((1, 2, 3)), (0, 0, 0), thickness=width,
@@ -252,7 +271,7 @@ class MechanismScene:
 
     def _add_axes(self, design: Design) -> dict[str, tuple]:
         out = {}
-        for joint, (start, end) in axis_segments(design).items():
+        for joint, (start, end) in joint_segments(design).items():
             base = f"/mechanism/{AXIS_BODY[joint]}/axis_{joint}"
             line = self._server.scene.add_line_segments(
                 f"{base}/line", np.array([[start, end]]), AXIS_COLORS[joint], thickness=2.0,
@@ -275,8 +294,7 @@ class MechanismScene:
     def _place(self, design: Design) -> None:
         """Move and scale every piece to `design`; shapes are never sent again, except when
         a part gains or loses pieces of a shape (a new node, never arrays out of step)."""
-        self.parts = part_meshes(design)
-        wanted = part_instances(self.parts)
+        self.parts, wanted = placed_parts(design)
         for key, inst in wanted.items():
             handle = self.meshes.get(key)
             if handle is None or len(handle.batched_positions) != len(inst.positions):
@@ -292,7 +310,7 @@ class MechanismScene:
         self._place_axes(design)       # each browser shows or hides them itself
 
     def _place_axes(self, design: Design) -> None:
-        for joint, (start, end) in axis_segments(design).items():
+        for joint, (start, end) in joint_segments(design).items():
             line, label = self.axes[joint]
             assign_array(line, "points", np.array([[start, end]]))
             assign_array(label, "position", np.asarray(end, float))

@@ -29,6 +29,7 @@ FLAT_MM = 1e-6                      # strokes closer than this lie on one anothe
 TIPS = {"wing": ("wing_span_mm", "#2e70de", 2.0), "lever": ("lever_length_mm", "#ec8a24", 1.4)}
 REFERENCE_COLOR = "#8a8a96"
 NICE = (1, 2, 5)
+FIGURE_POINTS = 180                 # points per path drawn (a drawing: sub-pixel)
 
 
 @dataclass(frozen=True)
@@ -63,7 +64,22 @@ def magnification(w_span_mm: float, px_per_mm: float, height_px: float) -> float
 
 
 def stroke_plane_html(cycle: Cycle, reference: Cycle | None = None) -> str:
-    """The figure (HTML with two SVG panels) of `cycle`'s tip paths, with `reference` dashed."""
+    """The figure (HTML with two SVG panels) of `cycle`'s tip paths, with `reference` dashed
+    (the last figure is kept: the same cycle and reference give it again at once)."""
+    global _last
+    last = _last
+    if last[0] is cycle and last[1] is reference:
+        return last[2]
+    text = _figure(cycle, reference)
+    _last = (cycle, reference, text)
+    return text
+
+
+#: (cycle, reference, figure) of the last figure drawn (one tuple: read and written whole).
+_last: tuple = (None, None, "")
+
+
+def _figure(cycle: Cycle, reference: Cycle | None) -> str:
     paths = unrolled(cycle)
     ref = unrolled(reference) if reference is not None else {}
     every = [*paths.values(), *ref.values()]
@@ -113,9 +129,10 @@ def _panel(title: str, paths: dict[str, TipPath], ref: dict[str, TipPath],
     pad = 0.5 * (height - (w_range[1] - w_range[0]) * sy)
 
     def xy(u: np.ndarray, w: np.ndarray) -> str:
-        x = left + (u - u_range[0]) * sx
-        y = top + pad + (w_range[1] - w) * sy
-        return " ".join(f"{a:.2f},{b:.2f}" for a, b in zip(x, y))
+        every = max(1, len(u) // FIGURE_POINTS)       # a drawing: the trail's samples
+        x = np.round(left + (u[::every] - u_range[0]) * sx, 2)
+        y = np.round(top + pad + (w_range[1] - w[::every]) * sy, 2)
+        return " ".join(map("{:g},{:g}".format, x.tolist(), y.tolist()))
 
     lines = []
     for path in ref.values():
