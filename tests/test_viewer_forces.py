@@ -168,3 +168,15 @@ def test_a_rejected_change_keeps_the_last_forces(viewer):
     viewer.propose("crank_radius_mm", 1e9)                    # no slider holds it
     assert viewer.room.design.crank_radius_mm == 1.5
     assert np.array_equal(viewer.gui.forces.plots["power"].data[1], data)
+
+
+def test_force_charts_have_room_for_ticks_and_their_whole_axis_title():
+    """At 100 Hz the torque and power axes showed one "0" and a cut title (issue 21): the
+    chart leaves room for several ticks and for the rotated title (about 7 px a letter)."""
+    from app.viewer.forces import PLOT_HEIGHT
+
+    plot_area = PLOT_HEIGHT - 110                 # title, x axis and its label, legend
+    for key, spec in FORCE_PLOTS.items():
+        y = spec.axes[1]
+        assert plot_area / y["space"] >= 5, key
+        assert 7 * len(y["label"]) <= plot_area, key

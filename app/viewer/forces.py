@@ -30,7 +30,7 @@ from .jobs import LatestJob
 from .scene import AXIS_COLORS
 from .updates import assign, assign_array, assign_series
 
-PLOT_HEIGHT = 170
+PLOT_HEIGHT = 230             # room for the rotated axis title and several ticks
 HOVER_DELAY_S = 0.25           # the hover synthesis waits this long for a newer design
 ARROW_MM = 10.0                # the length the arrow note speaks of
 ARROW_MAX_MM = 20.0            # the longest arrow of a cycle is at most this long

@@ -23,9 +23,17 @@ def _line(label: str, color: str, dash: bool = False) -> dict:
     return out
 
 
+#: The y axis: labels up to "-0.0125" wide, and a tick at least every Y_TICK_SPACE_PX, so a
+#: chart of PLOT_HEIGHT shows several ticks whatever the scale (uPlot's default, 30 px,
+#: left one "0" on a short chart).
+Y_AXIS_PX = 64
+Y_TICK_SPACE_PX = 18
+
+
 def _axes(y_label: str) -> tuple[dict, dict]:
     return ({"label": "crank angle (deg)", "stroke": GREY},
-            {"label": y_label, "scale": "y", "side": 3, "stroke": GREY, "size": 64})
+            {"label": y_label, "scale": "y", "side": 3, "stroke": GREY, "size": Y_AXIS_PX,
+             "space": Y_TICK_SPACE_PX})
 
 
 def lift_data(f: ForceCycle) -> tuple[np.ndarray, ...]:
