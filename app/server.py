@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import gc
+import logging
 import socket
 import sys
 from collections.abc import Iterable
@@ -61,6 +62,7 @@ def run(host: str = LOOPBACK, port: int = 8000, preset: str = "paper-prototype",
         idle_minutes: a room nobody has been in for this long closes.
         max_viewers, max_viewers_per_room: caps on connected viewer pages.
     """
+    configure_logging()
     try:
         sock = bind_socket(host, port)
     except OSError as err:
@@ -82,6 +84,21 @@ def run(host: str = LOOPBACK, port: int = 8000, preset: str = "paper-prototype",
         recorder.close()
         sock.close()
     return 0
+
+
+#: Every line of FlapLab's own log: when, how bad, where; the rooms' lines name their room.
+LOG_FORMAT = "%(asctime)s %(levelname)s %(name)s [%(threadName)s]: %(message)s"
+
+
+def configure_logging() -> None:
+    """Timestamped log lines for FlapLab's own loggers (uvicorn keeps its own)."""
+    log = logging.getLogger("app")
+    if not log.handlers:
+        handler = logging.StreamHandler()
+        handler.setFormatter(logging.Formatter(LOG_FORMAT))
+        log.addHandler(handler)
+        log.setLevel(logging.INFO)
+        log.propagate = False
 
 
 def viewer_factory(url: str, recorder: TurnRecorder):

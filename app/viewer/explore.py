@@ -81,7 +81,8 @@ class MapPanel:
         self._last_progress = 0.0
         self._computing_since = 0.0                    # worker thread only
         self._marker_lock = threading.Lock()
-        self.job = LatestJob(self._compute, self._deliver, name="flaplab-sweep-map")
+        self.job = LatestJob(self._compute, self._deliver,
+                             name=f"flaplab-sweep-map room {shared.id}")
 
     # widgets -> request
     def quantity(self) -> str:

@@ -129,8 +129,9 @@ class ForcesPanel:
             "/forces/arrows", np.zeros((len(ARROW_COLORS), 2, 3)) + [[0, 0, 0], [0, 0, 1e-4]],
             ARROW_COLORS, shaft_radius=0.16, head_radius=0.45, head_length=1.0, visible=False)
         self.cycle_job = LatestJob(lambda cycle, _: forces_of(cycle), self._show,
-                                   name="flaplab-forces")
-        self.job = LatestJob(self._hover, self._deliver, name="flaplab-lift-synthesis")
+                                   name=f"flaplab-forces room {room.id}")
+        self.job = LatestJob(self._hover, self._deliver,
+                             name=f"flaplab-lift-synthesis room {room.id}")
         handles.show_arrows.on_update(lambda e: self.show_arrows(e.target.value))
 
     # the Panel protocol

@@ -80,7 +80,7 @@ class AnalysisTab:
             with gui.add_folder("Jacobian of the serial chain"):
                 self.jacobian_h = add_jacobian(gui)
         self.synthesis = SynthesisPanel(s, room, label)
-        self.jacobian = JacobianPanel(self.jacobian_h, server.flush)
+        self.jacobian = JacobianPanel(self.jacobian_h, server.flush, room.id)
         s.propose.on_click(lambda e: self.synthesis.propose())
         s.apply.on_click(lambda e: self.synthesis.apply())
         self._visible = False
@@ -111,9 +111,10 @@ class AnalysisTab:
 class JacobianPanel:
     """The Jacobian at one crank angle, evaluated in the background when asked."""
 
-    def __init__(self, handle, flush: Callable[[], None]):
+    def __init__(self, handle, flush: Callable[[], None], room_id: str = ""):
         self.handle, self._flush = handle, flush
-        self.job = LatestJob(self._compute, self._deliver, name="flaplab-jacobian")
+        self.job = LatestJob(self._compute, self._deliver,
+                             name=f"flaplab-jacobian room {room_id}")
         self._asked: tuple[Design, float] | None = None
         self.evaluations = 0                  # how many were computed (not superseded)
 

@@ -116,7 +116,8 @@ class Viewer(InputSync, Refusals, Playback, Cameras, Sharing, ProxyFace):
         self._param_names = {h._impl.uuid: n for n, h in self.gui.params.items()}
         self.settle_s = SETTLE_S            # quiet time before every widget is sent again
         self.settled_at = 0.0               # receive time of the last browser change settled
-        self._settle = LatestJob(self._settle_when_quiet, self._settled, name="flaplab-settle")
+        self._settle = LatestJob(self._settle_when_quiet, self._settled,
+                                 name=f"flaplab-settle room {room.id}")
         self.guard = InboundGuard(server, self._check_input, self._refused,
                                   received=lambda: self._settle.submit(time.monotonic()),
                                   take=self._take)
