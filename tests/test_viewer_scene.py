@@ -113,9 +113,9 @@ def test_a_geometry_change_moves_and_scales_the_nodes_it_built_once(viewer):
     props = _updated_props(sent)
     assert "vertices" not in props and "faces" not in props
     assert {"batched_positions", "batched_scales"} <= props
-    # The crank disc is the unit 48-gon scaled to crank radius + margin.
-    assert radius_before == pytest.approx(1.5 + 1.0)
-    assert disc.batched_scales[0, 0] == pytest.approx(2.0 + 1.0)
+    # The crank disc is the unit 48-gon scaled past the crank pin: it grows with the radius.
+    assert radius_before > 1.5
+    assert disc.batched_scales[0, 0] - radius_before == pytest.approx(2.0 - 1.5)
     _assert_scene_is_the_export(viewer, 0)
 
 

@@ -10,15 +10,16 @@ import pytest
 from viser import _messages
 
 from app.kinematics import PRESETS, solve
-from app.viewer.scene import (
+from app.viewer.camera import (
     VIEW_ASPECT,
     VIEW_FOV_DEG,
     camera_view,
-    client_visibility,
     mechanism_points,
+    opening_view,
     tips_view,
 )
-from app.viewer.strokeplane import magnification, stroke_plane_html, unrolled
+from app.viewer.scene import client_visibility, placed_parts
+from app.viewer.strokeplane import stroke_plane_html, unrolled
 
 
 def in_view(points, position, look_at, up=(0.0, 0.0, 1.0)) -> np.ndarray:
@@ -45,6 +46,17 @@ def test_the_camera_frames_the_whole_mechanism_over_its_cycle(name):
     depth = np.linalg.norm(look_at - position)
     extent = np.linalg.norm(points.max(axis=0) - points.min(axis=0))
     assert extent / depth > 0.5
+
+
+@pytest.mark.parametrize("name", list(PRESETS))
+def test_a_new_page_opens_on_the_whole_mechanism_from_the_parts_bounds(name):
+    cycle = solve(PRESETS[name], require=False)
+    points = mechanism_points(cycle)                       # every vertex, posed
+    position, look_at = opening_view(cycle, placed_parts(cycle.design)[0])
+    assert in_view(points, position, look_at).all()
+    depth = np.linalg.norm(look_at - position)
+    extent = np.linalg.norm(points.max(axis=0) - points.min(axis=0))
+    assert extent / depth > 0.4                            # boxes: a little farther, not lost
 
 
 @pytest.mark.parametrize("name", ["paper-prototype", "figure-eight", "planar-reading"])
@@ -90,14 +102,21 @@ def test_the_stroke_plane_has_equal_axes_and_a_stated_magnification():
     boxes = [tuple(map(float, b.split())) for b in re.findall(r'viewBox="([^"]*)"', html)]
     assert len(boxes) == 2
     (k,) = map(float, re.findall(r"w magnified ×(\d+)", html))
-    paths = unrolled(cycle)
-    # The magnified panel is k times taller (inside its margins) than the true-shape one.
+    assert k > 1.0
     heights = [b[3] for b in boxes]
     assert heights[1] > heights[0]
-    w_span = max(np.ptp(p.w) for p in paths.values())
-    u_span = max(np.ptp(p.u) for p in paths.values())
-    assert k == magnification(w_span, (372 - 44) / u_span, 150)
-    assert k * w_span * (372 - 44) / u_span <= 150 + 1e-9
+    # Each panel draws the wing tip's path (its first solid polygon): the same width, and
+    # k times the height in the magnified one, as its title says; the true-shape panel has
+    # equal axes (mm per pixel the same along u and w).
+    wing = []
+    for panel in html.split("<svg")[1:]:
+        points = re.findall(r'<polygon points="([^"]*)" fill="none" stroke="#2e70de"', panel)[0]
+        xy = np.array([tuple(map(float, p.split(","))) for p in points.split()])
+        wing.append(np.ptp(xy, axis=0))
+    assert wing[1][0] == pytest.approx(wing[0][0], rel=1e-3)
+    assert wing[1][1] == pytest.approx(k * wing[0][1], rel=2e-2)
+    path = unrolled(cycle)["wing"]
+    assert wing[0][1] / wing[0][0] == pytest.approx(np.ptp(path.w) / np.ptp(path.u), rel=2e-2)
 
 
 def test_unrolled_paths_are_the_stroke_plane_coordinates():

@@ -15,7 +15,6 @@ Scene tree (mm, z up = the crank axis):
 from __future__ import annotations
 
 import functools
-import math
 import threading
 from typing import NamedTuple
 
@@ -25,7 +24,7 @@ import viser.transforms as tf
 from viser import _messages
 
 from ..export.speed_scale import speed_colors, trail_top_m_s
-from ..kinematics import BODIES, Cycle, Design, joint_axes
+from ..kinematics import BODIES, Cycle, Design
 from ..meshes import PartMesh, UnitShape, axis_segments, part_meshes
 from .updates import assign_array, same_array
 
@@ -41,11 +40,6 @@ GHOST_OPACITY = 0.35            # see-through, so the current trail shows inside
 GHOST_RADIUS_MM = {"wing": 0.35, "lever": 0.25}
 GHOST_SIDES = 6
 TRAIL_SEGMENTS = 180          # at most this many segments per trail (see trail_samples)
-VIEW_DIRECTION = np.array([0.9, -1.0, 0.6])   # from the look-at point towards the camera
-VIEW_FOV_DEG = 75.0   # viser's vertical field of view
-VIEW_ASPECT = 0.6     # width / height of the 3D area between the two side panels (narrowest)
-VIEW_MARGIN = 1.12    # room around what is framed
-VIEW_POSES = 12       # crank angles whose poses the framing covers
 
 
 def pose_table(cycle: Cycle) -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -154,66 +148,6 @@ def ghost_tube(points: np.ndarray, radius: float, sides: int = GHOST_SIDES
     faces = np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3),
                             np.stack([a, c, d], -1).reshape(-1, 3)])
     return rings.reshape(-1, 3), faces
-
-
-def mechanism_points(cycle: Cycle, poses: int = VIEW_POSES) -> np.ndarray:
-    """Points (M, 3) mm the whole mechanism passes through: every part's vertices posed at
-    `poses` crank angles over the cycle, and both tip trails."""
-    n = cycle.samples
-    ks = np.unique(np.linspace(0, n, poses, endpoint=False).astype(int))
-    out = [cycle.wing_tip_mm, cycle.lever_tip_mm]
-    for part in placed_parts(cycle.design)[0].values():
-        if part.body == "ground":
-            out.append(part.vertices)
-            continue
-        T = cycle.poses[part.body][ks]                        # (K, 4, 4)
-        moved = np.einsum("kij,vj->kvi", T[:, :3, :3], part.vertices) + T[:, None, :3, 3]
-        out.append(moved.reshape(-1, 3))
-    return np.concatenate(out)
-
-
-def fit_view(points: np.ndarray, direction: np.ndarray, up=(0.0, 0.0, 1.0)
-             ) -> tuple[np.ndarray, np.ndarray]:
-    """(camera position, look-at point), mm: looking along -`direction` at the centre of
-    `points` (M, 3) from just far enough that every point is in view (vertical field of view
-    `VIEW_FOV_DEG`, width / height `VIEW_ASPECT`, with `VIEW_MARGIN`)."""
-    back = direction / np.linalg.norm(direction)          # from the look-at point to the eye
-    right = np.cross(np.asarray(up, float), back)
-    if np.linalg.norm(right) < 1e-9:
-        right = np.cross([0.0, 1.0, 0.0], back)
-    right /= np.linalg.norm(right)
-    upward = np.cross(back, right)
-    lo, hi = points.min(axis=0), points.max(axis=0)
-    centre = 0.5 * (lo + hi)
-    rel = points - centre
-    tan_v = math.tan(math.radians(VIEW_FOV_DEG) / 2.0) / VIEW_MARGIN
-    tan_h = tan_v * VIEW_ASPECT
-    # A point at depth (distance - rel . back) must have |x| <= tan_h depth, |y| <= tan_v depth.
-    need = np.maximum(np.abs(rel @ right) / tan_h, np.abs(rel @ upward) / tan_v) + rel @ back
-    distance = max(float(need.max()), 1.0)
-    return centre + distance * back, centre
-
-
-def camera_view(cycle: Cycle) -> tuple[np.ndarray, np.ndarray]:
-    """(camera position, look-at point), mm: the whole mechanism over its cycle, trails
-    included, in view from the front, a little above."""
-    return fit_view(mechanism_points(cycle), VIEW_DIRECTION)
-
-
-def tips_view(cycle: Cycle) -> tuple[np.ndarray, np.ndarray]:
-    """(camera position, look-at point), mm: close to the tip trails, from half-way between
-    the usual view and face on (from outside the cylinder about c3 they lie on, where both
-    u and w show), so the trails fill the view."""
-    points = np.concatenate([cycle.wing_tip_mm, cycle.lever_tip_mm])
-    centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
-    c3 = joint_axes(cycle.design)["c3"]
-    axis = np.asarray(c3.direction, float)
-    out = centre - np.asarray(c3.point, float)
-    out -= (out @ axis) * axis
-    if np.linalg.norm(out) < 1e-9:
-        out = np.array([0.0, -1.0, 0.0])
-    usual = VIEW_DIRECTION / np.linalg.norm(VIEW_DIRECTION)
-    return fit_view(points, out / np.linalg.norm(out) + usual)
 
 
 def client_visibility(client: viser.ClientHandle, names: tuple[str, ...], visible: bool
