@@ -3,8 +3,10 @@
 The viewer keeps a list of panels and, for each published snapshot, calls `on_snapshot` on
 every one (outside the room's lock, newest snapshot only), `on_frame` for each animation
 frame and `on_visible` whenever the number of browsers showing the panel's tab goes between
-zero and some. Wiring one more panel into the viewer is one entry in `PANELS`-style lists:
-build it with `SomePanel(server, tab, room)` and append it (see `app.viewer.viewer`).
+zero and some (`app.viewer.tabs`). Wiring one more panel into the viewer is one entry in
+`app.viewer.viewer.PANELS`: the viewer adds a tab titled `name` (with the class attribute
+`icon`, a `viser.Icon`, if it has one) to the left panel, builds the panel with
+`SomePanel(server, tab, room)`, and calls its `stop()` (if it has one) when it stops.
 
     class NotesPanel:
         name = "Notes"

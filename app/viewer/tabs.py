@@ -20,7 +20,7 @@ from collections.abc import Iterable
 
 import viser
 
-from .mapview import hide_pick_css
+from .mapscript import hide_pick_css
 from .panel import Panel
 
 DEFAULT_SHOWN = frozenset({"Plots"})      # the tab viser opens first
