@@ -5,9 +5,10 @@ drawn enlarged without smoothing; encoded by Pillow, coloured with viridis from 
 axis ticks, a colour bar and the rejection reasons present. Every cell's design and values
 ride along as JSON in a `<script type="application/json">` (data, never run), formatted here
 exactly as the panel prints them. viser's HTML element does not run `<script>`, but it does
-run inline event handlers: a small one (`MAP_SCRIPT`, in `app.viewer.mapscript`) shows the cell under the pointer and,
-on a click, writes the cell into the map's hidden "map pick" text input the way typing would,
-so the browser sends it to the server like any widget change (`parse_pick` reads it back).
+run inline event handlers: a small one (`MAP_SCRIPT`, in `app.viewer.mapscript`) shows the
+cell under the pointer and, on a click, writes the cell into the map's hidden "map pick" text
+input the way typing would, so the browser sends it to the server like any widget change
+(`parse_pick` reads it back).
 
 The ring on the current design and the note under the map are a second, small element
 (`marker_html`): following the design never resends the map. It also holds the one style
