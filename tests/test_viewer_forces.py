@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import viser
 
 from app.forces import JOINTS, solve_forces
@@ -15,6 +16,27 @@ from app.viewer.gui import label
 
 WAIT_S = 20.0
 BASE = PRESETS["paper-prototype"]
+
+
+@pytest.fixture(scope="module")
+def module_viewer():
+    """One viewer for this module (starting and stopping one costs more than most tests)."""
+    from app.rooms import Room
+    from app.viewer import start_viewer
+
+    v = start_viewer(Room(BASE), draw_unwatched=True)
+    try:
+        yield v
+    finally:
+        v.stop()
+
+
+@pytest.fixture
+def viewer(module_viewer):
+    """The module's viewer, reset to a fresh one's state."""
+    from conftest import reset_viewer
+
+    return reset_viewer(module_viewer)
 
 
 def _set(viewer, name, value):
@@ -101,7 +123,7 @@ def test_forces_and_the_hover_synthesis_run_off_the_callback_thread(viewer, monk
 
     monkeypatch.setattr(forces_module, "forces_of", forces_of)
     monkeypatch.setattr(forces_module, "synthesize_lift", synthesize)
-    viewer.forces.cycle_job._compute = lambda cycle, _: forces_of(cycle)
+    monkeypatch.setattr(viewer.forces.cycle_job, "_compute", lambda cycle, _: forces_of(cycle))
     _set(viewer, "wing_chord_mm", 25.0)              # this thread stands for viser's callback
     assert {what for what, _ in ran_in} == {"forces", "hover"}
     assert all(t is not threading.current_thread() for _, t in ran_in), ran_in
