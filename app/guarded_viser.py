@@ -22,7 +22,9 @@ tests/test_doors.py checks this against the installed viser.
 from __future__ import annotations
 
 import atexit
+import base64
 import contextlib
+import hashlib
 import hmac
 import io
 import logging
@@ -151,6 +153,24 @@ def _described(state: Any) -> dict[str, Any]:
     options = getattr(state.props, "options", None)
     return {"value": state.value} if options is None else \
         {"value": state.value, "options": tuple(options)}
+
+
+#: Inline event handlers the faces put into viser's HTML widgets (fixed text, e.g. the map's):
+#: the viewer page's Content-Security-Policy allows exactly these, by hash ('unsafe-hashes'),
+#: and no other inline script (`app.web.headers.viewer_policy`).
+_PAGE_HANDLERS: set[str] = set()
+
+
+def allow_page_handler(source: str) -> str:
+    """Declare one inline handler a widget's HTML carries (its exact text); returns it."""
+    _PAGE_HANDLERS.add(source)
+    return source
+
+
+def page_handler_hashes() -> tuple[str, ...]:
+    """The CSP hash sources of the declared handlers."""
+    return tuple(sorted("'sha256-" + base64.b64encode(hashlib.sha256(s.encode()).digest())
+                        .decode() + "'" for s in _PAGE_HANDLERS))
 
 
 def connect(address: str, subprotocols: Sequence[str] | None = None,

@@ -12,7 +12,7 @@ import viser
 from fastapi.testclient import TestClient
 
 from app.rooms import new_room_id
-from app.web.headers import DEFAULT_POLICY, VIEWER_POLICY
+from app.web.headers import DEFAULT_POLICY, VIEWER_POLICY, viewer_policy
 from app.web.viser_client import CLIENT_PATCHES, FOREIGN_SOURCE_QUERIES, client_files
 
 PATHS = ["/", "/about", "/api/health", "/api/design", "/api/nothing", "/static/style.css",
@@ -45,9 +45,14 @@ def test_a_refused_host_still_gets_the_headers(client):
 
 def test_the_viewer_page_allows_only_the_labs_own_scripts_and_sockets(client):
     page = client.get(f"/r/{new_room_id()}/")
-    assert page.headers["content-security-policy"] == VIEWER_POLICY
-    policy = directives(VIEWER_POLICY)
-    assert policy["script-src"] == {"'self'", "'wasm-unsafe-eval'"}    # no inline, no eval
+    import app.viewer.mapscript  # noqa: F401  (the viewer declares the map's handler)
+
+    assert page.headers["content-security-policy"] == viewer_policy() != VIEWER_POLICY
+    policy = directives(viewer_policy())
+    # No inline script, no eval: inline handlers only the viewer's own, by hash.
+    assert {"'self'", "'wasm-unsafe-eval'", "'unsafe-hashes'"} <= policy["script-src"]
+    hashes = policy["script-src"] - {"'self'", "'wasm-unsafe-eval'", "'unsafe-hashes'"}
+    assert hashes and all(h.startswith("'sha256-") for h in hashes)
     assert policy["connect-src"] <= {"'self'", "data:", "blob:"}      # no other host
     assert "<script>" not in page.text and " on" not in re.sub(r"<noscript>.*?</noscript>",
                                                                   "", page.text)
@@ -69,7 +74,7 @@ def test_viser_client_is_unpacked_from_the_installed_package():
     assert files.version == viser.__version__
     assert files.wasm[:4] == b"\0asm" and files.css and b"__viserZstdWasm" in files.js
     for text, patched in CLIENT_PATCHES:
-        assert patched.encode() in files.js and files.js.count(text.encode()) == 1
+        assert files.js.count(patched.encode()) == 1 and text != patched
     assert b"getAll(d7)" in files.js         # where viser reads its `websocket` parameter
 
 

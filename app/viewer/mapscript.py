@@ -9,6 +9,8 @@ pick" text input the way typing would, so the browser sends it like any widget c
 
 from __future__ import annotations
 
+from .. import guarded_viser
+
 #: The inline handler of the map area (mousemove, mouseleave, click): read-out under the
 #: pointer, and a click written into the pick input ("cell <grid> <ix> <iy> <nonce>").
 MAP_SCRIPT = (
@@ -40,6 +42,7 @@ MAP_SCRIPT = (
     "tip.style.left=(px>r.width/2?px-tip.offsetWidth-12:px+12)+'px';"
     "tip.style.top=Math.max(0,py-tip.offsetHeight-8)+'px'"
 )
+guarded_viser.allow_page_handler(MAP_SCRIPT)   # the viewer page's policy allows it
 
 
 def hide_pick_css(pick: str) -> str:

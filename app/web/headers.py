@@ -12,7 +12,8 @@
 `VIEWER_POLICY` is what viser 1.1.1's client needs, measured in Chromium with every GUI
 element the lab uses (tests/browser/test_crafted_link_browser.py fails on any violation):
 its script and wasm from the lab (`'wasm-unsafe-eval'` compiles its zstd decoder; no
-`'unsafe-eval'`, so viser's `RunJavascriptMessage` cannot run), inline styles (Mantine and
+`'unsafe-eval'`, so viser's `RunJavascriptMessage` cannot run; inline handlers only those
+the viewer declares, by hash: `viewer_policy`), inline styles (Mantine and
 the lab's HTML widgets set them), images and workers from data: and blob: URLs that the client
 makes itself, and sockets and fetches to the lab only. No `'unsafe-inline'` script: HTML in a
 widget cannot run an `onerror=` handler.
@@ -23,6 +24,7 @@ from __future__ import annotations
 import base64
 import hashlib
 
+from .. import guarded_viser
 from .html import post_page
 from .limits import ASGIApp, Message, Receive, Scope, Send
 
@@ -45,6 +47,18 @@ VIEWER_POLICY = "; ".join([
     "style-src 'self' 'unsafe-inline'", "img-src 'self' data: blob:", "font-src 'self' data:",
     "connect-src 'self' data: blob:", "worker-src 'self' blob: data:", "object-src 'none'",
     "base-uri 'none'", "form-action 'self'", FRAME_ANCESTORS])
+
+
+def viewer_policy() -> str:
+    """`VIEWER_POLICY`, allowing also the inline handlers the viewer declared (the map's,
+    `app.guarded_viser.allow_page_handler`) by their hash, and no other."""
+    hashes = guarded_viser.page_handler_hashes()
+    if not hashes:
+        return VIEWER_POLICY
+    allowed = "script-src 'self' 'wasm-unsafe-eval' 'unsafe-hashes' " + " ".join(hashes)
+    return VIEWER_POLICY.replace("script-src 'self' 'wasm-unsafe-eval'", allowed, 1)
+
+
 FIXED_HEADERS = ((b"x-frame-options", b"SAMEORIGIN"), (b"x-content-type-options", b"nosniff"),
                  (b"referrer-policy", b"same-origin"))
 _CSP = b"content-security-policy"

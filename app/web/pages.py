@@ -40,7 +40,7 @@ from ..rooms import (
     new_room_id,
     valid_room_id,
 )
-from .headers import VIEWER_POLICY
+from .headers import viewer_policy
 from .html import notice_page, post_page
 from .review import EDITOR_QUERY, editor_cookie, is_editor
 from .share import SHARE_PATH, design_from_query, has_design_parameters, share_query
@@ -144,7 +144,7 @@ def room(request: Request, room_id: str) -> Response:
         return notice_page("The lab is full", [full], 503, links=[("Try again", room_path(
             room_id))], reason="lab-full", headers={"Retry-After": "30"})
     return HTMLResponse(viewer_page(), headers={"Cache-Control": "no-cache",
-                                                "Content-Security-Policy": VIEWER_POLICY})
+                                                "Content-Security-Policy": viewer_policy()})
 
 
 def _without_foreign_source(request: Request, room_id: str) -> Response:

@@ -110,20 +110,29 @@ def test_a_crafted_link_changes_nothing_and_opens_no_foreign_socket(browser, rev
         context.close()
 
 
-def test_the_viewer_page_runs_under_its_policy(browser, review_lab):
-    """Every GUI element of the lab renders under the viewer's policy: the only violation is
-    viser's splat sorter asking for eval at load (FlapLab shows no splats)."""
-    lab, errors = review_lab, []
-    context = browser.new_context()
-    try:
-        context.add_init_script(RECORD_VIOLATIONS)
-        page = open_lab(context, lab.room_url(lab.rooms.default), errors)
-        for tab in page.get_by_role("tab").all():
-            tab.click()
-            page.wait_for_timeout(300)
-        violations = page.evaluate("window.__violations")
-        assert [v for v in violations if v["blocked"] != "eval"] == [], violations
-        assert all(v["source"].endswith("/client.js") for v in violations), violations
-        assert errors == [], errors
-    finally:
-        context.close()
+def test_the_viewer_page_runs_under_its_policy(browser):
+    """Every GUI element of the lab renders under the viewer's policy, the map's declared
+    inline handler runs (its read-out under the pointer): the only violation is viser's
+    splat sorter asking for eval at load (FlapLab shows no splats)."""
+    errors = []
+    with running_lab() as lab:
+        viewer = lab.rooms.create().face
+        viewer.gui.playing.value = False
+        context = browser.new_context()
+        try:
+            context.add_init_script(RECORD_VIOLATIONS)
+            page = open_lab(context, lab.room_url(viewer.room), errors)
+            for name in ("Forces", "Analysis", "Plots", "Map"):     # every panel shown once
+                page.get_by_role("tab", name=name).click()
+                page.wait_for_timeout(300)
+            page.get_by_role("button", name="Compute map").click()
+            image = page.locator("img.flaplab-map")
+            image.wait_for(state="visible", timeout=60_000)
+            image.hover()
+            page.locator(".flaplab-map-tip").wait_for(state="visible", timeout=10_000)
+            violations = page.evaluate("window.__violations")
+            assert [v for v in violations if v["blocked"] != "eval"] == [], violations
+            assert all(v["source"].endswith("/client.js") for v in violations), violations
+            assert errors == [], errors
+        finally:
+            context.close()
