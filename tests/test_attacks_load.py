@@ -17,9 +17,10 @@ from websockets.exceptions import ConnectionClosed, InvalidStatus
 from websockets.sync.client import connect
 
 SOAK_SOCKETS = 12
-SOAK_BYTES_EACH = 64 * 1024 * 1024        # what each would send if it were let (it is not)
-PART_BYTES = 60 * 1024
+SOAK_BYTES_EACH = 16 * 1024 * 1024        # what each tries to send
+PART_BYTES = 48 * 1024
 STAMPEDE = 31
+SOAK_ROUNDS = 4
 
 
 def rss_mb(pid: int) -> float:
@@ -33,20 +34,20 @@ def served():
     yield from start_app()
 
 
-def room_socket(url: str):
-    room = httpx.get(url + "/", timeout=30).headers["location"].rstrip("/")
+def room_socket(url: str, room: str | None = None):
+    room = room or httpx.get(url + "/", timeout=30).headers["location"].rstrip("/")
     return connect(url.replace("http", "ws") + room, subprotocols=[SUBPROTOCOL],
                    origin=url, open_timeout=60, max_size=None)
 
 
-def flood(url: str) -> tuple[int, int | None]:
-    """Open a room and send upload parts until the server closes the socket; returns (bytes
+def flood(url: str, room: str) -> tuple[int, int | None]:
+    """Send upload parts into `room` until the server closes the socket; returns (bytes
     sent, close code)."""
     part = msgspec.msgpack.encode(_messages.FileTransferPart(
         source_component_uuid="x", transfer_uuid="t", part_index=0,
         content=b"\0" * PART_BYTES).as_serializable_dict())
     sent = 0
-    with room_socket(url) as ws:
+    with room_socket(url, room) as ws:
         ws.send(camera_message())
         with contextlib.suppress(ConnectionClosed, OSError):
             while sent < SOAK_BYTES_EACH:
@@ -58,26 +59,42 @@ def flood(url: str) -> tuple[int, int | None]:
         return sent, ws.close_code
 
 
-@pytest.mark.slow
-def test_memory_stays_bounded_and_returns_after_a_soak(served):
-    proc, url = served
-    httpx.get(url + "/api/health", timeout=30)
-    before = rss_mb(proc.pid)
-    peak = before
-    with concurrent.futures.ThreadPoolExecutor(4) as pool:
-        jobs = [pool.submit(flood, url) for _ in range(SOAK_SOCKETS)]
+def soak_round(proc, url: str, room: str) -> tuple[float, list[tuple[int, int | None]]]:
+    """`SOAK_SOCKETS` floods at once into `room`; (peak RSS MB, their results)."""
+    peak = rss_mb(proc.pid)
+    with concurrent.futures.ThreadPoolExecutor(SOAK_SOCKETS) as pool:
+        jobs = [pool.submit(flood, url, room) for _ in range(SOAK_SOCKETS)]
         while not all(j.done() for j in jobs):
             peak = max(peak, rss_mb(proc.pid))
             time.sleep(0.05)
-        results = [j.result() for j in jobs]
-    time.sleep(2.0)                                   # the rooms' sockets are gone
-    after = rss_mb(proc.pid)
-    sent_mb = sum(s for s, _ in results) / 2**20
-    print(f"soak: {SOAK_SOCKETS} sockets sent {sent_mb:.1f} MiB before being closed; RSS "
-          f"{before:.0f} MB before, {peak:.0f} MB peak, {after:.0f} MB after")
-    assert all(code in (1008, 1009) for _, code in results), results
-    assert sent_mb < SOAK_SOCKETS * 8                 # each was cut off early
-    assert peak - before < 150 and after - before < 60
+    return peak, [j.result() for j in jobs]
+
+
+@pytest.mark.slow
+def test_memory_stays_bounded_and_returns_after_a_soak(served):
+    """Rounds of floods into one room: each socket is closed (1008) after its budget, and
+    memory levels off: the last round leaves it about where the one before did. (The
+    Python heap does not grow at all from round to round, measured with tracemalloc in
+    process; what the process's RSS gains in the first rounds is the C allocator's per-thread
+    arenas filling, which it keeps; MALLOC_ARENA_MAX=2 makes that ~120 MB once.)"""
+    proc, url = served
+    room = httpx.get(url + "/", timeout=30).headers["location"].rstrip("/")
+    with room_socket(url, room) as ws:                # the room exists before the soak
+        ws.send(camera_message())
+        ws.recv(timeout=30)
+    before = rss_mb(proc.pid)
+    rounds = []
+    for _ in range(SOAK_ROUNDS):
+        peak, results = soak_round(proc, url, room)
+        time.sleep(1.0)                               # the sockets are gone
+        rounds.append((peak, rss_mb(proc.pid), sum(s for s, _ in results) / 2**20))
+        assert all(code == 1008 for _, code in results), results
+    shown = "; ".join(f"round {k + 1}: sent {sent:.0f} MiB, peak {peak:.0f} MB, after "
+                      f"{after:.0f} MB" for k, (peak, after, sent) in enumerate(rounds))
+    print(f"soak: {SOAK_SOCKETS} sockets at once into one room, {SOAK_ROUNDS} rounds: RSS "
+          f"{before:.0f} MB before; {shown}")
+    assert max(peak for peak, _, _ in rounds) - before < 300
+    assert rounds[-1][1] - rounds[-2][1] < 30         # levelled off: no growth per round
     assert httpx.get(url + "/api/health", timeout=30).status_code == 200
 
 

@@ -37,7 +37,7 @@ HEADER_TIMEOUT_S = 10.0
 BODY_TIMEOUT_S = 10.0
 KEEP_ALIVE_S = 5
 WS_PING_S = 20.0
-WS_MAX_BYTES = 16 * 1024 * 1024
+WS_MAX_BYTES = 64 * 1024       # a viewer page sends small frames (app.web.proxy); larger: 1009
 
 
 def error_bytes(reason: str, message: str) -> bytes:

@@ -38,6 +38,7 @@ from websockets.asyncio.client import ClientConnection
 
 from .. import guarded_viser
 from ..rooms import Room, RoomRegistry, RoomsBusy, RoomsFull, made_here, valid_room_id
+from .limits import WS_MAX_BYTES
 from .pacing import CAMERA_BURST, CAMERAS_PER_S, InputPacer, TokenBucket
 from .review import is_editor
 from .review_gate import admit_read_only, refresh_banners, review_rewrite
@@ -57,7 +58,7 @@ ROOM_SOCKET_PATH = "/r/{room_id}"
 LEGACY_SOCKET_PATH = "/viewer"
 TOO_MUCH = 1008                  # websocket close code: policy violation
 DEFAULT_FIRST_CAMERA_S = 10.0
-MAX_FRAME_BYTES = 64 * 1024
+MAX_FRAME_BYTES = WS_MAX_BYTES       # uvicorn already refuses larger ones (1009)
 BYTES_PER_S, BYTES_BURST = 256 * 1024, 1024 * 1024
 FRAMES_PER_S, FRAMES_BURST = 120.0, 240
 SEND_TIMEOUT_S = 30.0
