@@ -7,11 +7,15 @@ Each test speaks viser's wire as a hostile script would, through the public port
 from __future__ import annotations
 
 import contextlib
+import gc
+import json
 import logging
+import random
 import threading
 import time
 from collections.abc import Iterator
 
+import httpx
 import msgspec
 import pytest
 from viser import _messages
@@ -228,3 +232,85 @@ def test_download_presses_take_places_in_the_bounded_heavy_queue(viewer):
         gate.set()
         downloads.run_heavy = before
         pool.close()
+
+
+# ---------------------------------------------------------------- fuzz: no traceback
+
+
+def _random_value(rng: random.Random, depth: int = 0):
+    kinds = ["int", "float", "str", "bool", "none", "bytes"] + (["list", "map"] if depth < 2
+                                                                 else [])
+    kind = rng.choice(kinds)
+    if kind == "int":
+        return rng.choice([0, -1, 1, 2**31, -(2**63), 2**64 - 1, rng.randint(-9, 9)])
+    if kind == "float":
+        return rng.choice([0.0, -0.0, 1e308, -1e-308, float("inf"), float("nan"), rng.random()])
+    if kind == "str":
+        return rng.choice(["", "x" * 200, "<img src=x onerror=alert(1)>", "\u0000", "é"])
+    if kind == "bytes":
+        return rng.randbytes(rng.randint(0, 64))
+    if kind == "list":
+        return [_random_value(rng, depth + 1) for _ in range(rng.randint(0, 4))]
+    if kind == "map":
+        return {rng.choice(["uuid", "value", "updates", "type", "k"]): _random_value(rng, depth + 1)
+                for _ in range(rng.randint(0, 3))}
+    return rng.choice([True, False, None])
+
+
+def fuzz_frames(rng: random.Random, uuids: list[str], count: int) -> list[bytes | str]:
+    """Frames a hostile page might send: noise, and viser messages with fields of any kind."""
+    kinds = sorted(viser_wire.CLIENT_MESSAGES | set(viser_wire.REFUSED_MESSAGES)) + ["Nope"]
+    frames: list[bytes | str] = []
+    for _ in range(count):
+        pick = rng.random()
+        if pick < 0.1:
+            frames.append(rng.randbytes(rng.randint(0, 200)))
+        elif pick < 0.15:
+            frames.append("text frame")
+        elif pick < 0.6:
+            frames.append(gui_update_message(rng.choice(uuids), value=_random_value(rng)))
+        else:
+            message = {"type": rng.choice(kinds)}
+            for name in ("uuid", "updates", "value", "position", "wxyz", "source_component_uuid",
+                         "transfer_uuid", "part_index", "content", "request_uuid", "fov"):
+                if rng.random() < 0.4:
+                    message[name] = _random_value(rng)
+            frames.append(msgspec.msgpack.encode(message))
+    return frames
+
+
+def test_fuzzed_frames_and_requests_leave_no_traceback(caplog, capfd):
+    with running_lab() as lab:
+        _fuzz(lab, caplog)
+    gc.collect()
+    logged = [r.getMessage() for r in caplog.records
+              if r.exc_info or "Traceback" in r.getMessage()]
+    err = capfd.readouterr().err
+    assert logged == [] and "Traceback" not in err, (logged, err[-3000:])
+
+
+def _fuzz(lab: Lab, caplog) -> None:
+    caplog.set_level(logging.WARNING)
+    rng = random.Random(17)
+    room = lab.rooms.create()
+    server = room.face.server
+    uuids = list(server.gui._gui_input_handle_from_uuid)
+    for _ in range(4):
+        with page_socket(lab, room.id) as ws:
+            with contextlib.suppress(ConnectionClosed):
+                for frame in fuzz_frames(rng, uuids, 150):
+                    ws.send(frame)
+            drain(ws, 0.5)
+    with httpx.Client(base_url=lab.url, timeout=30, headers={"Origin": lab.url}) as client:
+        for _ in range(120):
+            path = rng.choice(["/api/design", f"/api/rooms/{room.id}/design", "/api/solve",
+                               "/api/forces", "/api/rooms", "/share", f"/r/{room.id}/"])
+            method = rng.choice(["GET", "POST", "PUT", "PATCH"])
+            body = {rng.choice(["crank_radius_mm", "preset", "arrays", "review", "x"]):
+                    _random_value(rng) for _ in range(rng.randint(0, 3))}
+            response = client.request(method, path, content=json.dumps(body, default=str))
+            assert response.status_code < 500, (method, path, body, response.text[:200])
+    with page_socket(lab, room.id) as ws:                         # the room still works
+        ws.send(gui_update_message(room.face.gui.params["crank_radius_mm"]._impl.uuid,
+                                   value=1.6))
+        wait_for(lambda: abs(room.design.crank_radius_mm - 1.6) < 1e-9, "the room to work")
