@@ -27,6 +27,7 @@ from pathlib import Path
 
 import httpx
 import pytest
+import viser
 
 from app.web.docs import ASSETS_URL
 
@@ -132,7 +133,9 @@ def test_installed_flaplab_serves_the_about_page_lab_docs_and_api(lab):
         for entrance in ("/", "/viewer/"):          # both lead to a room of the lab's own
             viewer = http.get(entrance, follow_redirects=True)
             assert viewer.status_code == 200 and "/r/" in str(viewer.url)
-            assert "viser" in viewer.text.lower() and len(viewer.content) > 100_000
+            assert "/viser-client/" in viewer.text          # viser's client, as files
+        client = http.get(f"/viser-client/{viser.__version__}/client.js")
+        assert client.status_code == 200 and len(client.content) > 1_000_000
         for page, asset in (("/docs", "swagger-ui-bundle.js"), ("/redoc", "redoc.standalone.js")):
             docs = http.get(page)
             assert docs.status_code == 200 and f"{ASSETS_URL}/{asset}" in docs.text
