@@ -158,8 +158,7 @@ def build_cycle(design: Design, state: LoopState, tips: tuple[np.ndarray, ...],
         wing_tip_speed_max_m_s=float(figures.wing_speed_max[0]) / 1e3,
         slide_stroke_mm=tuple(float(s) for s in figures.slide_strokes[0]),
         stroke_limit_mm=design.stroke_limit_mm, trail_shape=shape)
-    poses = state.transforms or {b: se3.transforms(state.rot[b], state.trans[b])
-                                 for b in BODIES}
+    poses = {b: se3.transforms(state.rot[b], state.trans[b]) for b in BODIES}
     arrays = dict(
         crank_deg=np.degrees(state.theta), time_s=state.theta / design.crank_rad_s,
         flap_deg=np.degrees(psi), flap_rate_rad_s=state.psi_rate,

@@ -32,8 +32,6 @@ class LoopState:
         trans: body -> (N, 3) world-from-body translation, mm (or None).
         slide_det: (N,) det [u1, v, u3] of the slide matrix (zero at a jam), or None where
             the reading has an idle slide (planar) or the method does not form it.
-        transforms: body -> (N, 4, 4) world-from-body transforms, where the solver made them
-            (rot and trans are then views of them), else None.
     """
 
     theta: np.ndarray
@@ -47,7 +45,6 @@ class LoopState:
     rot: dict[str, np.ndarray] | None = None
     trans: dict[str, np.ndarray] | None = None
     slide_det: np.ndarray | None = None
-    transforms: dict[str, np.ndarray] | None = None
 
     def at(self, i: int) -> LoopState:
         """Design i of a batched state."""

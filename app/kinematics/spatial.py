@@ -119,13 +119,12 @@ def solve_spatial(geom: ReferenceGeometry, omega: np.ndarray, theta: np.ndarray,
     else:
         dd_psi = dd_s3 = np.full_like(psi, np.nan)
     slides = np.stack([s1, s2, s3], axis=-1)
-    rot = trans = angles = transforms = None
+    rot = trans = angles = None
     if poses:
-        rot, trans, angles, transforms = _poses(geom, loop, theta, (cos_t, sin_t),
-                                                (cos_p, sin_p), psi, slides)
+        rot, trans, angles = _poses(geom, loop, theta, (cos_t, sin_t), (cos_p, sin_p), psi,
+                                    slides)
     return LoopState(
         theta=theta, rot=rot, trans=trans, joint_angles=angles, psi=psi, slides=slides,
-        transforms=transforms,
         psi_rate=om * d_psi, psi_accel=om * om * dd_psi, slide3_rate=om * d_s3,
         slide3_accel=om * om * dd_s3, slide_det=det)
 
@@ -203,77 +202,82 @@ def _frame_form(y: np.ndarray, u3: np.ndarray) -> np.ndarray:
 
 
 def _poses(geom, loop, theta, crank, frame, psi, slides):
-    """Rotations, translations and joint angles (M, N, ...) of the bodies, and the bodies'
-    4 x 4 transforms (M, N, 3, 4, 4) they are views of.
+    """Rotations, translations and joint angles (M, N, ...) of the bodies.
 
-    Every entry is linear in the products a_i b_j of a = (1, cos theta, sin theta) and
-    b = (1, cos psi, sin psi), the rod's slide along c1 times a_i, and the frame's slide along
-    c3 (`_pose_table`), so all of them are one matrix product per design.
+    Each is linear in the crank's a = (1, cos theta, sin theta), the frame's
+    b = (1, cos psi, sin psi), or their products a_i b_j, with coefficients fixed per design
+    (`_pose_tables`): a few products over short sums per design, no 3 x 3 algebra per sample.
     """
-    cos_t, sin_t = (np.broadcast_to(x, psi.shape) for x in crank)
+    cos_t, sin_t = crank
     cos_p, sin_p = frame
-    a = np.stack([np.ones_like(cos_t), cos_t, sin_t], axis=-1)
-    b = np.stack([np.ones_like(cos_p), cos_p, sin_p], axis=-1)
-    basis = np.concatenate([(a[..., :, None] * b[..., None, :]).reshape(psi.shape + (9,)),
-                            slides[..., :1] * a, slides[..., 2:3]], axis=-1)
-    out = basis @ _pose_table(geom, loop)
-    transforms = out[..., :48].reshape(psi.shape + (3, 4, 4))
-    bodies = dict(zip(("crank", "rod", "frame"), np.moveaxis(transforms, -3, 0)))
-    rot = {k: t[..., :3, :3] for k, t in bodies.items()}
-    trans = {k: t[..., :3, 3] for k, t in bodies.items()}
-    dots = out[..., 48:]
+    a = np.stack([np.ones_like(cos_t), cos_t, sin_t], axis=-1)                  # (N, 3)
+    b = np.stack([np.ones_like(cos_p), cos_p, sin_p], axis=-1)                  # (M, N, 3)
+    ab = (a[:, :, None] * b[..., None, :]).reshape(psi.shape + (9,))
+    t = _pose_tables(geom, loop)
+    shape = psi.shape + (3, 3)
+    crank_rot = np.einsum("ni,ic->nc", a, _ROT_Z.reshape(3, 9)).reshape(-1, 3, 3)
+    rot = {"crank": np.broadcast_to(crank_rot, shape),
+           "rod": np.einsum("mnk,mkc->mnc", ab, t.rod_rot).reshape(shape),
+           "frame": np.einsum("mnj,mjc->mnc", b, t.frame_rot).reshape(shape)}
+    u1 = np.einsum("ni,mic->mnc", a, loop.u1)
+    trans = {"crank": np.zeros(psi.shape + (3,)),
+             "rod": np.einsum("mnk,mkc->mnc", ab, t.rod_trans) + slides[..., :1] * u1,
+             "frame": np.einsum("mnj,mjc->mnc", b, t.frame_trans)
+             + slides[..., 2:3] * geom.u3[:, None]}
+    dots = np.einsum("mnk,mkc->mnc", ab, t.dots)
     c1 = _wrap(np.arctan2(dots[..., 0], dots[..., 1]) + theta) - theta
     c2 = np.arctan2(-dots[..., 2], dots[..., 3])
     angles = np.stack([np.broadcast_to(theta, psi.shape), c1, c2, psi], axis=-1)
-    return rot, trans, angles, bodies
+    return rot, trans, angles
 
 
-#: Rows of `_pose_table`: a_i b_j at 3 i + j, then the c1 slide times a_i, then the c3 slide.
-_AB, _S1A, _S3 = 0, 9, 12
+@dataclass(frozen=True)
+class _PoseTables:
+    """Coefficients of the poses per design: over a_i b_j (row 3 i + j), rod_rot (M, 9, 9),
+    rod_trans (M, 9, 3) and dots (M, 9, 4); over b_j, frame_rot (M, 3, 9) and
+    frame_trans (M, 3, 3)."""
+
+    rod_rot: np.ndarray
+    rod_trans: np.ndarray
+    dots: np.ndarray
+    frame_rot: np.ndarray
+    frame_trans: np.ndarray
 
 
-def _pose_table(geom: ReferenceGeometry, loop: SphericalLoop) -> np.ndarray:
-    """(M, 13, 52): the crank's, rod's and frame's 4 x 4 transforms (48 columns) and the four
-    dot products of the joint angles (`_joint_dots`) as linear maps of the pose basis.
+def _pose_tables(geom: ReferenceGeometry, loop: SphericalLoop) -> _PoseTables:
+    """The poses' coefficients (`_PoseTables`).
 
     Crank: Rz(theta) = sum a_i Z_i. Frame: Rodrigues about the fixed c3, I + sin psi K +
     (1 - cos psi) K^2, translated by its slide along c3 less the turn of p3. Rod: its frame
     (c1, c2 normal to c1, c1 x c2) now against the same frame e0 at the reference,
     u1 e0_1^T + (v - c12 u1) e0_2^T / s12 + (u1 x v) e0_3^T / s12, with u1 = sum a_i U_i and
-    v = sum b_j V_j, translated so the crank pin (slid along c1) stays on c1.
+    v = sum b_j V_j, translated so the crank pin (then slid along c1) stays on c1.
     """
     m = loop.u1.shape[0]
-    u1f, pinf, vf = loop.u1, loop.pin, loop.u2                 # (M, 3, 3): rows i or j
+    u1f, vf = loop.u1, loop.u2                                 # (M, 3, 3): rows i or j
     c12 = loop.cos_twist[:, 0, 0]
     s12 = np.sqrt(1.0 - c12 * c12)
-    e1, e2, e3 = geom.u1, (geom.u2 - c12[:, None] * geom.u1) / s12[:, None], \
-        cross(geom.u1, geom.u2) / s12[:, None]
-    table = np.zeros((m, 13, 3, 4, 4))
-    crank, rod, frame = table[:, :, 0], table[:, :, 1], table[:, :, 2]
+    inv = (1.0 / s12)[:, None]
+    e1, e2, e3 = geom.u1, (geom.u2 - c12[:, None] * geom.u1) * inv, \
+        cross(geom.u1, geom.u2) * inv
     k = se3.hat(geom.u3)
     k2 = k @ k
     k2p3 = (k2 @ geom.p3[..., None])[..., 0]
-    # Rows 0:9:3 are a_i (b_0 = 1), rows 0:3 are b_j (a_0 = 1).
-    crank[:, 0:9:3, :3, :3] = _ROT_Z
-    frame[:, 0:3, :3, :3] = np.stack([np.eye(3) + k2, -k2, k], axis=1)
-    frame[:, 0:3, :3, 3] = np.stack([-k2p3, k2p3, -cross(geom.u3, geom.p3)], axis=1)
-    frame[:, _S3, :3, 3] = geom.u3
-    crank[:, 0, 3, 3] = rod[:, 0, 3, 3] = frame[:, 0, 3, 3] = 1.0
-    inv = (1.0 / s12)[:, None]
-    u1xv = cross(u1f[:, :, None, :], vf[:, None, :, :]).reshape(m, 9, 3)
-    rod[:, 0:9, :3, :3] = _outer(u1xv, e3 * inv)
-    rod[:, 0:9:3, :3, :3] += _outer(u1f, e1 - c12[:, None] * inv * e2)
-    rod[:, 0:3, :3, :3] += _outer(vf, e2 * inv)
-    rod[:, :, :3, 3] = -(rod[:, :, :3, :3] @ geom.pin[:, None, :, None])[..., 0]
-    rod[:, 0:9:3, :3, 3] += pinf
-    rod[:, _S1A:_S3, :3, 3] = u1f
-    dots = _joint_dots(geom, loop, e1, e2, e3, c12, s12)
-    return np.concatenate([table.reshape(m, 13, 48), dots], axis=-1)
+    frame_rot = np.stack([np.eye(3) + k2, -k2, k], axis=1).reshape(m, 3, 9)
+    frame_trans = np.stack([-k2p3, k2p3, -cross(geom.u3, geom.p3)], axis=1)
+    rod = _outer(cross(u1f[:, :, None, :], vf[:, None, :, :]).reshape(m, 9, 3), e3 * inv)
+    rod[:, 0:9:3] += _outer(u1f, e1 - c12[:, None] * inv * e2)       # rows a_i b_0
+    rod[:, 0:3] += _outer(vf, e2 * inv)                               # rows a_0 b_j
+    rod_trans = -np.einsum("mkij,mj->mki", rod, geom.pin)
+    rod_trans[:, 0:9:3] += loop.pin
+    return _PoseTables(rod.reshape(m, 9, 9), rod_trans, _joint_dots(geom, loop, e2, e3, c12,
+                                                                      s12), frame_rot,
+                       frame_trans)
 
 
-def _joint_dots(geom, loop, e1, e2, e3, c12, s12) -> np.ndarray:
-    """(M, 13, 4): the c1 and c2 turns' sines and cosines (up to a common factor) as linear
-    maps of the pose basis.
+def _joint_dots(geom, loop, e2, e3, c12, s12) -> np.ndarray:
+    """(M, 9, 4): the c1 and c2 turns' sines and cosines (up to a common factor) over the
+    products a_i b_j.
 
     c1 turns the rod's reference frame e0 (carried by the crank) into its frame now about
     u1: atan2(v . Rz e0_3, v . Rz e0_2); c2 turns f0 = (u1_0 - c12 u2_0) / s12 (carried by the
@@ -285,10 +289,9 @@ def _joint_dots(geom, loop, e1, e2, e3, c12, s12) -> np.ndarray:
     f0 = (geom.u1 - c12[:, None] * geom.u2) / s12[:, None]
     crank_rows = _crank_form(np.stack([e3, e2], axis=1))              # (M, 2, 3, 3)
     frame_rows = _frame_form(np.stack([e3, f0], axis=1), geom.u3[:, None])
-    out = np.zeros((len(e1), 13, 4))
-    out[:, :9, :2] = np.einsum("mcik,mjk->mijc", crank_rows, loop.u2).reshape(-1, 9, 2)
-    out[:, :9, 2:] = np.einsum("mik,mcjk->mijc", loop.u1, frame_rows).reshape(-1, 9, 2)
-    return out
+    return np.concatenate(
+        [np.einsum("mcik,mjk->mijc", crank_rows, loop.u2).reshape(-1, 9, 2),
+         np.einsum("mik,mcjk->mijc", loop.u1, frame_rows).reshape(-1, 9, 2)], axis=-1)
 
 
 def _outer(x: np.ndarray, y: np.ndarray) -> np.ndarray:
