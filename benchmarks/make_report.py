@@ -75,6 +75,7 @@ def run_one(name: str, baseline_root: Path | None, timeout_s: float) -> dict:
                                    for r in written.get("rows", [])]
                 if not section["rows"]:
                     section["status"] = "wrote no rows"
+        section["error"] = section["error"].replace(str(out), "FILE")
         section["seconds"] = round(time.monotonic() - start, 1)
         section["load_after"] = list(os.getloadavg())
         print(f"   {section['status']} in {section['seconds']} s", flush=True)
