@@ -80,15 +80,22 @@ def write_raw(path: Path, raw: dict) -> None:
 
 def now_and_baseline(script: str, args: argparse.Namespace, measure, *extra: str):
     """This checkout's raw figures and, with `--baseline-root`, the same script's on that
-    checkout (run after, in the same run): (Rows, now, baseline or None). In a `--raw-out`
+    checkout (run after, in the same run): (Rows, now, baseline or None: also where that
+    checkout cannot run the script, which a row then says). In a `--raw-out`
     run (the baseline side) only measure, write the raw figures and return None."""
     if args.raw_out:
         write_raw(args.raw_out, measure())
         return None
     rows = Rows(script, f"; baseline tree {args.baseline_root}" if args.baseline_root else "")
     now = measure()
-    base = (measure_in(args.baseline_root, Path(script).name, *(["--quick"] * args.quick),
-                       *extra) if args.baseline_root else None)
+    base = None
+    if args.baseline_root:
+        try:
+            base = measure_in(args.baseline_root, Path(script).name,
+                              *(["--quick"] * args.quick), *extra)
+        except subprocess.CalledProcessError as err:   # e.g. it lacks what is measured
+            rows.add(f"baseline tree {args.baseline_root}", "could not run this benchmark "
+                     f"(exit {err.returncode}): the figures' natural baselines stand instead")
     return rows, now, base
 
 
