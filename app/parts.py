@@ -17,7 +17,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from .kinematics.design import Batch, Design, batch_of
-from .kinematics.geometry import EZ, ReferenceGeometry, build_geometry
+from .kinematics.geometry import EZ, ReferenceGeometry, design_geometry
 from .kinematics.reasons import reject
 from .kinematics.se3 import cross, dot
 
@@ -138,11 +138,10 @@ def design_layout(design: Design) -> Layout:
     Raises:
         DesignError: the reference assembly does not exist (as `reference_geometry`).
     """
-    batch = batch_of(design)
-    geom, codes = build_geometry(batch)
-    if codes[0]:
-        raise reject(int(codes[0]), design)
-    return layout_of(batch, geom)
+    geom, code = design_geometry(design)
+    if code:
+        raise reject(code, design)
+    return layout_of(batch_of(design), geom)
 
 
 def layout_of(batch: Batch, geom: ReferenceGeometry) -> Layout:

@@ -22,8 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..kinematics import Cycle
-from ..kinematics.design import batch_of
-from ..kinematics.geometry import EZ, ReferenceGeometry, build_geometry
+from ..kinematics.geometry import EZ, ReferenceGeometry, design_geometry
 from ..kinematics.se3 import cross, dot
 
 MM = 1e-3
@@ -60,7 +59,7 @@ def cycle_kinematics(cycle: Cycle, geom: ReferenceGeometry | None = None) -> Kin
             caller has it.
     """
     if geom is None:
-        geom, _ = build_geometry(batch_of(cycle.design))
+        geom, _ = design_geometry(cycle.design)
     u3 = geom.u3[0]
     poses = {b: T[None] for b, T in cycle.poses.items()}
     return Kinematics(

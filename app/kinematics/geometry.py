@@ -8,6 +8,7 @@ Everything here is in mm and unit vectors; angles are radians. `build_geometry` 
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, fields
 from functools import cached_property
 
@@ -18,6 +19,7 @@ from .reasons import Codes, reject
 from .se3 import cross, dot, solve_rows, unit
 
 EZ = np.array([0.0, 0.0, 1.0])
+DESIGNS_KEPT = 16           # designs whose geometry `design_geometry` keeps
 
 #: Bodies each joint connects, in loop order.
 JOINT_BODIES = {
@@ -84,10 +86,23 @@ def reference_geometry(design: Design) -> ReferenceGeometry:
         DesignError: c2 cannot be placed at the given angles and distances (not-assemblable),
             or the axes are degenerate at the reference (jams).
     """
-    geom, codes = build_geometry(batch_of(design))
-    if codes[0]:
-        raise reject(int(codes[0]), design)
+    geom, code = design_geometry(design)
+    if code:
+        raise reject(code, design)
     return geom.at(0)
+
+
+@functools.lru_cache(maxsize=DESIGNS_KEPT)
+def design_geometry(design: Design) -> tuple[ReferenceGeometry, int]:
+    """The geometry of one design as a batch of one (fields (1, 3), read-only) and its
+    rejection code (0 where the reference exists), kept for the last few designs: one change
+    of the design asks for it several times (the solve, the parts, the joint axes)."""
+    geom, codes = build_geometry(batch_of(design))
+    for f in fields(geom):
+        value = getattr(geom, f.name)
+        if isinstance(value, np.ndarray):
+            value.setflags(write=False)
+    return geom, int(codes[0])
 
 
 def joint_axes(design: Design) -> dict[str, JointAxis]:
@@ -198,4 +213,4 @@ def _finite(geom: ReferenceGeometry, codes: np.ndarray) -> ReferenceGeometry:
 
 
 __all__ = ["EZ", "JOINT_BODIES", "JointAxis", "ReferenceGeometry", "build_geometry",
-           "joint_axes", "reference_geometry"]
+           "design_geometry", "joint_axes", "reference_geometry"]

@@ -17,7 +17,7 @@ from . import planar, spatial
 from .cycle import Cycle, Figures, build_cycle, cycle_figures
 from .design import Batch, Design, batch_of
 from .errors import DesignError, Warning
-from .geometry import ReferenceGeometry, build_geometry
+from .geometry import ReferenceGeometry, build_geometry, design_geometry
 from .loop import LoopState, frame_point_motion
 from .numeric import solve_numeric
 from .reasons import CAUSE_NAMES, Codes, code_of, reject
@@ -73,7 +73,7 @@ def solve(design: Design, samples: int = 360, method: str = "closed-form",
         return solve_mechanism(design, samples)  # type: ignore[return-value]
     _check_request(samples, method)
     batch = batch_of(design)
-    geom, codes = prepare(batch, validated=True)
+    geom, codes = prepare_design(design, batch)
     code = int(codes.codes[0])
     spinning = bool(code) and not require and CAUSE_NAMES[code - 1] == "output-rotates"
     if code and not spinning:
@@ -165,6 +165,17 @@ def prepare(batch: Batch, validated: bool = False) -> tuple[ReferenceGeometry, C
         codes.add(batch.invalid(), "invalid")
     geom, geom_codes = build_geometry(batch)
     codes.merge(geom_codes)
+    if batch.reading != "planar":
+        with np.errstate(invalid="ignore"):
+            spatial.check_spatial(batch, codes)
+    return geom, codes
+
+
+def prepare_design(design: Design, batch: Batch) -> tuple[ReferenceGeometry, Codes]:
+    """`prepare` of one (validated) design, its geometry from `design_geometry`."""
+    geom, code = design_geometry(design)
+    codes = Codes(1)
+    codes.codes[0] = code
     if batch.reading != "planar":
         with np.errstate(invalid="ignore"):
             spatial.check_spatial(batch, codes)
