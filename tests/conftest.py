@@ -54,6 +54,9 @@ def reset_viewer(v, design=None):
 def viewer():
     """A viewer of a fresh paper-prototype room (its viser server on a private socket)."""
     v = start_viewer(Room(), draw_unwatched=True)
+    for panel in v.panels:      # every panel is shown: let their first background work finish
+        if hasattr(panel, "wait_idle"):
+            assert panel.wait_idle(30.0)
     try:
         yield v
     finally:

@@ -232,6 +232,6 @@ class MechanismsPanel:
     def _show_mu(self, mu: float) -> None:
         """The four-bar's transmission angle now, in its label (sent when it changes)."""
         shown = round(mu)
-        if shown != self._mu_shown:
+        if self._mu_label is not None and shown != self._mu_shown:   # None until first built
             self._mu_shown = shown
             self._mu_label.text = f"{TITLES['four-bar']}: transmission angle {shown} deg"

@@ -42,6 +42,7 @@ from .inputs import InputSync
 from .jobs import LatestJob
 from .lessons import lesson
 from .loopsafe import loop_of, make_loop_safe
+from .mechanisms_tab import MechanismsPanel
 from .panel import Panel, PanelFactory
 from .playback import Playback
 from .plots import PLOTS
@@ -57,7 +58,7 @@ from .updates import assign, assign_series
 DEFAULT_SLOWDOWN = 100.0      # 38 Hz shown at 0.38 turns per second
 JOIN_TIMEOUT_S = 2.0
 #: The left panel's tabs after Plots, in order: wiring one more panel is one more entry.
-PANELS: tuple[PanelFactory, ...] = (ForcesPanel, MapTab, AnalysisTab)
+PANELS: tuple[PanelFactory, ...] = (ForcesPanel, MapTab, AnalysisTab, MechanismsPanel)
 #: Stages of one update, timed in CPU seconds of the drawing thread (`Viewer.stage_cpu_s`).
 STAGES = ("scene", "plots", "text", "panels")
 log = logging.getLogger(__name__)
