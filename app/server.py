@@ -16,6 +16,7 @@ from __future__ import annotations
 import contextlib
 import gc
 import logging
+import signal
 import socket
 import sys
 from collections.abc import Iterable
@@ -112,6 +113,21 @@ def viewer_factory(url: str, recorder: TurnRecorder):
     return open_face
 
 
+def heavy_downloads(pool) -> None:
+    """The viewers' download buttons take their places in the web face's bounded heavy
+    queue (`app.web.heavy.HeavyPool`), like the API's exports: past it, refused at once."""
+    from .viewer import downloads
+    from .web.heavy import Busy
+
+    def run(work):
+        try:
+            return pool.submit(work).result()
+        except Busy as err:
+            raise downloads.DownloadBusy(str(err)) from None
+
+    downloads.run_heavy = run
+
+
 def room_url(url: str, room: Room) -> str:
     """The absolute address of a room (its "invite to this room" link)."""
     return url.rstrip("/") + room_path(room.id)
@@ -150,6 +166,14 @@ def public_url(host: str, port: int) -> str:
     return f"http://{shown}:{port}/"
 
 
+class Terminated(Exception):
+    """SIGTERM arrived (raised by its handler once uvicorn has shut down)."""
+
+
+def _terminated(signum: int, frame: object) -> None:
+    raise Terminated()
+
+
 def review_links(url: str, room: Room) -> tuple[str, str]:
     """The editor link (carries the token; keep it) and the viewer link (share it)."""
     viewer = room_url(url, room)
@@ -178,13 +202,20 @@ def serve(rooms: RoomRegistry, sock: socket.socket, url: str, recorder: TurnReco
     app = create_app(rooms, recorder=recorder, hosts=hosts, public_url=url,
                      review_mode=review, max_viewers=max_viewers,
                      max_viewers_per_room=max_viewers_per_room)
+    heavy_downloads(app.state.heavy)
     config = uvicorn_config(app, timeout_graceful_shutdown=GRACEFUL_SHUTDOWN_S)
     server = uvicorn.Server(config)
     # What startup built (modules, the default room's scene, meshes, schemas: ~10^5 objects)
     # lives until exit; a full garbage collection scanning it stalls every request ~0.1 s.
     gc.collect()
     gc.freeze()
-    # uvicorn re-raises the Ctrl-C it handled once its graceful shutdown is done.
-    with contextlib.suppress(KeyboardInterrupt):
-        server.run(sockets=[sock])
+    # uvicorn re-raises the signal it handled once its graceful shutdown is done: Ctrl-C as
+    # KeyboardInterrupt, SIGTERM through the handler below, so both end the same way (the
+    # rooms closed, the socket directory removed, exit code 0).
+    previous = signal.signal(signal.SIGTERM, _terminated)
+    try:
+        with contextlib.suppress(KeyboardInterrupt, Terminated):
+            server.run(sockets=[sock])
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     print("FlapLab stopped.")
