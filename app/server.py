@@ -162,7 +162,8 @@ def serve(rooms: RoomRegistry, sock: socket.socket, url: str, recorder: TurnReco
     config = uvicorn_config(app, timeout_graceful_shutdown=GRACEFUL_SHUTDOWN_S)
     server = uvicorn.Server(config)
     # What startup built (modules, the default room's scene, meshes, schemas: ~10^5 objects)
-    # lives until exit; a full garbage collection scanning it stalls every request ~0.1 s.
+    # lives until exit; a full garbage collection scanning it stalls every request
+    # (benchmarks/bench_responsiveness.py measures the latency: docs/benchmarks.md).
     gc.collect()
     gc.freeze()
     # uvicorn re-raises the Ctrl-C it handled once its graceful shutdown is done.

@@ -74,7 +74,7 @@ def cycle_html(design: Design, seconds: float = 2.0, fps: int = 30,
     """One crank turn as a self-contained HTML page that plays offline (viser's player).
 
     The turn is slowed to last `seconds` (38 Hz cannot be seen); scene units are metres.
-    Without a `recorder`, a temporary one is started and stopped (about 0.1 s).
+    Without a `recorder`, a temporary one is started and stopped.
 
     Raises:
         DesignError: the design is rejected.

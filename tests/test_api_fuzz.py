@@ -193,6 +193,7 @@ def call(client, method: str, path: str, body, query, job_id: str = "x"):
 IDS = [f"{m} {p}" for m, p, _ in OPERATIONS]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method, path, op", OPERATIONS, ids=IDS)
 def test_every_operation_of_the_schema_never_fails(client, method, path, op):
     @given(request=request_strategy(op))
@@ -202,6 +203,7 @@ def test_every_operation_of_the_schema_never_fails(client, method, path, op):
     fuzz()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method, path, op", OPERATIONS, ids=IDS)
 def test_every_number_of_the_schema_at_its_extremes_never_fails(client, method, path, op):
     """Each numeric field alone at each extreme on a valid request, and each min/max pair at

@@ -81,6 +81,7 @@ def test_closed_form_matches_newton_at_every_sample(name):
     assert np.abs(closed.wing_tip_mm - newton.wing_tip_mm).max() < 1e-8
 
 
+@pytest.mark.slow
 @settings(max_examples=15)
 @given(workable_designs())
 def test_closed_form_matches_newton_for_any_design(design):
@@ -90,6 +91,7 @@ def test_closed_form_matches_newton_for_any_design(design):
     assert np.abs(closed.slides_mm - newton.slides_mm).max() < 1e-7
 
 
+@pytest.mark.slow
 @settings(max_examples=10)
 @given(designs(reading="planar", stroke_limit_mm=10.0, crank_radius_mm=st.floats(0.5, 3.0),
                rod_length_mm=st.floats(6.0, 20.0), frame_width_mm=st.floats(0.0, 2.0),

@@ -14,6 +14,7 @@ through an import moved into a function to dodge one (a lazy import is still an 
 from __future__ import annotations
 
 import ast
+import functools
 from pathlib import Path
 
 import pytest
@@ -231,9 +232,14 @@ def package_graph(paths: list[Path]) -> dict[str, set[str]]:
 PACKAGES = sorted({module_name(p) for p in MODULES if p.name == "__init__.py"})
 
 
+@functools.cache
+def app_cycles() -> list[list[str]]:
+    return cycles(package_graph(MODULES))
+
+
 @pytest.mark.parametrize("package", PACKAGES)
 def test_no_import_cycle_inside_a_package(package):
-    inside = [c for c in cycles(package_graph(MODULES)) if all(within(m, package) for m in c)
+    inside = [c for c in app_cycles() if all(within(m, package) for m in c)
               and any(package_of(m, set(PACKAGES)) == package for m in c)]
     assert inside == [], f"import cycles in {package}: {inside}"
 

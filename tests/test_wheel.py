@@ -39,6 +39,9 @@ NOT_SOURCES = shutil.ignore_patterns(".git", ".venv", "build", "dist", "*.egg-in
                                      ".pytest_cache", ".hypothesis", ".ruff_cache", "out")
 
 
+pytestmark = pytest.mark.slow     # builds a wheel and a fresh venv: about a minute
+
+
 @contextlib.contextmanager
 def installed_wheel() -> Iterator[tuple[Path, Path]]:
     """Build the wheel and install it into a fresh venv; yields (wheel, venv), removed after."""

@@ -24,7 +24,7 @@ import numpy as np
 from ..forces import ForceCycle, forces_of
 from ..kinematics import Cycle
 
-CHUNK_VALUES = 4096     # numbers per piece (about 80 kB of JSON, a few ms of work)
+CHUNK_VALUES = 4096     # numbers per piece (about 80 kB of JSON)
 
 _AXES = ("x", "y", "z")
 #: Force arrays named after a joint (the reactions), kept apart in the JSON.

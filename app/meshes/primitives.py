@@ -7,9 +7,10 @@ then only moves and scales them; exports join the pieces' vertices. A `PartMesh`
 a mechanism: the body it rides on, its solid and colour; every mechanism's module
 (`app.meshes.rccc` for the paper's) builds its parts from these.
 
-The primitives are numpy arrays with `process=False` (placing all 21 pieces of a design takes
-about 0.2 ms; `trimesh.creation.cylinder` alone takes about 0.4 ms), so a geometry slider can
-re-place every part well inside one frame. Every primitive is a closed, consistently wound
+The primitives are numpy arrays with `process=False` (placing every piece of a design costs
+less than one `trimesh.creation.cylinder` call; benchmarks/bench_viewer.py measures the mesh
+step, docs/benchmarks.md has the figures), so a geometry slider can re-place every part well
+inside one frame. Every primitive is a closed, consistently wound
 solid (`is_volume`).
 """
 
@@ -54,7 +55,7 @@ class PartMesh:
 
     @functools.cached_property
     def mesh(self) -> trimesh.Trimesh:
-        """The part as a Trimesh (built on first use: about 40 us)."""
+        """The part as a Trimesh (built on first use)."""
         return self.solid.mesh()
 
 
