@@ -254,3 +254,38 @@ def test_no_other_number_stands_in_the_prose(document, computed):
 def test_the_number_finder_sees_figures_not_names():
     assert numbers("c1 and R-C-C-C at 38 Hz, 40,000 cells, 0.35 chords, mm^2, 7.08") == \
         ["38", "40,000", "0.35", "7.08"]
+
+
+def placement_rows() -> list[tuple[list[str], list[str]]]:
+    """(parameter names, prototype values) of docs/model.md's placement table."""
+    text = MODEL.read_text()
+    table = text[text.index("| parameter | symbol | paper prototype |"):].split("\n\n")[0]
+    rows = []
+    for row in table.splitlines()[2:]:
+        names, _, values = (c.strip() for c in row.split("|")[1:4])
+        rows.append((re.findall(r"`(\w+)`", names), [v.strip("` ") for v in values.split(",")]))
+    return rows
+
+
+def test_the_placement_table_gives_the_prototype_and_every_parameter():
+    from dataclasses import fields
+
+    from app.kinematics import Design
+
+    prototype = PRESETS["paper-prototype"]
+    seen = []
+    for names, values in placement_rows():
+        assert len(names) == len(values), names
+        for name, value in zip(names, values):
+            actual = getattr(prototype, name)
+            if isinstance(actual, str):
+                assert value == actual, name
+            else:
+                assert float(value) == pytest.approx(actual, abs=5e-5), name
+        seen += names
+    public = [f.name for f in fields(Design) if f.name not in (
+        "part_density_g_cm3", "wing_areal_density_g_m2", "vehicle_mass_g", "wing_pitch_deg")]
+    assert seen == public
+    text = " ".join(MODEL.read_text().split())
+    ref = prototype.joint_axes()["c3"]
+    assert f"({ref.point[2]:.1f} mm for the prototype: c3 crosses" in text
