@@ -10,7 +10,6 @@ import re
 from importlib.metadata import packages_distributions, version
 
 import pytest
-import tomllib
 import uvicorn
 import viser
 import websockets.asyncio.server as ws_server
@@ -130,11 +129,17 @@ def test_uvicorn_h11_protocol_has_what_the_timed_protocol_uses():
     assert config.http is TimedH11Protocol
 
 
+def requirements() -> list[str]:
+    """pyproject.toml's `dependencies` (read without tomllib, which Python 3.10 lacks)."""
+    text = (ROOT / "pyproject.toml").read_text()
+    block = re.search(r"^dependencies = \[(.*?)^\]", text, re.S | re.M).group(1)
+    return re.findall(r'^\s*"([^"]+)"', block, re.M)
+
+
 def declared() -> dict[str, str]:
     """pyproject.toml's dependencies: distribution name (normalised) -> requirement."""
-    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
     return {re.split(r"[<>=!~ ;\[]", r, maxsplit=1)[0].lower().replace("_", "-"): r
-            for r in project["dependencies"]}
+            for r in requirements()}
 
 
 def test_every_package_the_app_imports_is_a_declared_dependency():

@@ -182,12 +182,11 @@ def _lab_facts() -> list[str]:
 
 
 def _pin_facts() -> list[str]:
-    import tomllib
+    from test_compat import declared
 
     from app import compat
 
-    pins = {re.split(r"[<>=]", r, maxsplit=1)[0]: r for r in tomllib.loads(
-        (ROOT / "pyproject.toml").read_text())["project"]["dependencies"]}
+    pins = declared()
     viser_below = re.search(r"<([\d.]+)", pins["viser"]).group(1)
     uvicorn_below = re.search(r"<([\d.]+)", pins["uvicorn"]).group(1)
     websockets_from = re.search(r">=([\d.]+)", pins["websockets"]).group(1)
