@@ -205,7 +205,7 @@ def _model_facts() -> list[str]:
 #: measures on CI.
 NOT_FIGURES = {
     "README.md": ["Biomimetics 2023, 8, 160", "Table 1", "about 12 minutes",
-                  "about 4 minutes", "422", "(exit status 2)"],
+                  "422", "(exit status 2)"],
     "docs/using.md": ["Sane 1999", "Table 1", "422", "403", "429", "413 and 408", "3-D"],
     "docs/architecture.md": ["429", "1. ", "2. ", "3. ", "4. ", "5. ", "6. "],
 }
