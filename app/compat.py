@@ -33,9 +33,14 @@ this module was written (to move here with a one-line change each; the names to 
   -> `stores_prop`, `handle_props`, `queue_prop_update`.
 - app/web/viser_wire.py: `viser._messages.Message._subclass_from_type_string()` ->
   `message_class`.
-- app/web/proxy.py: the `viser-v` subprotocol prefix -> `SUBPROTOCOL_PREFIX`.
 - app/guarded_viser.py: swaps `websockets.asyncio.server.serve` for one construction ->
-  `swapped_listener`.
+  `swapped_listener`; `server._websock_server._incoming_handlers` -> `incoming_handlers`;
+  `viser._viser.ViserTunnel` -> `replace_share_tunnel`; `gui._gui_input_handle_from_uuid`
+  (of the server's and each client's GUI) -> `input_handles_by_uuid`; `handle._impl` and its
+  `.removed` / `.is_button` -> `handle_state`.
+- app/web/viser_client.py: the client page's path -> `client_page_path` (the loader format
+  inside it is checked by tests/test_security_headers.py).
+- app/web/sockets.py: the `viser-v` subprotocol prefix -> `SUBPROTOCOL_PREFIX`.
 
 Tests and benchmarks use the same internals (`viser._messages` above all, tests/web_helpers.py
 the most); they may import them from here too.
@@ -149,6 +154,26 @@ def thread_executor(server: viser.ViserServer) -> Any:
     return server._thread_executor
 
 
+def handle_state(handle: Any) -> Any:
+    """A GUI handle's whole stored state (`.uuid`, `.value`, `.props`, `.removed`,
+    `.is_button`, `.gui_api`, `.update_cb`)."""
+    return handle._impl
+
+
+def incoming_handlers(server: viser.ViserServer) -> dict[type, list[Callable[..., Any]]]:
+    """The server's live table message class -> handlers of browser messages (removing a
+    class's entry makes viser ignore that message)."""
+    return server._websock_server._incoming_handlers
+
+
+def replace_share_tunnel(cls: type) -> None:
+    """Make every ViserServer of the process build `cls` instead of viser's share tunnel
+    (`viser._viser.ViserTunnel`, looked up when a share URL is requested)."""
+    import viser._viser as viser_module
+
+    viser_module.ViserTunnel = cls      # type: ignore[attr-defined,misc]
+
+
 # --- websockets (16.1.1; the asyncio package exists from 13.0) -------------------------------
 
 #: viser 1.1.1 builds its listener with this module's `serve(handler, host, port,
@@ -186,7 +211,8 @@ __all__ = [
     "H11_PROTOCOL_ATTRIBUTES", "H11_PROTOCOL_METHODS", "SUBPROTOCOL_PREFIX",
     "SetSceneNodeVisibilityMessage", "UVICORN_CHECKED", "VISER_CHECKED", "WEBSOCKETS_CHECKED",
     "WEBSOCKETS_SERVER_MODULE", "client_page_path", "gui_interface", "gui_update_handler",
-    "handle_gui_api", "handle_props", "handle_uuid", "handle_value", "input_handles_by_uuid",
-    "message_class", "queue_prop_update", "send_to_all", "send_to_client", "set_config_extra",
-    "stores_prop", "subprotocol", "swapped_listener", "thread_executor",
+    "handle_gui_api", "handle_props", "handle_state", "handle_uuid", "handle_value",
+    "incoming_handlers", "input_handles_by_uuid", "message_class", "queue_prop_update",
+    "replace_share_tunnel", "send_to_all", "send_to_client", "set_config_extra", "stores_prop",
+    "subprotocol", "swapped_listener", "thread_executor",
 ]

@@ -83,6 +83,24 @@ def test_messages_reach_the_browser_one_and_all(served):
     wait_for(lambda: arrives("queued"), "the queued property")
 
 
+def test_the_handle_state_the_incoming_handlers_and_the_tunnel(served):
+    server, slider, _ = served
+    state = compat.handle_state(slider)
+    assert state.removed is False and state.is_button is False and state.value == slider.value
+    handlers = compat.incoming_handlers(server)
+    assert compat.GuiUpdateMessage in handlers and all(map(callable,
+                                                           handlers[compat.GuiUpdateMessage]))
+    import viser._viser as viser_module
+
+    original = viser_module.ViserTunnel
+    try:
+        compat.replace_share_tunnel(int)
+        assert viser_module.ViserTunnel is int
+    finally:
+        compat.replace_share_tunnel(original)
+    assert "ViserTunnel(" in inspect.getsource(viser_module.ViserServer.request_share_url)
+
+
 def test_the_gui_interface_handler_and_executor(served):
     server, _, _ = served
     interface = compat.gui_interface(server.gui)

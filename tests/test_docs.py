@@ -286,5 +286,7 @@ def test_the_placement_table_gives_the_prototype_and_every_parameter():
         "part_density_g_cm3", "wing_areal_density_g_m2", "vehicle_mass_g", "wing_pitch_deg")]
     assert seen == public
     text = " ".join(MODEL.read_text().split())
-    ref = prototype.joint_axes()["c3"]
+    from app.kinematics.geometry import joint_axes
+
+    ref = joint_axes(prototype)["c3"]
     assert f"({ref.point[2]:.1f} mm for the prototype: c3 crosses" in text
