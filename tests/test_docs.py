@@ -290,3 +290,19 @@ def test_the_placement_table_gives_the_prototype_and_every_parameter():
 
     ref = joint_axes(prototype)["c3"]
     assert f"({ref.point[2]:.1f} mm for the prototype: c3 crosses" in text
+
+
+def test_using_names_the_lines_solve_prints_and_not_hover(capsys):
+    """docs/using.md says which forces lines `python -m app solve` prints, and that hovering
+    is the lift synthesis's answer, not solve's."""
+    from app.cli import main
+
+    assert main(["solve"]) == 0
+    labels = {line[:18].strip() for line in capsys.readouterr().out.splitlines()}
+    text = " ".join((ROOT / "docs" / "using.md").read_text().split())
+    quoted = re.search(r"prints these figures for the paper prototype \(the (.*?) lines\)",
+                       text).group(1)
+    named = [n.strip('" ') for n in re.split(r", | and ", quoted)]
+    assert set(named) <= labels, set(named) - labels
+    assert not any("hover" in label for label in labels)
+    assert "What hovering would take is not in `solve`'s output" in text
