@@ -50,7 +50,7 @@ def test_the_link_check_sees_outside_links():
 
 def test_the_readme_links_every_document():
     text = (ROOT / "README.md").read_text()
-    for name in ("using", "model", "architecture", "deploying", "benchmarks"):
+    for name in ("using", "model", "mechanisms", "architecture", "deploying", "benchmarks"):
         assert f"](docs/{name}.md)" in text, name
 
 
