@@ -50,7 +50,7 @@ def test_the_link_check_sees_outside_links():
 
 def test_the_readme_links_every_document():
     text = (ROOT / "README.md").read_text()
-    for name in ("using", "model", "architecture", "deploying", "benchmarks"):
+    for name in ("using", "model", "mechanisms", "architecture", "deploying", "benchmarks"):
         assert f"](docs/{name}.md)" in text, name
 
 
@@ -182,12 +182,11 @@ def _lab_facts() -> list[str]:
 
 
 def _pin_facts() -> list[str]:
-    import tomllib
+    from test_compat import declared
 
     from app import compat
 
-    pins = {re.split(r"[<>=]", r, maxsplit=1)[0]: r for r in tomllib.loads(
-        (ROOT / "pyproject.toml").read_text())["project"]["dependencies"]}
+    pins = declared()
     viser_below = re.search(r"<([\d.]+)", pins["viser"]).group(1)
     uvicorn_below = re.search(r"<([\d.]+)", pins["uvicorn"]).group(1)
     websockets_from = re.search(r">=([\d.]+)", pins["websockets"]).group(1)
@@ -206,7 +205,7 @@ def _model_facts() -> list[str]:
 #: measures on CI.
 NOT_FIGURES = {
     "README.md": ["Biomimetics 2023, 8, 160", "Table 1", "about 12 minutes",
-                  "about 4 minutes", "422", "(exit status 2)"],
+                  "422", "(exit status 2)"],
     "docs/using.md": ["Sane 1999", "Table 1", "422", "403", "429", "413 and 408", "3-D"],
     "docs/architecture.md": ["429", "1. ", "2. ", "3. ", "4. ", "5. ", "6. "],
 }
@@ -254,3 +253,56 @@ def test_no_other_number_stands_in_the_prose(document, computed):
 def test_the_number_finder_sees_figures_not_names():
     assert numbers("c1 and R-C-C-C at 38 Hz, 40,000 cells, 0.35 chords, mm^2, 7.08") == \
         ["38", "40,000", "0.35", "7.08"]
+
+
+def placement_rows() -> list[tuple[list[str], list[str]]]:
+    """(parameter names, prototype values) of docs/model.md's placement table."""
+    text = MODEL.read_text()
+    table = text[text.index("| parameter | symbol | paper prototype |"):].split("\n\n")[0]
+    rows = []
+    for row in table.splitlines()[2:]:
+        names, _, values = (c.strip() for c in row.split("|")[1:4])
+        rows.append((re.findall(r"`(\w+)`", names), [v.strip("` ") for v in values.split(",")]))
+    return rows
+
+
+def test_the_placement_table_gives_the_prototype_and_every_parameter():
+    from dataclasses import fields
+
+    from app.kinematics import Design
+
+    prototype = PRESETS["paper-prototype"]
+    seen = []
+    for names, values in placement_rows():
+        assert len(names) == len(values), names
+        for name, value in zip(names, values):
+            actual = getattr(prototype, name)
+            if isinstance(actual, str):
+                assert value == actual, name
+            else:
+                assert float(value) == pytest.approx(actual, abs=5e-5), name
+        seen += names
+    public = [f.name for f in fields(Design) if f.name not in (
+        "part_density_g_cm3", "wing_areal_density_g_m2", "vehicle_mass_g", "wing_pitch_deg")]
+    assert seen == public
+    text = " ".join(MODEL.read_text().split())
+    from app.kinematics.geometry import joint_axes
+
+    ref = joint_axes(prototype)["c3"]
+    assert f"({ref.point[2]:.1f} mm for the prototype: c3 crosses" in text
+
+
+def test_using_names_the_lines_solve_prints_and_not_hover(capsys):
+    """docs/using.md says which forces lines `python -m app solve` prints, and that hovering
+    is the lift synthesis's answer, not solve's."""
+    from app.cli import main
+
+    assert main(["solve"]) == 0
+    labels = {line[:18].strip() for line in capsys.readouterr().out.splitlines()}
+    text = " ".join((ROOT / "docs" / "using.md").read_text().split())
+    quoted = re.search(r"prints these figures for the paper prototype \(the (.*?) lines\)",
+                       text).group(1)
+    named = [n.strip('" ') for n in re.split(r", | and ", quoted)]
+    assert set(named) <= labels, set(named) - labels
+    assert not any("hover" in label for label in labels)
+    assert "What hovering would take is not in `solve`'s output" in text
