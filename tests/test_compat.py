@@ -10,7 +10,6 @@ import re
 from importlib.metadata import packages_distributions, version
 
 import pytest
-import tomllib
 import uvicorn
 import viser
 import websockets.asyncio.server as ws_server
@@ -84,6 +83,24 @@ def test_messages_reach_the_browser_one_and_all(served):
     wait_for(lambda: arrives("queued"), "the queued property")
 
 
+def test_the_handle_state_the_incoming_handlers_and_the_tunnel(served):
+    server, slider, _ = served
+    state = compat.handle_state(slider)
+    assert state.removed is False and state.is_button is False and state.value == slider.value
+    handlers = compat.incoming_handlers(server)
+    assert compat.GuiUpdateMessage in handlers and all(map(callable,
+                                                           handlers[compat.GuiUpdateMessage]))
+    import viser._viser as viser_module
+
+    original = viser_module.ViserTunnel
+    try:
+        compat.replace_share_tunnel(int)
+        assert viser_module.ViserTunnel is int
+    finally:
+        compat.replace_share_tunnel(original)
+    assert "ViserTunnel(" in inspect.getsource(viser_module.ViserServer.request_share_url)
+
+
 def test_the_gui_interface_handler_and_executor(served):
     server, _, _ = served
     interface = compat.gui_interface(server.gui)
@@ -130,11 +147,17 @@ def test_uvicorn_h11_protocol_has_what_the_timed_protocol_uses():
     assert config.http is TimedH11Protocol
 
 
+def requirements() -> list[str]:
+    """pyproject.toml's `dependencies` (read without tomllib, which Python 3.10 lacks)."""
+    text = (ROOT / "pyproject.toml").read_text()
+    block = re.search(r"^dependencies = \[(.*?)^\]", text, re.S | re.M).group(1)
+    return re.findall(r'^\s*"([^"]+)"', block, re.M)
+
+
 def declared() -> dict[str, str]:
     """pyproject.toml's dependencies: distribution name (normalised) -> requirement."""
-    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
     return {re.split(r"[<>=!~ ;\[]", r, maxsplit=1)[0].lower().replace("_", "-"): r
-            for r in project["dependencies"]}
+            for r in requirements()}
 
 
 def test_every_package_the_app_imports_is_a_declared_dependency():

@@ -31,12 +31,13 @@ from .api import (
 from .api import compare as compare_api
 from .api import rooms as rooms_api
 from .docs import install_docs
-from .doors import Doors, allowed_hosts
+from .doors import Doors, allowed_hosts, allowed_ports
 from .errors import install_error_handlers
 from .headers import SecurityHeaders
 from .heavy import HeavyPool
 from .jobs import SweepService
 from .limits import MAX_BODY_BYTES, BodyLimit
+from .lookups import MissBook
 from .proxy import DEFAULT_FIRST_CAMERA_S
 from .sockets import DEFAULT_IDLE_RECLAIM_S, SocketBook
 
@@ -111,6 +112,7 @@ def create_app(rooms: RoomRegistry | Room, static_dir: Path = STATIC_DIR,
     app.state.sockets = SocketBook(max_viewers_per_room, max_viewers,
                                    idle_reclaim_s=idle_reclaim_s)
     app.state.first_camera_s = first_camera_s
+    app.state.lookups = MissBook()
     registry.reclaimer = app.state.sockets
     app.state.review_mode = review_mode
     app.state.refusal_listeners = []
@@ -131,7 +133,8 @@ def create_app(rooms: RoomRegistry | Room, static_dir: Path = STATIC_DIR,
     app.include_router(proxy.build_router())
     app.mount("/static", StaticFiles(directory=static_dir), name="static")
     app.add_middleware(BodyLimit, limit=max_body_bytes)
-    app.add_middleware(Doors, allowed=app.state.allowed_hosts)
+    app.state.allowed_ports = allowed_ports(public_url)
+    app.add_middleware(Doors, allowed=app.state.allowed_hosts, ports=app.state.allowed_ports)
     app.add_middleware(SecurityHeaders)
     return app
 
