@@ -38,6 +38,15 @@ def lab_client(rooms):
         yield c
 
 
+def wait_for_panels(v):
+    """`v` once every panel it shows has finished its background work (a viewer drawn for
+    nobody shows every panel, so each starts its first job at once)."""
+    for panel in v.panels:
+        if hasattr(panel, "wait_idle"):
+            assert panel.wait_idle(30.0)
+    return v
+
+
 def reset_viewer(v, design=None):
     """Put a module-scoped viewer back as a fresh one shows it: the prototype (or `design`),
     playing, no reference, no force arrows, every panel idle."""
@@ -53,10 +62,7 @@ def reset_viewer(v, design=None):
 @pytest.fixture
 def viewer():
     """A viewer of a fresh paper-prototype room (its viser server on a private socket)."""
-    v = start_viewer(Room(), draw_unwatched=True)
-    for panel in v.panels:      # every panel is shown: let their first background work finish
-        if hasattr(panel, "wait_idle"):
-            assert panel.wait_idle(30.0)
+    v = wait_for_panels(start_viewer(Room(), draw_unwatched=True))
     try:
         yield v
     finally:

@@ -11,6 +11,7 @@ import contextlib
 import numpy as np
 import pytest
 import viser.transforms as tf
+from conftest import wait_for_panels
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -27,7 +28,7 @@ TOL_MM = 1e-4          # viser stores placements as float32
 
 @pytest.fixture(scope="module")
 def viewer():
-    v = start_viewer(Room(), draw_unwatched=True)
+    v = wait_for_panels(start_viewer(Room(), draw_unwatched=True))
     v.gui.playing.value = False
     try:
         yield v
