@@ -38,6 +38,14 @@ this module was written (to move here with a one-line change each; the names to 
   `viser._viser.ViserTunnel` -> `replace_share_tunnel`; `gui._gui_input_handle_from_uuid`
   (of the server's and each client's GUI) -> `input_handles_by_uuid`; `handle._impl` and its
   `.removed` / `.is_button` -> `handle_state`.
+- app/viewer/viewer.py, loopsafe.py, playback.py: `server._websock_server` and its
+  `on_client_connect`, `_background_event_loop`, `_server_thread`, `_broadcast_buffer`
+  (`message_counter`, `generator_cursors`, `message_event` / `flush_event`) ->
+  `websock_server`, `event_loop_of`, `broadcast_buffer`, `buffer_position`, `page_cursors`,
+  `BUFFER_EVENTS`.
+- app/viewer/face.py, inputs.py, refusals.py, tabs.py: `handle._impl.uuid` / `.value` ->
+  `handle_uuid`, `handle_value`; refusals.py also `gui._gui_input_handle_from_uuid` ->
+  `input_handles_by_uuid`.
 - app/web/viser_client.py: the client page's path -> `client_page_path` (the loader format
   inside it is checked by tests/test_security_headers.py).
 - app/web/sockets.py: the `viser-v` subprotocol prefix -> `SUBPROTOCOL_PREFIX`.
@@ -166,6 +174,39 @@ def incoming_handlers(server: viser.ViserServer) -> dict[type, list[Callable[...
     return server._websock_server._incoming_handlers
 
 
+def websock_server(server: viser.ViserServer) -> Any:
+    """The server's websocket layer (`viser.infra.WebsockServer`): its loop, thread, buffers
+    and its own connect callbacks (`on_client_connect(cb)`, cb(connection) in the loop,
+    before the page is sent anything; `connection.get_message_buffer()`)."""
+    return server._websock_server
+
+
+def event_loop_of(server: viser.ViserServer) -> tuple[Any, int | None]:
+    """(asyncio loop, its thread's id) of the server's websocket layer."""
+    infra = websock_server(server)
+    thread = getattr(infra, "_server_thread", None)
+    return infra._background_event_loop, getattr(thread, "ident", None)
+
+
+def broadcast_buffer(server: viser.ViserServer) -> Any:
+    """The buffer of messages to every page (an `AsyncMessageBuffer`)."""
+    return websock_server(server)._broadcast_buffer
+
+
+#: The `asyncio.Event`s of a message buffer that viser sets from the queuing thread.
+BUFFER_EVENTS = ("message_event", "flush_event")
+
+
+def buffer_position(buffer: Any) -> int:
+    """The id the buffer gives its next message."""
+    return buffer.message_counter
+
+
+def page_cursors(buffer: Any) -> list[int]:
+    """The id of the last message each page has taken from the buffer."""
+    return list(buffer.generator_cursors.values())
+
+
 def replace_share_tunnel(cls: type) -> None:
     """Make every ViserServer of the process build `cls` instead of viser's share tunnel
     (`viser._viser.ViserTunnel`, looked up when a share URL is requested)."""
@@ -207,12 +248,13 @@ def set_config_extra(config: uvicorn.Config, name: str, value: Any) -> None:
 
 
 __all__ = [
-    "CLIENT_PAGE_ICON_PATTERN", "CLIENT_PAGE_TITLE", "GuiUpdateMessage", "H11Protocol",
-    "H11_PROTOCOL_ATTRIBUTES", "H11_PROTOCOL_METHODS", "SUBPROTOCOL_PREFIX",
+    "BUFFER_EVENTS", "CLIENT_PAGE_ICON_PATTERN", "CLIENT_PAGE_TITLE", "GuiUpdateMessage",
+    "H11Protocol", "H11_PROTOCOL_ATTRIBUTES", "H11_PROTOCOL_METHODS", "SUBPROTOCOL_PREFIX",
     "SetSceneNodeVisibilityMessage", "UVICORN_CHECKED", "VISER_CHECKED", "WEBSOCKETS_CHECKED",
-    "WEBSOCKETS_SERVER_MODULE", "client_page_path", "gui_interface", "gui_update_handler",
-    "handle_gui_api", "handle_props", "handle_state", "handle_uuid", "handle_value",
-    "incoming_handlers", "input_handles_by_uuid", "message_class", "queue_prop_update",
-    "replace_share_tunnel", "send_to_all", "send_to_client", "set_config_extra", "stores_prop",
-    "subprotocol", "swapped_listener", "thread_executor",
+    "WEBSOCKETS_SERVER_MODULE", "broadcast_buffer", "buffer_position", "client_page_path",
+    "event_loop_of", "gui_interface", "gui_update_handler", "handle_gui_api", "handle_props",
+    "handle_state", "handle_uuid", "handle_value", "incoming_handlers", "input_handles_by_uuid",
+    "message_class", "page_cursors", "queue_prop_update", "replace_share_tunnel", "send_to_all",
+    "send_to_client", "set_config_extra", "stores_prop", "subprotocol", "swapped_listener",
+    "thread_executor", "websock_server",
 ]

@@ -7,6 +7,7 @@ from __future__ import annotations
 import asyncio
 import inspect
 import re
+import threading
 from importlib.metadata import packages_distributions, version
 
 import pytest
@@ -99,6 +100,39 @@ def test_the_handle_state_the_incoming_handlers_and_the_tunnel(served):
     finally:
         compat.replace_share_tunnel(original)
     assert "ViserTunnel(" in inspect.getsource(viser_module.ViserServer.request_share_url)
+
+
+def test_the_websocket_layer_its_loop_buffers_and_page_callbacks(served):
+    """What keeps viser's events on its loop and paces frames per page (app/viewer)."""
+    server, _, _ = served
+    loop, thread_id = compat.event_loop_of(server)
+    assert isinstance(loop, asyncio.AbstractEventLoop) and loop.is_running()
+    assert thread_id is not None and thread_id != threading.get_ident()
+    buffer = compat.broadcast_buffer(server)
+    assert buffer is compat.websock_server(server).get_message_buffer()
+    for name in compat.BUFFER_EVENTS:
+        assert isinstance(getattr(buffer, name), asyncio.Event), name
+    before = compat.buffer_position(buffer)
+    server.gui.add_markdown("one more message")
+    assert compat.buffer_position(buffer) > before
+    assert all(isinstance(c, int) for c in compat.page_cursors(buffer))
+    assert len(compat.page_cursors(buffer)) == 1        # the one page connected
+
+
+def test_a_page_socket_opening_calls_back_with_its_own_buffer():
+    internal, opened = start_server(), []
+    try:
+        compat.websock_server(internal.viser).on_client_connect(
+            lambda connection: opened.append(connection.get_message_buffer()))
+        with unix_connect(internal.address, uri="ws://flaplab.internal/",
+                          additional_headers=door_header(), subprotocols=[compat.subprotocol()],
+                          max_size=None, open_timeout=10) as ws:
+            ws.send(camera_message())
+            wait_for(lambda: opened, "the connect callback")
+    finally:
+        internal.stop()
+    assert opened[0] is not compat.broadcast_buffer(internal.viser)
+    assert all(isinstance(getattr(opened[0], n), asyncio.Event) for n in compat.BUFFER_EVENTS)
 
 
 def test_the_gui_interface_handler_and_executor(served):
