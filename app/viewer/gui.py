@@ -46,6 +46,7 @@ from .panels import (
 )
 from .plots import PLOTS
 from .text import legend_html, speed_note
+from .typed import CHANNEL_LABEL
 
 #: Playback slow motion on a log scale: the slider holds log10 of the factor (1x to 2000x).
 SLOWDOWN_LOG10 = (0.0, 3.3, 0.05)
@@ -90,6 +91,7 @@ class GuiHandles:
     synthesis: SynthesisHandles
     jacobian: viser.GuiMarkdownHandle
     forces: ForcesHandles
+    typed: viser.GuiTextHandle      # hidden: what a number box could not read (app.viewer.typed)
 
 
 @dataclass
@@ -217,6 +219,8 @@ def make_gui(server: viser.ViserServer, design: Design, slowdown: float,
     gui.main_panel.set_width(MAIN_PANEL_PX)
     notice = gui.add_markdown("", visible=False)
     status = gui.add_html("")
+    typed = gui.add_text(CHANNEL_LABEL, "", hint="Written by the number boxes' script "
+                         "(static/viewer-numbers.js); hidden.")
     with gui.add_folder("Readouts"):
         readouts = gui.add_markdown("")
     with gui.add_folder("Compare"):
@@ -242,7 +246,7 @@ def make_gui(server: viser.ViserServer, design: Design, slowdown: float,
     left = _left_panel(gui, design)
     return GuiHandles(notice=notice, status=status, readouts=readouts, lesson=lesson_h,
                       **playback, view=view, preset=preset_h, reset=reset, params=params,
-                      share=share, compare=compare, **left)
+                      share=share, compare=compare, typed=typed, **left)
 
 
 def add_view_controls(client: viser.ClientHandle, folder: viser.GuiFolderHandle

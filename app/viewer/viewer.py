@@ -64,6 +64,7 @@ from .plots import PLOTS
 from .scene import MechanismScene, camera_view, tips_view
 from .strokeplane import stroke_plane_html
 from .text import legend_html, readouts, rejection, speed_note, status, tried_words
+from .typed import wire_typed
 from .updates import assign, assign_series
 
 FPS = 30.0                    # animation frames per second sent to the browsers
@@ -199,6 +200,7 @@ class Viewer:
         m.compute.on_click(lambda e: self.map_panel.compute())
         m.live.on_update(lambda e: self.map_panel.set_live(e.target.value))
         m.pick.on_update(lambda e: self.pick_cell(e.target.value, e.client))
+        wire_typed(self.gui, self.propose, self._refused)     # what number boxes cannot read
         s.propose.on_click(lambda e: self.synthesis.propose())
         s.apply.on_click(lambda e: self.synthesis.apply())
 

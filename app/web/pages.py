@@ -49,11 +49,13 @@ def room_path(room_id: str) -> str:
 
 
 #: What FlapLab adds to viser's page: its icon, and its assets under static/ (arrow keys on
-#: a slider move the slider only; the tab title names the design; number boxes fit values).
+#: a slider move the slider only; the tab title names the design; number boxes fit values;
+#: what is typed into a number box reaches the lab as typed).
 PAGE_ICON = '<link rel="icon" href="/favicon.ico" type="image/svg+xml" />'
 PAGE_ASSETS = ('<link rel="stylesheet" href="/static/viewer.css">\n'
                '<script src="/static/viewer-keys.js"></script>\n'
-               '<script src="/static/viewer-title.js"></script>\n')
+               '<script src="/static/viewer-title.js"></script>\n'
+               '<script src="/static/viewer-numbers.js"></script>\n')
 
 
 @functools.cache
