@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -24,13 +25,21 @@ from .kinematics.design import parameter_choices, parameter_names, parameter_ran
 from .rooms.registry import DEFAULT_MAX_BROWSERS, DEFAULT_MAX_BROWSERS_PER_ROOM, DEFAULT_MAX_ROOMS
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
+def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
+    """Run the command line `argv` (default: sys.argv); `prog` names the program in usage
+    lines: "flaplab" for the installed script, "python -m app" for the module."""
+    args = _parser(prog or program_name()).parse_args(argv)
     return args.run(args)
 
 
-def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m app", description=(
+def program_name(argv0: str | None = None) -> str:
+    """How the user started the lab: "flaplab" (the installed script) or "python -m app"."""
+    name = os.path.basename(argv0 if argv0 is not None else sys.argv[0])
+    return "python -m app" if name in ("__main__.py", "-m", "") else name
+
+
+def _parser(prog: str = "python -m app") -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog=prog, description=(
         "FlapLab: the crank-driven triple-cylindrical-joint flapping mechanism, live."))
     sub = p.add_subparsers(dest="command")
     serve = sub.add_parser("serve", help="start the lab in the browser (the default)")

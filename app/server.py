@@ -137,6 +137,14 @@ def review_links(url: str, room: Room) -> tuple[str, str]:
     return f"{viewer}?{EDITOR_QUERY}={room.editor_token}", viewer
 
 
+def running_line(url: str, review: bool = False) -> str:
+    """The first line printed: where the lab is, and whose room a browser opens there."""
+    rooms_note = ("every browser joins the presenter's room" if review
+                  else "a room of its own for each browser")
+    return (f"FlapLab is running: open {url}  ({rooms_note}; about {url}about, API docs "
+            f"{url}docs)")
+
+
 def serve(rooms: RoomRegistry, sock: socket.socket, url: str, recorder: TurnRecorder,
           hosts: frozenset[str], review: bool = False,
           max_viewers: int = DEFAULT_MAX_BROWSERS,
@@ -145,8 +153,7 @@ def serve(rooms: RoomRegistry, sock: socket.socket, url: str, recorder: TurnReco
     from .web import create_app
     from .web.limits import uvicorn_config
 
-    print(f"FlapLab is running: open {url}  (a room of its own for each browser; "
-          f"about {url}about, API docs {url}docs)")
+    print(running_line(url, review))
     if review:
         editor, viewer = review_links(url, rooms.default)
         print("Review mode: only the editor can change the design; everyone else follows.")

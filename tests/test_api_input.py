@@ -148,8 +148,8 @@ def test_get_jacobian_refuses_what_the_post_body_refuses(client):
 # ---------------------------------------------------------------- methods
 
 
-@pytest.mark.parametrize("path, allowed", [("/api/design", "GET, PUT, OPTIONS"),
-                                           ("/api/jacobian", "GET, POST, OPTIONS"),
+@pytest.mark.parametrize("path, allowed", [("/api/design", "GET, HEAD, PUT, OPTIONS"),
+                                           ("/api/jacobian", "GET, HEAD, POST, OPTIONS"),
                                            ("/api/solve", "POST, OPTIONS"),
                                            ("/static/style.css", "GET, HEAD, OPTIONS")])
 def test_options_and_405_name_every_method_of_the_path(client, path, allowed):

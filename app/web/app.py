@@ -32,6 +32,7 @@ from .api import rooms as rooms_api
 from .docs import install_docs
 from .doors import Doors, allowed_hosts
 from .errors import install_error_handlers
+from .head import HeadAsGet
 from .heavy import HeavyPool
 from .jobs import SweepService
 from .limits import MAX_BODY_BYTES, BodyLimit
@@ -117,6 +118,7 @@ def create_app(rooms: RoomRegistry | Room, static_dir: Path = STATIC_DIR,
     install_docs(app)
     app.include_router(proxy.build_router())
     app.mount("/static", StaticFiles(directory=static_dir), name="static")
+    app.add_middleware(HeadAsGet)        # HEAD answers as GET, without the body
     app.add_middleware(BodyLimit, limit=max_body_bytes)
     app.add_middleware(Doors, allowed=app.state.allowed_hosts)
     return app

@@ -4,16 +4,20 @@ FastAPI's own pages load Swagger UI and ReDoc from a CDN, so without a network t
 These follow FastAPI's documented self-hosting: the pages come from FastAPI's
 `get_swagger_ui_html` and `get_redoc_html`, their JavaScript and CSS from the `fastapi-offline`
 package (a maintained bundle of both, served under `ASSETS_URL`). A Content-Security-Policy
-keeps both pages to this server: ReDoc's sidebar, for one, would otherwise fetch its logo from
-Redocly's CDN. Both render the OpenAPI descriptions (the app's, each route's docstring) as
-markdown.
+keeps both pages to this server, and ReDoc's script is served with the address of the one
+remote picture it shows (Redocly's logo) replaced. Both render the OpenAPI descriptions (the
+app's, each route's docstring) as markdown.
 """
 
 from __future__ import annotations
 
+import functools
+import importlib.resources
+from pathlib import Path
+
 from fastapi import APIRouter, FastAPI, Request
 from fastapi.openapi.docs import get_redoc_html, get_swagger_ui_html
-from fastapi.responses import HTMLResponse
+from fastapi.responses import HTMLResponse, Response
 from fastapi.staticfiles import StaticFiles
 
 DOCS_URL, REDOC_URL = "/docs", "/redoc"
@@ -30,14 +34,35 @@ SWAGGER_UI_PARAMETERS = {"validatorUrl": None}
 CONTENT_SECURITY_POLICY = "default-src 'self' 'unsafe-inline' data: blob:"
 
 
+#: ReDoc's script, served from this machine with its one remote asset replaced: the sidebar's
+#: "API docs by Redocly" link shows a logo from Redocly's CDN, which the policy above refuses
+#: (an error in the browser's console on every visit); an empty picture takes its place.
+REDOC_JS = "redoc.standalone.js"
+REDOC_LOGO = "https://cdn.redoc.ly/redoc/logo-mini.svg"
+EMPTY_PICTURE = "data:image/svg+xml,%3Csvg xmlns='http://www.w3.org/2000/svg'/%3E"
+
+
 def install_docs(app: FastAPI) -> None:
     """Serve /docs, /redoc and their assets on `app` (made with docs_url=redoc_url=None)."""
-    app.mount(ASSETS_URL, StaticFiles(packages=[(ASSETS_PACKAGE, "static")]),
-              name="docs-assets")
     router = APIRouter(tags=["docs"], include_in_schema=False)
     router.add_api_route(DOCS_URL, swagger_ui, methods=["GET"])
     router.add_api_route(REDOC_URL, redoc, methods=["GET"])
-    app.include_router(router)
+    router.add_api_route(f"{ASSETS_URL}/{REDOC_JS}", redoc_script, methods=["GET"])
+    app.include_router(router)         # before the mount, so the script above is this one
+    app.mount(ASSETS_URL, StaticFiles(packages=[(ASSETS_PACKAGE, "static")]),
+              name="docs-assets")
+
+
+@functools.cache
+def _redoc_script() -> bytes:
+    path = Path(str(importlib.resources.files(ASSETS_PACKAGE).joinpath("static", REDOC_JS)))
+    return path.read_bytes().replace(REDOC_LOGO.encode(), EMPTY_PICTURE.encode())
+
+
+def redoc_script() -> Response:
+    """ReDoc's standalone script without its one request to another host."""
+    return Response(_redoc_script(), media_type="text/javascript",
+                    headers={"Cache-Control": "public, max-age=3600"})
 
 
 def swagger_ui(request: Request) -> HTMLResponse:

@@ -5,6 +5,10 @@ request pydantic refuses is 422 with reason `invalid-parameter` (a field) or `in
 (the body itself); a full heavy pool is 429 `busy` with a Retry-After header; other HTTP
 errors carry a reason derived from their status.
 
+A browser (its Accept prefers text/html) that asks for a path nothing serves (404) or with a
+method the path does not take (405) gets a plain page saying the same (`app.web.html`); any
+other client gets the JSON.
+
 A method a path does not serve is 405 with an Allow header naming every method of the path
 (all its routes, not only the first that matched), and OPTIONS on any served path is 204 with
 that Allow header.
@@ -25,6 +29,7 @@ from starlette.staticfiles import StaticFiles
 from ..kinematics import DesignError, parameter_range, parameter_words
 from ..kinematics.design import parameter_names
 from .heavy import Busy
+from .html import notice_page
 
 #: Reasons the service adds to the core's `REASONS`.
 SERVICE_REASONS = ("invalid-request", "body-too-large", "not-found", "method-not-allowed",
@@ -74,9 +79,11 @@ def allowed_methods(request: Request) -> list[str]:
     if any(isinstance(r, Mount) and isinstance(r.app, StaticFiles)
            and r.matches(scope)[0] is Match.FULL for r in routes):
         return ["GET", "HEAD", "OPTIONS"]
-    return [m for m in HTTP_METHODS
-            if any(r.matches({**scope, "method": m})[0] is Match.FULL for r in routes)
-            ] + ["OPTIONS"]
+    methods = [m for m in HTTP_METHODS
+               if any(r.matches({**scope, "method": m})[0] is Match.FULL for r in routes)]
+    if "GET" in methods and "HEAD" not in methods:      # app.web.head: HEAD runs as GET
+        methods.insert(methods.index("GET") + 1, "HEAD")
+    return methods + ["OPTIONS"]
 
 
 async def _http_error(request: Request, exc: StarletteHTTPException) -> Response:
@@ -85,9 +92,9 @@ async def _http_error(request: Request, exc: StarletteHTTPException) -> Response
         allow = {"Allow": ", ".join(methods)}
         if request.method == "OPTIONS":
             return Response(status_code=204, headers=allow)
-        return JSONResponse(error_body("method-not-allowed", f"{request.method} is not served "
-                                       f"at {request.url.path}; it takes {allow['Allow']}."),
-                            status_code=405, headers={**(exc.headers or {}), **allow})
+        body = error_body("method-not-allowed", f"{request.method} is not served at "
+                          f"{request.url.path}; it takes {allow['Allow']}.")
+        return _answer(request, body, 405, {**(exc.headers or {}), **allow})
     detail = exc.detail
     if not (isinstance(detail, dict) and "reason" in detail):
         status = HTTPStatus(exc.status_code)
@@ -96,7 +103,44 @@ async def _http_error(request: Request, exc: StarletteHTTPException) -> Response
         if exc.status_code == 404:
             message = f"Nothing is served at {request.url.path}."
         detail = error_body(reason, message)
-    return JSONResponse(detail, status_code=exc.status_code, headers=exc.headers)
+    return _answer(request, detail, exc.status_code, exc.headers)
+
+
+def wants_html(request: Request) -> bool:
+    """Whether the client prefers an HTML page to JSON (a browser's Accept does; curl's
+    `*/*`, httpx's and a JSON client's do not: a tie goes to JSON)."""
+    def quality(kinds: tuple[str, ...]) -> float:
+        best = 0.0
+        for part in request.headers.get("accept", "").split(","):
+            kind, _, params = part.strip().partition(";")
+            if kind.strip().lower() not in kinds:
+                continue
+            q = 1.0
+            for param in params.split(";"):
+                key, _, value = param.strip().partition("=")
+                if key == "q":
+                    try:
+                        q = float(value)
+                    except ValueError:
+                        q = 0.0
+            best = max(best, q)
+        return best
+    return quality(("text/html",)) > quality(("application/json", "application/*", "*/*"))
+
+
+def _answer(request: Request, body: dict[str, Any], status: int,
+            headers: dict[str, str] | None) -> Response:
+    """The error as JSON, or for a browser as a plain page saying the same (app.web.html)."""
+    if not wants_html(request) or status not in (404, 405):
+        return JSONResponse(body, status_code=status, headers=headers)
+    title = "Nothing here" if status == 404 else "Not the way to open this"
+    sentences = [body["message"]]
+    if request.url.path == "/r" or request.url.path.startswith("/r/"):
+        sentences.append("A room's address is /r/ followed by its id and a slash, as in the "
+                         "link you were given.")
+    return notice_page(title, sentences, status, links=[("Open the lab", "/"),
+                                                        ("About FlapLab", "/about")],
+                       reason=body["reason"], headers=dict(headers or {}))
 
 
 async def _validation_error(request: Request, exc: RequestValidationError) -> JSONResponse:
