@@ -4,7 +4,7 @@ Everything here is derived from a `Cycle` (poses, flapping rate, slides) and the
 properties, with its own arithmetic: body velocities and accelerations by spectral
 differentiation of the sampled poses (the motion is smooth and periodic, so the derivatives
 are exact to rounding at a few hundred samples), and the aerodynamic wrench written out from
-FORCES.md section 2.
+docs/model.md, "Forces".
 """
 
 from __future__ import annotations
@@ -73,7 +73,7 @@ def coefficients(pitch_deg: float) -> tuple[float, float]:
 
 def aero_wrench(cycle: Cycle, root_mm: float):
     """(force (N, 3), moment about the c3 point of the wing root (N, 3), point (N, 3) m,
-    lift (N,), power (N,)) of FORCES.md section 2, integrated here by Gauss-Legendre
+    lift (N,), power (N,)) of docs/model.md ("Forces"), integrated here by Gauss-Legendre
     quadrature over the blade elements instead of the closed integrals."""
     d = cycle.design
     g = reference_geometry(d)

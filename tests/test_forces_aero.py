@@ -1,4 +1,4 @@
-"""Quasi-steady aerodynamics (FORCES.md section 2) and the textbook case: a wing alone on a
+"""Quasi-steady aerodynamics (docs/model.md, "Forces") and the textbook case: a wing alone on a
 fixed hinge, driven as psi0 sin(omega t)."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Inverse dynamics (FORCES.md section 3): every check recomputed here from the Cycle and the
+"""Inverse dynamics (docs/model.md, "Forces"): every check recomputed here from the Cycle and the
 mass properties alone (spectral derivatives of the poses, the air written out again)."""
 
 from __future__ import annotations
@@ -81,7 +81,7 @@ def _newton_euler_error(f) -> float:
 
 def test_prototype_lifts_a_few_percent_of_its_weight():
     s = solve_forces(PROTOTYPE).summary
-    assert 0.02 < s.lift_to_weight < 0.05                      # FORCES.md: roughly 3 %
+    assert 0.02 < s.lift_to_weight < 0.05                      # the forces model: roughly 3 %
     assert s.weight_mn == pytest.approx(1.6e-3 * 9.81 * 1e3)
     assert s.mean_lift_mn == pytest.approx(2 * s.wing_mean_lift_mn)
     assert s.lift_to_weight == pytest.approx(s.mean_lift_mn / s.weight_mn)

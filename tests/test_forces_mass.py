@@ -1,4 +1,5 @@
-"""Mass properties (FORCES.md section 1): the closed forms against trimesh on the part meshes."""
+"""Mass properties (docs/model.md, "Forces"): the closed forms against trimesh on the part
+meshes."""
 
 from __future__ import annotations
 

@@ -27,7 +27,7 @@ def test_hover_needs_about_220_hz_at_the_prototypes_amplitude():
 def test_hover_needs_about_100_deg_at_38_hz():
     for parameter in ("rod_length_mm", "crank_radius_mm"):
         p = synthesize_lift(PROTOTYPE, 1.0, parameter)
-        assert 85 < p.flap_pp_deg < 110, parameter          # FORCES.md: about 100 deg
+        assert 85 < p.flap_pp_deg < 110, parameter          # the forces model: about 100 deg
         assert p.crank_hz == 38.0 and p.method == "root"
     rod = synthesize_lift(PROTOTYPE, 1.0, "rod_length_mm")
     # Tilt of c1 delta = asin(L1 / r); peak-to-peak 2 delta for a hinge at 90 deg.
@@ -70,4 +70,4 @@ def test_unreachable_target_is_a_named_rejection():
                                stroke_limit_mm=10.0)
     with pytest.raises(DesignError) as info:
         synthesize_lift(design, 500.0, "rod_length_mm")
-    assert info.value.reason == "not-assemblable" and "rod_length_mm" in info.value.message
+    assert info.value.reason == "not-assemblable" and "No rod length makes" in info.value.message

@@ -19,13 +19,13 @@ from app.kinematics.design import (
     parameter_words,
 )
 
-CONTRACT = {  # KINEMATICS.md section 4: name -> paper prototype value
+CONTRACT = {  # docs/model.md section 5: name -> paper prototype value
     "reading": "spatial", "crank_radius_mm": 1.5, "rod_length_mm": math.hypot(1.5, 9.5),
     "c1_skew_deg": 0.0, "c2_offset_mm": 1.0, "rod_offset_mm": 0.0, "frame_width_mm": 3.0,
     "hinge_offset_mm": 0.0, "hinge_angle_deg": 90.0, "twist_c1_c2_deg": 90.0,
     "twist_c2_c3_deg": 90.0, "branch": 1, "lever_length_mm": 22.0, "wing_span_mm": 36.0,
     "wing_chord_mm": 20.0, "stroke_limit_mm": 2.0, "crank_hz": 38.0,
-    # FORCES.md sections 1 and 2: mass and aerodynamics.
+    # docs/model.md, "Forces": mass and aerodynamics.
     "part_density_g_cm3": 1.24, "wing_areal_density_g_m2": 30.0, "vehicle_mass_g": 1.6,
     "wing_pitch_deg": 45.0,
 }

@@ -1,4 +1,4 @@
-"""Exact laws of the mechanism (KINEMATICS.md sections 3, 6, 7) and every rejection."""
+"""Exact laws of the mechanism (docs/model.md sections 4, 7, 8) and every rejection."""
 
 from __future__ import annotations
 
@@ -104,7 +104,7 @@ def test_trail_shapes_of_the_presets(name, shape):
 
 
 def test_trail_shape_follows_the_leading_order_rule():
-    """Figure-of-eight when |Delta| < b tan(delta), otherwise a leaf (KINEMATICS.md 6)."""
+    """Figure-of-eight when |Delta| < b tan(delta), otherwise a leaf (docs/model.md section 7)."""
     tan_delta = math.tan(math.radians(PROTOTYPE.tilt_deg))
     b = 2.0
     for c2_offset, shape in [(0.3 * b * tan_delta, "figure-eight"),

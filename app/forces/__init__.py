@@ -1,4 +1,4 @@
-"""Will it fly? Mass properties, quasi-steady lift and inverse dynamics (FORCES.md).
+"""Will it fly? Mass properties, quasi-steady lift and inverse dynamics (docs/model.md, "Forces").
 
 Numpy on top of the kinematics: every figure is read from the solved `Cycle`.
 

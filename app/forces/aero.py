@@ -1,4 +1,4 @@
-"""Quasi-steady aerodynamics of one rigid wing by blade elements (FORCES.md section 2).
+"""Quasi-steady aerodynamics of one rigid wing by blade elements (docs/model.md, "Forces").
 
 The wing is the drawn rectangle: leading edge on the lever line (span direction s, normal to
 c3) from its root at r0 to its tip at R = `wing_span_mm` from the c3 axis, chord c along -c3.

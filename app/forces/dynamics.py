@@ -1,4 +1,5 @@
-"""Inverse dynamics of the loop: the motor torque and the four joint reactions (FORCES.md 3).
+"""Inverse dynamics of the loop: the motor torque and the four joint reactions
+(docs/model.md, "Forces").
 
 Per sample, 3 bodies x 6 Newton-Euler equations (forces, and moments about each body's centre
 of mass) in 18 unknowns: the motor torque about +z on the crank, the crank bearing's force (3)

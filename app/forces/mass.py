@@ -1,4 +1,4 @@
-"""Mass properties of the crank, rod and frame (FORCES.md section 1), batched over designs.
+"""Mass properties of the crank, rod and frame (docs/model.md, "Forces"), batched over designs.
 
 Every moving part is a few primitives placed by `app.parts` (prisms on regular polygons,
 tubes, square bars, icospheres): the same primitives `app.meshes` draws. Their mass, centre of

@@ -3,7 +3,7 @@
 It solves the kinematics once (`app.kinematics.solve`, rejections and all) and reads that
 `Cycle`: mass properties of the parts (`mass.py`), the quasi-steady wing (`aero.py`), each
 body's motion (`motion.py`), then the 18 x 18 Newton-Euler system of every sample
-(`dynamics.py`). FORCES.md is the contract; the names there are the names here.
+(`dynamics.py`). docs/model.md ("Forces") describes the model in these names.
 """
 
 from __future__ import annotations

@@ -1,8 +1,8 @@
-"""Per-cycle force figures (FORCES.md section 3) and the warnings that go with them.
+"""Per-cycle force figures (docs/model.md, "Forces") and the warnings that go with them.
 
 The reductions here (`lift_to_weight`, `torque_peak`, `power_mean`) are shared by
 `solve_forces` and the force maps, so a map cell is the summary of that design, figure for
-figure. Units at this edge: mN, mN m, mW, mg as FORCES.md reports them.
+figure. Units at this edge: mN, mN m, mW, mg as docs/model.md ("Forces") reports them.
 """
 
 from __future__ import annotations

@@ -19,7 +19,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from ..kinematics import Design, DesignError
-from ..kinematics.design import batch_of, parameter_range
+from ..kinematics.design import batch_of, either_words, parameter_range, parameter_words
 from ..kinematics.reasons import code_of
 from ..kinematics.solver import crank_angles, evaluate, prepare
 from ..parts import layout_of, wing_root_mm
@@ -77,8 +77,8 @@ def synthesize_lift(design: Design, target: float = 1.0, parameter: str = "crank
             value of the parameter reaches.
     """
     if parameter not in LIFT_PARAMETERS:
-        raise DesignError("invalid-parameter", f"Lift synthesis changes one of "
-                          f"{', '.join(LIFT_PARAMETERS)}, not {parameter!r}.", parameter)
+        raise DesignError("invalid-parameter", f"Lift synthesis changes the "
+                          f"{either_words(LIFT_PARAMETERS)}, not {parameter!r}.", parameter)
     if isinstance(target, bool) or not isinstance(target, (int, float)) \
             or not 0.0 < target < 1e3 or not math.isfinite(target):
         raise DesignError("invalid-parameter", "The target lift-to-weight must be a positive "
@@ -101,15 +101,15 @@ def _proposal(design: Design, parameter: str, value: float, target: float, metho
     hz = value if parameter == "crank_hz" else design.crank_hz
     proposed, achieved, note = None, None, ""
     if not in_range:
-        note = (f"{parameter} = {value:.3g} {rng.unit} is outside the range this lab covers "
-                f"({rng.min:g} to {rng.max:g} {rng.unit}).")
+        note = (f"The {parameter_words(parameter)} {value:.3g} {rng.unit} is outside the "
+                f"range this lab covers ({rng.min:g} to {rng.max:g} {rng.unit}).")
     else:
         try:
             proposed = design.replace(**{parameter: value})
             achieved = solve_forces(proposed, samples).summary.lift_to_weight
         except DesignError as err:
-            proposed, note = None, f"{parameter} = {value:.3g} {rng.unit}, but then: " \
-                f"{err.message}"
+            proposed, note = None, f"The {parameter_words(parameter)} would be {value:.3g} " \
+                f"{rng.unit}, but then: {err.message}"
     return LiftProposal(parameter, float(value), float(target), method, float(pp), float(hz),
                         in_range, proposed, achieved, note)
 
@@ -153,9 +153,10 @@ def _bisect(design: Design, parameter: str, target: float, now: float, samples: 
         finite = lw[np.isfinite(lw)]
         span = (f"from {finite.min():.3g} to {finite.max():.3g}" if finite.size
                 else "nowhere")
-        raise DesignError("not-assemblable", f"No {parameter} makes this design lift "
+        words = parameter_words(parameter)
+        raise DesignError("not-assemblable", f"No {words} makes this design lift "
                           f"{target:g} times its weight: it lifts {span} times its weight "
-                          f"as {parameter} varies (now {now:.3g}).", parameter)
+                          f"as the {words} varies (now {now:.3g}).", parameter)
     k = brackets[np.argmin(np.abs(values[brackets] - getattr(design, parameter)))]
 
     def gap_at(value: float) -> float:
@@ -163,3 +164,4 @@ def _bisect(design: Design, parameter: str, target: float, now: float, samples: 
                      - target)
 
     return float(brentq(gap_at, values[k], values[k + 1], xtol=1e-12, rtol=1e-12))
+

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .design import Design, batch_of, parameter_range
+from .design import Design, batch_of, either_words, parameter_range, parameter_words
 from .errors import DesignError
 from .reasons import code_of
 from .solver import crank_angles, evaluate, prepare, solve
@@ -46,8 +46,8 @@ def synthesize(design: Design, target_pp_deg: float, parameter: str = "rod_lengt
             that reaches it is rejected for another reason (its reason is kept).
     """
     if parameter not in SYNTHESIS_PARAMETERS:
-        raise DesignError("invalid-parameter", f"Synthesis changes one of "
-                          f"{', '.join(SYNTHESIS_PARAMETERS)}, not {parameter!r}.", parameter)
+        raise DesignError("invalid-parameter", f"Synthesis changes the "
+                          f"{either_words(SYNTHESIS_PARAMETERS)}, not {parameter!r}.", parameter)
     if not (isinstance(target_pp_deg, (int, float)) and 0.0 < target_pp_deg < 180.0):
         raise DesignError("invalid-parameter", "The target peak-to-peak flapping must be a "
                           "number of degrees between 0 and 180.", "target_pp_deg")
@@ -59,14 +59,16 @@ def synthesize(design: Design, target_pp_deg: float, parameter: str = "rod_lengt
     rng = parameter_range(parameter)
     if not rng.min <= value <= rng.max:
         raise DesignError("invalid-parameter", f"{target_pp_deg:g} deg peak-to-peak needs "
-                          f"{parameter} = {value:.3f} {rng.unit}, outside its range "
+                          f"the {parameter_words(parameter)} at {value:.3f} {rng.unit}, "
+                          "outside its range "
                           f"({rng.min:g} to {rng.max:g} {rng.unit}).", parameter)
     proposed = design.replace(**{parameter: value})
     try:
         achieved = solve(proposed).summary.flap_pp_deg
     except DesignError as err:
-        raise DesignError(err.reason, f"{target_pp_deg:g} deg peak-to-peak needs {parameter} = "
-                          f"{value:.3f} {rng.unit}, but then: {err.message}", err.parameter
+        raise DesignError(err.reason, f"{target_pp_deg:g} deg peak-to-peak needs the "
+                          f"{parameter_words(parameter)} at {value:.3f} {rng.unit}, but then: "
+                          f"{err.message}", err.parameter
                           ) from None
     return Proposal(parameter, value, proposed, achieved, method)
 
@@ -98,7 +100,8 @@ def _bisect(design: Design, target_deg: float, parameter: str) -> float:
         finite = pp[np.isfinite(pp)]
         span = (f"from {finite.min():.2f} to {finite.max():.2f} deg" if finite.size
                 else "nowhere")
-        raise DesignError("not-assemblable", f"No {parameter} in its range gives "
+        raise DesignError("not-assemblable", f"No {parameter_words(parameter)} in its range "
+                          "gives "
                           f"{target_deg:g} deg: this design flaps {span} there.", parameter)
     lo, hi = values[brackets[0]], values[brackets[0] + 1]
     f_lo = gap[brackets[0]]
@@ -178,3 +181,4 @@ def jacobian_at(design: Design, crank_deg: float) -> JacobianReport:
         jacobian=jac, manipulability=float(math.sqrt(max(np.linalg.det(jac.T @ jac), 0.0))),
         slide_condition=float(sv[0] / sv[-1]) if sv[-1] > 1e-15 else math.inf,
         slide_det=float(np.linalg.det(mat)))
+

@@ -2,7 +2,7 @@
 
 One frozen dataclass drives the CLI, the GUI sliders and the API schema, so the three can never
 disagree. Lengths are in mm and angles in degrees here, at the public edge; the solvers work in
-radians. The frames are those of KINEMATICS.md section 4: ground z = crank axis, crank plane
+radians. The frames are those of docs/model.md section 2: ground z = crank axis, crank plane
 z = 0, crank pin at (L1, 0, 0) at the reference crank angle 0.
 """
 
@@ -201,6 +201,12 @@ def parameter_words(name: str) -> str:
     while len(tokens) > 1 and tokens[-1].lower() in UNIT_TOKENS:
         tokens.pop()
     return " ".join(tokens)
+
+
+def either_words(names: tuple[str, ...]) -> str:
+    """A choice of parameters in words: "rod length or the crank radius" (after "the")."""
+    words = [parameter_words(n) for n in names]
+    return " or the ".join([", the ".join(words[:-1]), words[-1]] if len(words) > 1 else words)
 
 
 def parameter_label(name: str) -> str:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-#: Every reason a design can be rejected for (KINEMATICS.md section 5).
+#: Every reason a design can be rejected for (docs/model.md section 6).
 REASONS = (
     "invalid-parameter",
     "not-assemblable",

@@ -81,7 +81,7 @@ class ReferenceGeometry:
 
 
 def reference_geometry(design: Design) -> ReferenceGeometry:
-    """Place the four axes of one design (KINEMATICS.md section 4).
+    """Place the four axes of one design (docs/model.md section 5).
 
     Raises:
         DesignError: c2 cannot be placed at the given angles and distances (not-assemblable),

@@ -1,6 +1,6 @@
 """Closed-form solution of the R-C-C-C loop when its rotations form a spherical four-bar.
 
-Used for the spatial and table-1 readings (KINEMATICS.md section 2). Every quantity is a ratio
+Used for the spatial and table-1 readings (docs/model.md section 3). Every quantity is a ratio
 of bilinear forms a^T K b in a = (1, cos theta, sin theta) (vectors the crank carries) and
 b = (1, cos psi, sin psi) (vectors the frame carries), see `forms`:
 1. rotations: the frame's c2 direction v = Rot(u3, psi) u2_0 must keep the rod's angle to c1,

@@ -1,10 +1,11 @@
 """A failing design shown failing: what it does wrong, in words and drawn on the mechanism.
 
 A design that turns through a full cycle but fails a requirement comes from the core as a
-`Cycle` with `failures` (INTERFACES.md item 1): the viewer animates how it really moves and
-says plainly that it cannot flap. A stroke beyond the limit is drawn on the joint at fault:
-its sleeve turns red, and a red bar beside it spans the travel the joint would need, with
-black end stops at the stroke it has (centred on mid-travel).
+`Cycle` with `failures` (`solve(design, require=False)`, docs/model.md section 6): the
+viewer animates how it really moves and says plainly that it cannot flap. A stroke beyond
+the limit is drawn on the joint at fault: its sleeve turns red, and a red bar beside it spans
+the travel the joint would need, with black end stops at the stroke it has (centred on
+mid-travel).
 
 Scene nodes (mm, children of the body that carries the joint's axis, so they ride with it):
     /mechanism/<body>/failure_<joint>/travel, /stops, /label

@@ -8,7 +8,7 @@ import numpy as np
 from ..forces import ForceCycle
 from ..forces.aero import VALID_REYNOLDS, VALID_STROKE_CHORDS
 from ..forces.synthesis import LiftProposal
-from ..kinematics import DesignError
+from ..kinematics import DesignError, parameter_words
 from ..kinematics.design import parameter_range
 from .plots import BLUE, GREEN, GREY, ORANGE, PURPLE, RED, PlotSpec
 
@@ -101,8 +101,7 @@ def headline(f: ForceCycle, hover: tuple | DesignError | None) -> str:
 
 def _note(p: LiftProposal) -> str:
     unit = parameter_range(p.parameter).unit
-    what = {"crank_hz": "crank frequency", "rod_length_mm": "rod length",
-            "crank_radius_mm": "crank radius"}[p.parameter]
+    what = parameter_words(p.parameter)
     if p.design is not None:
         return f"{what.capitalize()} {p.value:.3g} {unit} does it."
     if not p.in_range:

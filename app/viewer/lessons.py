@@ -1,8 +1,8 @@
 """The lesson under the design: the law that applies to the shown design, with its numbers.
 
-`lesson(cycle)` picks the law from the design (docs/model.md, "which arrangement flaps") and
-writes it with the design's own values, symbols named as the sliders are (L1 = crank radius,
-r = rod length, ...), next to what the solved cycle shows (`cycle.summary`, the numbers of the
+`lesson(cycle)` picks the law from the design (docs/model.md section 4) and writes it with
+the design's own values, symbols named as the sliders are (L1 = crank radius, r = rod length,
+...), next to what the solved cycle shows (`cycle.summary`, the numbers of the
 readouts beside it), so the sentence and the screen can be compared:
 
 - spatial reading, hinge at 90 deg: tan psi = tan delta sin theta, 2 delta peak-to-peak;
@@ -122,8 +122,8 @@ def inclined_strokes(cycle: Cycle) -> str:
 
 
 def trail_law(cycle: Cycle) -> str:
-    """Why the tip trail is an arc, a leaf or a figure-of-eight (docs/model.md, the tip
-    trail): the leading-order rule where it applies, and what the solved trail is."""
+    """Why the tip trail is an arc, a leaf or a figure-of-eight (docs/model.md section 7):
+    the leading-order rule where it applies, and what the solved trail is."""
     d = cycle.design
     delta = math.radians(d.tilt_deg)
     big_delta, b = d.c2_offset_mm, d.hinge_offset_mm

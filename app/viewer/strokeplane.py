@@ -2,7 +2,7 @@
 can be seen, beside the 3-D trail where it cannot.
 
 The frame only turns about c3 and slides along it, so a tip at distance R from c3 moves on a
-cylinder about c3. Unrolled (KINEMATICS.md section 6): u = R (psi - psi_mid) across the stroke
+cylinder about c3. Unrolled (docs/model.md section 7): u = R (psi - psi_mid) across the stroke
 and w = the c3 slide along it, both in mm. The figure draws (u, w) of the wing and lever tips
 twice: with equal axes (the true shape, mm for mm), then with w magnified by a stated round
 factor so a trail a fraction of a millimetre wide fills the height. A pinned reference is

@@ -56,7 +56,8 @@ def design_model() -> type[BaseModel]:
 
 @functools.cache
 def design_patch_model() -> type[BaseModel]:
-    """Any subset of the design parameters, on top of a named preset or the shared design.
+    """Any subset of the design parameters, on top of a named preset or the default room's
+    design.
 
     Omitted fields keep their base value; `null` is not a value (omit the field instead).
     """
@@ -127,8 +128,8 @@ FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
 
 def _from_shared_field() -> Any:
     return (bool, Field(False, strict=True, description=(
-        "Start from the shared design (what every browser shows) instead of the paper "
-        "prototype; not together with `preset`.")))
+        "Start from the default room's design (`GET /api/design`; the presenter's room in "
+        "review mode) instead of the paper prototype; not together with `preset`.")))
 
 
 def _axis_fields(axis: str) -> dict[str, Any]:
@@ -159,7 +160,7 @@ def sweep_parameter_type() -> Any:
 
 @functools.cache
 def sweep_request_model() -> type[BaseModel]:
-    """A base design (patch on the prototype, a preset or the shared design) and a grid."""
+    """A base design (patch on the prototype, a preset or the default room's design) and a grid."""
     return create_model(
         "SweepRequest", __base__=design_patch_model(),
         __doc__=(f"A map of two parameters around a design: at most {SWEEP_MAX_AXIS} values "
@@ -189,8 +190,8 @@ def synthesis_request_model() -> type[BaseModel]:
         parameter=(Literal[SYNTHESIS_PARAMETERS], Field(  # type: ignore[valid-type]
             SYNTHESIS_PARAMETERS[0], description="The parameter to change.")),
         apply=(bool, Field(False, strict=True, description=(
-            "Make the proposed design the shared one (every browser updates; the editor "
-            "only, in review mode)."))))
+            "Make the proposed design the default room's (every browser in that room "
+            "updates; the editor only, in review mode)."))))
 
 
 @functools.cache

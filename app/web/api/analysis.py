@@ -44,8 +44,9 @@ def build_router() -> APIRouter:
                           body: Annotated[synthesis_model, Body()]) -> dict:  # type: ignore[valid-type]
         """The proposal (`Proposal.as_dict()`: parameter, value, method, the flapping `solve`
         gives, the whole design) and whether it was `applied`. With `apply`, the proposed
-        design goes through the shared design, so every browser updates (403 `read-only` for
-        a non-editor in review mode); `generation` is then the shared design's new number."""
+        design becomes the default room's, so every browser in that room updates (403
+        `read-only` for a non-editor in review mode); `generation` is then that room's new
+        design number."""
         if body.apply and not request_is_editor(request):
             raise read_only()
         design = body_design(body, shared)
@@ -58,15 +59,15 @@ def build_router() -> APIRouter:
                 "generation": snap.generation if snap else shared.snapshot.generation}
 
     def jacobian_of_query(shared: Shared, query: JacobianQuery) -> dict:
-        """The Jacobian report at `crank_deg` of the shared design, or of the design the
+        """The Jacobian report at `crank_deg` of the default room's design, or of the design the
         query names (the fields of the POST body, as query parameters: `preset` or
         `from_shared`, and design parameters)."""
         return jacobian_report(query_design(query, shared), query.crank_deg)
 
     def jacobian_of_design(shared: Shared,
                            body: Annotated[jacobian_model, Body()]) -> dict:  # type: ignore[valid-type]
-        """The Jacobian report of the design in the body (prototype, preset or shared design
-        plus changes) at `crank_deg`."""
+        """The Jacobian report of the design in the body (prototype, preset or the default
+        room's design, plus changes) at `crank_deg`."""
         return jacobian_report(body_design(body, shared), body.crank_deg)
 
     router = APIRouter(tags=["analysis"])

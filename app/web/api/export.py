@@ -30,7 +30,7 @@ from .deps import get_recorder, get_shared, query_design
 
 T = TypeVar("T")
 DESIGN_NOTE = (" Add `preset` and design parameters to the query (as in a share link) to export "
-               "that design; without them the shared design is exported.")
+               "that design; without them the default room's design is exported.")
 CycleQuery = export_query_model("samples")
 PoseQuery = export_query_model("crank_deg")
 TurnQuery = export_query_model("seconds")

@@ -12,7 +12,8 @@ from .deps import get_shared
 
 
 async def health(shared: Annotated[Room, Depends(get_shared)]) -> dict:
-    """`ok`, the viser version, and the generation of the shared design (higher is newer)."""
+    """`ok`, the viser version, and the generation of the default room's design (higher is
+    newer)."""
     return {"status": "ok", "viser": viser.__version__,
             "generation": shared.snapshot.generation}
 
