@@ -1,7 +1,7 @@
 """What a person waits for in a real browser: the first screen, the frames, a key, a share link.
 
     python benchmarks/bench_browser.py [--quick] [--json FILE] [--app-root DIR]
-                                       [--presses N] [--no-baseline]
+                                       [--presses N] [--no-baseline] [--breakdown]
 
 For the tree under test (this checkout) and the baseline tree (`--app-root`, default
 /work/base: the landed main), in the same run and one after the other, it starts
@@ -22,6 +22,12 @@ For the tree under test (this checkout) and the baseline tree (`--app-root`, def
   1 page, animation paused;
 - share link: from opening `/share?preset=figure-eight&crank_radius_mm=2` to its new room's
   page showing crank radius 2 (ms).
+
+`--breakdown` times the key path of this tree stage by stage instead (the lab runs in this
+process, so its guard, its readouts widget and viser's flush are timed on the same clock as
+the page): the key to the page's handler (input delay while the page is busy), to the
+server's guard, the server's work, the flush, the batch reaching the page's main thread, the
+readout in the DOM; and how much of the time the page's main thread spends in long tasks.
 
 Every figure is printed with the load average beside it: on a loaded machine compare the two
 trees of the same run, not runs of different days. `--json FILE` writes the rows in the shape
@@ -288,6 +294,128 @@ def spread(values: list[float], lost: int) -> str:
     return text + (f", {lost} lost" if lost else "")
 
 
+# ---------------------------------------------------------------- where a key's time goes
+
+#: Also notes when viser's websocket worker hands the page a batch with a GUI update, and the
+#: page's long tasks (its main thread busy for 50 ms or more).
+ARRIVALS = r"""
+(() => {
+  const rec = window.flaplabBench;
+  rec.arrivals = []; rec.long = [];
+  new PerformanceObserver((list) => {
+    for (const e of list.getEntries()) rec.long.push([e.startTime, e.duration]);
+  }).observe({entryTypes: ["longtask"]});
+  const desc = Object.getOwnPropertyDescriptor(Worker.prototype, "onmessage");
+  Object.defineProperty(Worker.prototype, "onmessage", {
+    configurable: true, get() { return desc.get.call(this); },
+    set(fn) { desc.set.call(this, function (e) {
+      if (e.data && e.data.type === "message_batch"
+          && e.data.messages.some((m) => m.type === "GuiUpdateMessage"))
+        rec.arrivals.push(performance.now());
+      return fn.call(this, e); }); } });
+})();
+"""
+STAGES = ("key to the page's handler and viser's send", "send to the server's guard",
+          "guard to the readouts set", "readouts set to the flush",
+          "flush to the page's main thread", "main thread to the readout in the DOM",
+          "key to the readout in the DOM")
+
+
+def breakdown(presses: int, playing: bool) -> list[dict[str, str]]:
+    """The key path of this tree, stage by stage, one epoch clock for page and server (same
+    machine): the lab runs in this process (tests/web_helpers.running_lab) so its guard,
+    its readouts widget and viser's flush can be timed."""
+    sys.path[:0] = [str(ROOT / "tests")]
+    import viser
+    from playwright.sync_api import sync_playwright
+    from web_helpers import running_lab
+
+    import app.viewer.inbound as inbound
+
+    server_t: dict[str, list[float]] = {"guard": [], "readouts": [], "flush": []}
+    handle, flush = inbound.InboundGuard._handle, viser.ViserServer.flush
+    content = viser.GuiMarkdownHandle.content
+
+    async def timed_handle(self, client_id, message):
+        if "value" in message.updates:
+            server_t["guard"].append(time.time() * 1e3)
+        return await handle(self, client_id, message)
+
+    def timed_flush(self):
+        server_t["flush"].append(time.time() * 1e3)
+        return flush(self)
+
+    def set_content(self, value):
+        if isinstance(value, str) and value.startswith("**Flapping**"):
+            server_t["readouts"].append(time.time() * 1e3)
+        content.fset(self, value)
+
+    inbound.InboundGuard._handle = timed_handle
+    viser.ViserServer.flush = timed_flush
+    viser.GuiMarkdownHandle.content = property(content.fget, set_content)
+    rows = []
+    try:
+        with running_lab() as site, sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+            context = browser.new_context(viewport=VIEWPORT)
+            context.add_init_script(RECORDER)
+            context.add_init_script(ARRIVALS)
+            page = open_page(context, f"{site.url}/r/{site.rooms.default.id}/")
+            first_frames(page, 1.0)
+            if not playing:
+                site.rooms.default.face.gui.playing.value = False
+                page.wait_for_timeout(1000)
+            origin = page.evaluate("() => performance.timeOrigin")
+            rows = _stages(page, origin, server_t, presses)
+            rec = record(page)
+            browser.close()
+    finally:
+        inbound.InboundGuard._handle, viser.ViserServer.flush = handle, flush
+        viser.GuiMarkdownHandle.content = content
+    long = rec["long"]
+    span = max(long[-1][0] + long[-1][1] - long[0][0], 1.0) if long else 1.0
+    busy = 100 * sum(d for _, d in long) / span
+    mode = "playing" if playing else "paused"
+    out = [{"figure": f"{name} ({mode})", "now": spread([r[i] for r in rows], 0),
+            "baseline": ""} for i, name in enumerate(STAGES)]
+    out.append({"figure": f"page main thread in long tasks ({mode})", "now": f"{busy:.0f} %",
+                "baseline": ""})
+    return out
+
+
+def _stages(page, origin: float, server_t: dict[str, list[float]], presses: int
+            ) -> list[tuple[float, ...]]:
+    thumb = crank_thumb(page)
+    thumb.focus()
+    rows = []
+    for i in range(presses):
+        before = record(page)
+        n = {k: len(before[k]) for k in ("keys", "sends", "readouts", "arrivals")}
+        n_server = {k: len(v) for k, v in server_t.items()}
+        thumb.press("ArrowRight" if i % 2 == 0 else "ArrowLeft")
+        deadline = time.monotonic() + PRESS_TIMEOUT_S
+        while time.monotonic() < deadline:
+            rec = record(page)
+            if len(rec["readouts"]) > n["readouts"] and \
+                    len(server_t["readouts"]) > n_server["readouts"]:
+                break
+            time.sleep(0.02)
+        else:
+            continue
+        key = origin + rec["keys"][n["keys"]]
+        send = origin + rec["sends"][n["sends"]]
+        guard = server_t["guard"][n_server["guard"]]
+        shown = server_t["readouts"][n_server["readouts"]]
+        flushed = next((t for t in server_t["flush"][n_server["flush"]:] if t >= shown), shown)
+        arrived = next((origin + t for t in rec["arrivals"][n["arrivals"]:]
+                        if origin + t >= flushed), float("nan"))
+        dom = origin + rec["readouts"][n["readouts"]][0]
+        rows.append((send - key, guard - send, shown - guard, flushed - shown,
+                     arrived - flushed, dom - arrived, dom - key))
+        time.sleep(PRESS_GAP_S)
+    return rows
+
+
 # ---------------------------------------------------------------- main
 
 
@@ -301,8 +429,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-baseline", action="store_true", help="measure this tree only")
     parser.add_argument("--presses", type=int, default=None,
                         help="key presses per scenario (default 20, quick 6)")
+    parser.add_argument("--breakdown", action="store_true", help="where a key's time goes, "
+                        "stage by stage, in this tree only (the lab in this process)")
     args = parser.parse_args(argv)
     presses = args.presses or (6 if args.quick else 20)
+    if args.breakdown:
+        return report([*breakdown(presses, True), *breakdown(presses, False)], args.json)
     from playwright.sync_api import sync_playwright
 
     trees = [("now", ROOT)] + ([] if args.no_baseline else [("baseline", args.app_root)])
@@ -324,6 +456,11 @@ def main(argv: list[str] | None = None) -> int:
     rows = [{"figure": figure, "now": now,
              "baseline": results.get("baseline", {}).get(figure, "")}
             for figure, now in results["now"].items()]
+    return report(rows, args.json)
+
+
+def report(rows: list[dict[str, str]], json_path: str | None) -> int:
+    """Print the rows with the load average; with `json_path`, also write them as JSON."""
     width = max(len(r["figure"]) for r in rows)
     print(f"\n{'figure':<{width}}  {'now':<32}  baseline")
     for r in rows:
@@ -331,9 +468,9 @@ def main(argv: list[str] | None = None) -> int:
     load = os.getloadavg()
     print(f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} (1, 5, 15 min), "
           f"{os.cpu_count()} CPUs")
-    if args.json:
+    if json_path:
         command = " ".join(shlex.quote(a) for a in [sys.executable, *sys.argv])
-        Path(args.json).write_text(json.dumps({
+        Path(json_path).write_text(json.dumps({
             "benchmark": "bench_browser.py", "command": command, "load_avg": list(load),
             "cpu_count": os.cpu_count(), "rows": rows}, indent=2) + "\n")
     return 0

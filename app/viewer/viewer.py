@@ -514,6 +514,12 @@ class Viewer:
             first, self._applied = self._applied < 0, snap.generation
             cycle, g = snap.cycle, self.gui
             rebuild = _geometry(cycle.design) != _geometry(self.scene.cycle.design)
+            # The readouts first, in a batch of their own: viser's page applies a batch that
+            # touches only the GUI at once, but one with scene updates waits for its next 3D
+            # frame (about 0.1 s in software WebGL); benchmarks/bench_browser.py --breakdown.
+            with self.server.atomic():
+                assign(g.readouts, content=readouts(cycle))
+            self.server.flush()
             with self.server.atomic():
                 self.scene.set_cycle(cycle, rebuild)
                 self.failure.show(cycle)
