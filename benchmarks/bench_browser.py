@@ -428,11 +428,11 @@ def main(argv: list[str] | None = None) -> int:
                         help="the baseline tree (default: /work/base)")
     parser.add_argument("--no-baseline", action="store_true", help="measure this tree only")
     parser.add_argument("--presses", type=int, default=None,
-                        help="key presses per scenario (default 20, quick 6)")
+                        help="key presses per scenario (default 20, quick 4)")
     parser.add_argument("--breakdown", action="store_true", help="where a key's time goes, "
                         "stage by stage, in this tree only (the lab in this process)")
     args = parser.parse_args(argv)
-    presses = args.presses or (6 if args.quick else 20)
+    presses = args.presses or (4 if args.quick else 20)
     if args.breakdown:
         return report([*breakdown(presses, True), *breakdown(presses, False)], args.json)
     from playwright.sync_api import sync_playwright
