@@ -115,10 +115,11 @@ def spatial_law(cycle: Cycle) -> str:
 
 
 def inclined_strokes(cycle: Cycle) -> str:
+    """The stroke split (shown just before) in words: a quick return, unless so close to
+    90 deg that the readout cannot tell."""
     if equal_split(cycle):
-        return (f"So close to 90° the strokes still take equal time to the readout's 0.1 %: "
-                f"{split_words(cycle)}.")
-    return f"The strokes no longer take equal time, {split_words(cycle)}: a quick return."
+        return "So close to 90° the strokes still take equal time to the readout's 0.1 %."
+    return "The strokes no longer take equal time: a quick return."
 
 
 def trail_law(cycle: Cycle) -> str:
