@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import contextlib
 import gc
+import logging
+import signal
 import socket
 import sys
 from collections.abc import Iterable
@@ -22,6 +24,7 @@ from collections.abc import Iterable
 import uvicorn
 
 from .kinematics import PRESETS
+from .kinematics.sweep import warm_up_in_background
 from .rooms import (
     DEFAULT_MAX_BROWSERS,
     DEFAULT_MAX_BROWSERS_PER_ROOM,
@@ -60,12 +63,14 @@ def run(host: str = LOOPBACK, port: int = 8000, preset: str = "paper-prototype",
         idle_minutes: a room nobody has been in for this long closes.
         max_viewers, max_viewers_per_room: caps on connected viewer pages.
     """
+    configure_logging()
     try:
         sock = bind_socket(host, port)
     except OSError as err:
         print(f"FlapLab: cannot listen on {host}:{port}: {err.strerror or err}",
               file=sys.stderr)
         return 1
+    warm_up_in_background()     # the compiled sweep, so that the first map is fast
     allowed = list(allowed)
     url = lab_url(*sock.getsockname()[:2], allowed)
     recorder = TurnRecorder()   # one private recorder for the viewers' and the API's HTML
@@ -82,6 +87,21 @@ def run(host: str = LOOPBACK, port: int = 8000, preset: str = "paper-prototype",
     return 0
 
 
+#: Every line of FlapLab's own log: when, how bad, where; the rooms' lines name their room.
+LOG_FORMAT = "%(asctime)s %(levelname)s %(name)s [%(threadName)s]: %(message)s"
+
+
+def configure_logging() -> None:
+    """Timestamped log lines for FlapLab's own loggers (uvicorn keeps its own)."""
+    log = logging.getLogger("app")
+    if not log.handlers:
+        handler = logging.StreamHandler()
+        handler.setFormatter(logging.Formatter(LOG_FORMAT))
+        log.addHandler(handler)
+        log.setLevel(logging.INFO)
+        log.propagate = False
+
+
 def viewer_factory(url: str, recorder: TurnRecorder):
     """`open_face` for the registry: a live viewer of the room, with its two links."""
     from .viewer import start_viewer
@@ -91,6 +111,21 @@ def viewer_factory(url: str, recorder: TurnRecorder):
                             invite_link=room_url(url, room))
 
     return open_face
+
+
+def heavy_downloads(pool) -> None:
+    """The viewers' download buttons take their places in the web face's bounded heavy
+    queue (`app.web.heavy.HeavyPool`), like the API's exports: past it, refused at once."""
+    from .viewer import downloads
+    from .web.heavy import Busy
+
+    def run(work):
+        try:
+            return pool.submit(work).result()
+        except Busy as err:
+            raise downloads.DownloadBusy(str(err)) from None
+
+    downloads.run_heavy = run
 
 
 def room_url(url: str, room: Room) -> str:
@@ -131,6 +166,14 @@ def public_url(host: str, port: int) -> str:
     return f"http://{shown}:{port}/"
 
 
+class Terminated(Exception):
+    """SIGTERM arrived (raised by its handler once uvicorn has shut down)."""
+
+
+def _terminated(signum: int, frame: object) -> None:
+    raise Terminated()
+
+
 def review_links(url: str, room: Room) -> tuple[str, str]:
     """The editor link (carries the token; keep it) and the viewer link (share it)."""
     viewer = room_url(url, room)
@@ -166,13 +209,21 @@ def serve(rooms: RoomRegistry, sock: socket.socket, url: str, recorder: TurnReco
     app = create_app(rooms, recorder=recorder, hosts=hosts, public_url=url,
                      review_mode=review, max_viewers=max_viewers,
                      max_viewers_per_room=max_viewers_per_room)
+    heavy_downloads(app.state.heavy)
     config = uvicorn_config(app, timeout_graceful_shutdown=GRACEFUL_SHUTDOWN_S)
     server = uvicorn.Server(config)
     # What startup built (modules, the default room's scene, meshes, schemas: ~10^5 objects)
-    # lives until exit; a full garbage collection scanning it stalls every request ~0.1 s.
+    # lives until exit; a full garbage collection scanning it stalls every request
+    # (benchmarks/bench_responsiveness.py measures the latency: docs/benchmarks.md).
     gc.collect()
     gc.freeze()
-    # uvicorn re-raises the Ctrl-C it handled once its graceful shutdown is done.
-    with contextlib.suppress(KeyboardInterrupt):
-        server.run(sockets=[sock])
+    # uvicorn re-raises the signal it handled once its graceful shutdown is done: Ctrl-C as
+    # KeyboardInterrupt, SIGTERM through the handler below, so both end the same way (the
+    # rooms closed, the socket directory removed, exit code 0).
+    previous = signal.signal(signal.SIGTERM, _terminated)
+    try:
+        with contextlib.suppress(KeyboardInterrupt, Terminated):
+            server.run(sockets=[sock])
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     print("FlapLab stopped.")

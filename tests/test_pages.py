@@ -31,7 +31,7 @@ def test_the_entrance_leads_each_visit_to_a_fresh_room_and_makes_none(lab_client
     second = lab_client.get("/", follow_redirects=False)
     paths = {first.headers["location"], second.headers["location"]}
     assert first.status_code == second.status_code == 303 and len(paths) == 2
-    assert all(re.fullmatch(r"/r/[\w-]{16}/", p) for p in paths)
+    assert all(re.fullmatch(r"/r/[\w-]{24}/", p) for p in paths)
     assert first.headers["cache-control"] == "no-store" and len(rooms) == before
 
 
@@ -39,12 +39,17 @@ def test_a_room_page_is_viser_client_and_makes_nothing(lab_client, rooms):
     before = len(rooms)
     page = lab_client.get(f"/r/{new_room_id()}/")
     assert page.status_code == 200 and "<title>FlapLab</title>" in page.text
-    assert len(page.content) > 100_000 and viser.__version__ == "1.1.1"
+    assert f"/viser-client/{viser.__version__}/boot.js" in page.text
     assert page.headers["cache-control"] == "no-cache" and len(rooms) == before
 
 
-def test_a_room_page_ignores_viser_websocket_parameter(lab_client, rooms):
-    assert lab_client.get(f"/r/{new_room_id()}/?websocket=ws://x/r/y").status_code == 200
+@pytest.mark.parametrize("query", ["websocket=ws://x/r/y", "playbackPath=http://x/a.viser",
+                                   "websocket=ws://x/&websocket=ws://y/"])
+def test_a_room_link_to_another_server_goes_to_the_room_itself(lab_client, rooms, query):
+    room_id = new_room_id()
+    page = lab_client.get(f"/r/{room_id}/?{query}&darkMode=1", follow_redirects=False)
+    assert page.status_code == 303 and page.headers["location"] == f"/r/{room_id}/?darkMode=1"
+    assert lab_client.get(f"/r/{room_id}/?{query}").status_code == 200
     assert rooms.default.snapshot.generation == 0
 
 
@@ -141,3 +146,14 @@ def test_docs_page_has_swagger(lab_client):
 
 def test_unknown_api_route_is_still_json(lab_client):
     assert_reason(lab_client.get("/api/nothing"), 404, "not-found")
+
+
+@pytest.mark.parametrize("room_id", ["ZZZZZZZZZZZZZZZZ", "aaaaaaaa"])
+def test_a_mistyped_or_chosen_room_id_is_404_and_opens_nothing(lab_client, rooms, room_id):
+    before = len(rooms)
+    page = lab_client.get(f"/r/{room_id}/")
+    assert page.status_code == 404 and "not the address of a room" in page.text
+    assert 'href="/"' in page.text and len(rooms) == before
+    typo = new_room_id()
+    assert lab_client.get(f"/r/{typo[:-1]}{'A' if typo[-1] != 'A' else 'B'}/").status_code \
+        == 404

@@ -201,65 +201,107 @@ def _frame_form(y: np.ndarray, u3: np.ndarray) -> np.ndarray:
     return np.stack([par, y - par, cross(u3, y)], axis=-2)
 
 
-def _evaluate(form: np.ndarray, cos: np.ndarray, sin: np.ndarray) -> np.ndarray:
-    """A form (M, 3, 3) at turns (M, N) or (N,): vectors (M, N, 3)."""
-    return (form[:, None, 0] + form[:, None, 1] * cos[..., None]
-            + form[:, None, 2] * sin[..., None])
-
-
 def _poses(geom, loop, theta, crank, frame, psi, slides):
-    """Rotations, translations and joint angles (M, N, ...) of the bodies."""
-    cos_t, sin_t = (np.broadcast_to(a, psi.shape) for a in crank)
+    """Rotations, translations and joint angles (M, N, ...) of the bodies.
+
+    Each is linear in the crank's a = (1, cos theta, sin theta), the frame's
+    b = (1, cos psi, sin psi), or their products a_i b_j, with coefficients fixed per design
+    (`_pose_tables`): a few products over short sums per design, no 3 x 3 algebra per sample.
+    """
+    cos_t, sin_t = crank
     cos_p, sin_p = frame
-    u1, pin = _evaluate(loop.u1, cos_t, sin_t), _evaluate(loop.pin, cos_t, sin_t)
-    v = _evaluate(loop.u2, cos_p, sin_p)
-    g = _Fixed(geom)
-    c12 = loop.cos_twist
+    a = np.stack([np.ones_like(cos_t), cos_t, sin_t], axis=-1)                  # (N, 3)
+    b = np.stack([np.ones_like(cos_p), cos_p, sin_p], axis=-1)                  # (M, N, 3)
+    ab = (a[:, :, None] * b[..., None, :]).reshape(psi.shape + (9,))
+    t = _pose_tables(geom, loop)
+    shape = psi.shape + (3, 3)
+    crank_rot = np.einsum("ni,ic->nc", a, _ROT_Z.reshape(3, 9)).reshape(-1, 3, 3)
+    rot = {"crank": np.broadcast_to(crank_rot, shape),
+           "rod": np.einsum("mnk,mkc->mnc", ab, t.rod_rot).reshape(shape),
+           "frame": np.einsum("mnj,mjc->mnc", b, t.frame_rot).reshape(shape)}
+    u1 = np.einsum("ni,mic->mnc", a, loop.u1)
+    trans = {"crank": np.zeros(psi.shape + (3,)),
+             "rod": np.einsum("mnk,mkc->mnc", ab, t.rod_trans) + slides[..., :1] * u1,
+             "frame": np.einsum("mnj,mjc->mnc", b, t.frame_trans)
+             + slides[..., 2:3] * geom.u3[:, None]}
+    dots = np.einsum("mnk,mkc->mnc", ab, t.dots)
+    c1 = _wrap(np.arctan2(dots[..., 0], dots[..., 1]) + theta) - theta
+    c2 = np.arctan2(-dots[..., 2], dots[..., 3])
+    angles = np.stack([np.broadcast_to(theta, psi.shape), c1, c2, psi], axis=-1)
+    return rot, trans, angles
+
+
+@dataclass(frozen=True)
+class _PoseTables:
+    """Coefficients of the poses per design: over a_i b_j (row 3 i + j), rod_rot (M, 9, 9),
+    rod_trans (M, 9, 3) and dots (M, 9, 4); over b_j, frame_rot (M, 3, 9) and
+    frame_trans (M, 3, 3)."""
+
+    rod_rot: np.ndarray
+    rod_trans: np.ndarray
+    dots: np.ndarray
+    frame_rot: np.ndarray
+    frame_trans: np.ndarray
+
+
+def _pose_tables(geom: ReferenceGeometry, loop: SphericalLoop) -> _PoseTables:
+    """The poses' coefficients (`_PoseTables`).
+
+    Crank: Rz(theta) = sum a_i Z_i. Frame: Rodrigues about the fixed c3, I + sin psi K +
+    (1 - cos psi) K^2, translated by its slide along c3 less the turn of p3. Rod: its frame
+    (c1, c2 normal to c1, c1 x c2) now against the same frame e0 at the reference,
+    u1 e0_1^T + (v - c12 u1) e0_2^T / s12 + (u1 x v) e0_3^T / s12, with u1 = sum a_i U_i and
+    v = sum b_j V_j, translated so the crank pin (then slid along c1) stays on c1.
+    """
+    m = loop.u1.shape[0]
+    u1f, vf = loop.u1, loop.u2                                 # (M, 3, 3): rows i or j
+    c12 = loop.cos_twist[:, 0, 0]
     s12 = np.sqrt(1.0 - c12 * c12)
-    # Rod: its frame (c1, c2 normal to c1, c1 x c2) now against the same frame at the reference.
-    e0 = (g.u1, (g.u2 - c12 * g.u1) / s12, cross(g.u1, g.u2) / s12)
-    e2, e3 = (v - c12 * u1) / s12, cross(u1, v) / s12
-    rod = np.stack([u1, e2, e3], axis=-1) @ np.swapaxes(np.stack(e0, -1), -1, -2)
-    # Frame: Rodrigues about the fixed c3, R = I + sin psi K + (1 - cos psi) K^2.
-    k = se3.hat(geom.u3)[:, None]
+    inv = (1.0 / s12)[:, None]
+    e1, e2, e3 = geom.u1, (geom.u2 - c12[:, None] * geom.u1) * inv, \
+        cross(geom.u1, geom.u2) * inv
+    k = se3.hat(geom.u3)
     k2 = k @ k
-    sin4, vers4 = sin_p[..., None, None], (1.0 - cos_p)[..., None, None]
-    frame_rot = np.eye(3) + sin4 * k + vers4 * k2
-    p3_moved = sin_p[..., None] * cross(g.u3, g.p3) + (1.0 - cos_p)[..., None] * (
-        (k2[:, 0] @ geom.p3[:, :, None])[:, None, :, 0])
-    rot = {"crank": np.broadcast_to(se3.rot_z(theta), psi.shape + (3, 3)), "rod": rod,
-           "frame": frame_rot}
-    trans = {"crank": np.zeros_like(u1),
-             "rod": pin - (rod @ g.pin[..., None])[..., 0] + slides[..., :1] * u1,
-             "frame": slides[..., 2:3] * g.u3 - p3_moved}
-    return rot, trans, _joint_angles(theta, crank, frame, u1, v, e0, psi, geom, c12, s12)
+    k2p3 = (k2 @ geom.p3[..., None])[..., 0]
+    frame_rot = np.stack([np.eye(3) + k2, -k2, k], axis=1).reshape(m, 3, 9)
+    frame_trans = np.stack([-k2p3, k2p3, -cross(geom.u3, geom.p3)], axis=1)
+    rod = _outer(cross(u1f[:, :, None, :], vf[:, None, :, :]).reshape(m, 9, 3), e3 * inv)
+    rod[:, 0:9:3] += _outer(u1f, e1 - c12[:, None] * inv * e2)       # rows a_i b_0
+    rod[:, 0:3] += _outer(vf, e2 * inv)                               # rows a_0 b_j
+    rod_trans = -np.einsum("mkij,mj->mki", rod, geom.pin)
+    rod_trans[:, 0:9:3] += loop.pin
+    return _PoseTables(rod.reshape(m, 9, 9), rod_trans, _joint_dots(geom, loop, e2, e3, c12,
+                                                                      s12), frame_rot,
+                       frame_trans)
 
 
-class _Fixed:
-    """Reference vectors (M, 3) as (M, 1, 3), to broadcast against (M, N, 3)."""
-
-    def __init__(self, geom: ReferenceGeometry):
-        for name in ("pin", "u1", "u2", "p3", "u3"):
-            setattr(self, name, getattr(geom, name)[:, None, :])
-
-
-def _joint_angles(theta, crank, frame, u1, v, e0, psi, geom, c12, s12) -> np.ndarray:
-    """(M, N, 4): crank, c1 (rod on crank), c2 (rod in frame), c3 (= psi), rad.
+def _joint_dots(geom, loop, e2, e3, c12, s12) -> np.ndarray:
+    """(M, 9, 4): the c1 and c2 turns' sines and cosines (up to a common factor) over the
+    products a_i b_j.
 
     c1 turns the rod's reference frame e0 (carried by the crank) into its frame now about
-    u1: atan2(v . Rz e0_2, v . Rz e0_1); c2 turns f0 = (u1_0 - c12 u2_0) / s12 (carried by the
-    frame) into (u1 - c12 v) / s12 about v: atan2(-u1 . Rf e0_2, u1 . Rf f0) (each the
-    dot products with what is normal to the axis dropped). The rod only rocks, so its turn on
-    the crank is -theta plus a wobble under half a turn, and its turn in the frame stays under
-    half a turn: both continuous without unwrapping.
+    u1: atan2(v . Rz e0_3, v . Rz e0_2); c2 turns f0 = (u1_0 - c12 u2_0) / s12 (carried by the
+    frame) into (u1 - c12 v) / s12 about v: atan2(-u1 . Rf e0_3, u1 . Rf f0) (each the
+    dot products with what is normal to the axis dropped). Each is bilinear in a and b. The
+    rod only rocks, so its turn on the crank is -theta plus a wobble under half a turn, and its
+    turn in the frame stays under half a turn: both continuous without unwrapping.
     """
-    e1, e2 = e0[1][:, 0], e0[2][:, 0]
-    f0 = (geom.u1 - c12[:, 0] * geom.u2) / s12[:, 0]
-    c1 = _wrap(np.arctan2(dot(v, _evaluate(_crank_form(e2), *crank)),
-                          dot(v, _evaluate(_crank_form(e1), *crank))) + theta) - theta
-    c2 = np.arctan2(-dot(u1, _evaluate(_frame_form(e2, geom.u3), *frame)),
-                    dot(u1, _evaluate(_frame_form(f0, geom.u3), *frame)))
-    return np.stack([np.broadcast_to(theta, psi.shape), c1, c2, psi], axis=-1)
+    f0 = (geom.u1 - c12[:, None] * geom.u2) / s12[:, None]
+    crank_rows = _crank_form(np.stack([e3, e2], axis=1))              # (M, 2, 3, 3)
+    frame_rows = _frame_form(np.stack([e3, f0], axis=1), geom.u3[:, None])
+    return np.concatenate(
+        [np.einsum("mcik,mjk->mijc", crank_rows, loop.u2).reshape(-1, 9, 2),
+         np.einsum("mik,mcjk->mijc", loop.u1, frame_rows).reshape(-1, 9, 2)], axis=-1)
+
+
+def _outer(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """x y^T for vectors x (M, K, 3) and y (M, 3): (M, K, 3, 3)."""
+    return x[..., :, None] * y[:, None, None, :]
+
+
+_ROT_Z = np.array([[[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 1.0]],
+                   [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 0.0]],
+                   [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]]])
 
 
 def _wrap(a):
