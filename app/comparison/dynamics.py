@@ -1,5 +1,5 @@
 """Forces of a planar mechanism: its parts' mass, the wing's air loads, and a planar
-Newton-Euler solve for the motor torque and every joint's force (FORCES.md, for the planar
+Newton-Euler solve for the motor torque and every joint's force (docs/model.md "Forces", planar
 mechanisms).
 
 The same wing and air model as the R-C-C-C (`app.forces.aero`: blade elements, Robofly

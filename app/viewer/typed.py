@@ -15,12 +15,13 @@ from __future__ import annotations
 import json
 import math
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from typing import Any
 
 import viser
 
 from ..kinematics import DesignError, parameter_words
+from .inbound import input_error
 
 #: The hidden text input's label (the script finds the input by it).
 CHANNEL_LABEL = "number typed"
@@ -90,20 +91,18 @@ def handle_typed(payload: Any, boxes: dict[str, viser.GuiInputHandle],
     propose(handle, value)
 
 
-def wire_typed(gui: Any, propose_design: Callable[..., Any],
-               refused: Callable[..., None]) -> None:
-    """Read the viewer's channel (`gui.typed`) for every number widget of its GUI.
+def wire_typed(gui: Any, widgets: Iterable[viser.GuiInputHandle],
+               propose_design: Callable[..., Any], refused: Callable[..., None]) -> None:
+    """Read the viewer's channel (`gui.typed`) for every number widget among `widgets`.
 
     Args:
         gui: the viewer's `GuiHandles`.
+        widgets: its input widgets (`app.viewer.gui.input_handles`).
         propose_design: `Viewer.propose(name, value, client)`.
         refused: `Viewer._refused(client, handle, value, err)` (banner or toast, snap back).
     """
-    from .gui import input_handles
-    from .inbound import input_error
-
     names = {h._impl.uuid: n for n, h in gui.params.items()}
-    boxes = {h._impl.uuid: h for h in input_handles(gui)
+    boxes = {h._impl.uuid: h for h in widgets
              if isinstance(h, (viser.GuiSliderHandle, viser.GuiNumberHandle))}
 
     def words_of(handle: viser.GuiInputHandle) -> str:

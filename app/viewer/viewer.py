@@ -36,7 +36,14 @@ from .compare import chart_data, compare_markdown
 from .face import ProxyFace
 from .failures import FailureOverlay, failures_of
 from .forces import ForcesPanel
-from .gui import GuiHandles, ViewHandles, add_view_controls, make_gui, reset_target
+from .gui import (
+    GuiHandles,
+    ViewHandles,
+    add_view_controls,
+    input_handles,
+    make_gui,
+    reset_target,
+)
 from .inbound import InboundGuard
 from .inputs import InputSync
 from .jobs import LatestJob
@@ -205,7 +212,7 @@ class Viewer(InputSync, Refusals, Playback, Cameras, Sharing, ProxyFace):
         g.forces, g.map = self.forces.h, self.map_tab.h
         g.synthesis, g.jacobian = self.analysis.synthesis_h, self.analysis.jacobian_h
         g.map.pick.on_update(lambda e: self.pick_cell(e.target.value, e.client))
-        wire_typed(g, self.propose, self._refused)     # what number boxes cannot read
+        wire_typed(g, input_handles(g), self.propose, self._refused)   # what boxes cannot read
         self.server._websock_server.on_client_connect(self._page_opens)   # viser 1.1.1
         self.server.on_client_connect(self._add_view)
         self.server.on_client_disconnect(self._remove_view)
@@ -260,10 +267,8 @@ class Viewer(InputSync, Refusals, Playback, Cameras, Sharing, ProxyFace):
             moved = first or old.flap_deg is not snap.cycle.flap_deg   # a new motion
             rebuild = _geometry(snap.design) != _geometry(old.design)
             stages, t = {}, time.thread_time()
-            if moved:
-                # The readouts first, in a batch of their own: viser's page applies a batch
-                # that touches only the GUI at once, but one with scene updates at its next
-                # 3D frame (about 0.1 s in software WebGL); bench_browser.py --breakdown.
+            if moved:   # readouts alone first: viser's page applies a GUI-only batch at
+                # once, one with scene updates at its next frame (bench_browser --breakdown)
                 with self.server.atomic():
                     assign(self.gui.readouts, content=readouts(snap.cycle))
                 self.server.flush()

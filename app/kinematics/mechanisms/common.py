@@ -1,7 +1,7 @@
 """What every planar mechanism shares: its wing and drive fields, field checks, body tracks
 and the `MechanismCycle` it solves to.
 
-Frames as in KINEMATICS.md: z is the crank axis, the crank turns right-handed about +z in the
+Frames of docs/model.md 2: z is the crank axis, the crank turns right-handed about +z in the
 plane z = 0, its centre at the origin. Every planar mechanism's wing hinge is parallel to z, so
 the flap angle is the output body's turn about +z, measured from the middle of its swing
 (mid-stroke = 0). A body is tracked by its absolute angle and one of its points, with their
