@@ -3,8 +3,9 @@
     python benchmarks/bench_browser.py [--quick] [--json FILE] [--app-root DIR]
                                        [--presses N] [--no-baseline] [--breakdown]
 
-For the tree under test (this checkout) and the baseline tree (`--app-root`, default
-/work/base: the landed main), in the same run and one after the other, it starts
+For the tree under test (this checkout) and the baseline tree (`--app-root`, also spelled
+`--baseline-root` as benchmarks/make_report.py passes it; default /work/base, the landed
+main, where it exists), in the same run and one after the other, it starts
 `python -m app --port 0` of that tree in a subprocess and opens it in headless Debian Chromium
 (software WebGL through SwiftShader, no GPU) with a SMALL viewport of 640 x 480, then measures:
 
@@ -424,8 +425,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="a short run (under a minute "
                         "or two: fewer presses, shorter windows)")
     parser.add_argument("--json", metavar="FILE", help="also write the rows as JSON")
-    parser.add_argument("--app-root", type=Path, default=BASELINE,
-                        help="the baseline tree (default: /work/base)")
+    parser.add_argument("--app-root", "--baseline-root", dest="app_root", type=Path,
+                        default=BASELINE if BASELINE.is_dir() else None,
+                        help="the baseline tree (default: /work/base where it exists)")
     parser.add_argument("--no-baseline", action="store_true", help="measure this tree only")
     parser.add_argument("--presses", type=int, default=None,
                         help="key presses per scenario (default 20, quick 4)")
@@ -437,7 +439,8 @@ def main(argv: list[str] | None = None) -> int:
         return report([*breakdown(presses, True), *breakdown(presses, False)], args.json)
     from playwright.sync_api import sync_playwright
 
-    trees = [("now", ROOT)] + ([] if args.no_baseline else [("baseline", args.app_root)])
+    trees = [("now", ROOT)] + ([] if args.no_baseline or args.app_root is None
+                               else [("baseline", args.app_root)])
     results: dict[str, dict[str, str]] = {}
     loads: dict[str, tuple[float, float, float]] = {}
     print(f"Chromium {CHROMIUM}, headless, software WebGL (SwiftShader), viewport "
