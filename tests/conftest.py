@@ -46,7 +46,7 @@ def reset_viewer(v, design=None):
     v.gui.playing.value = True
     v.clear_reference()
     v.gui.forces.show_arrows.value = False
-    assert v.forces.wait_idle(10.0)
+    assert v.wait_idle(30.0)
     return v
 
 
@@ -54,9 +54,7 @@ def reset_viewer(v, design=None):
 def viewer():
     """A viewer of a fresh paper-prototype room (its viser server on a private socket)."""
     v = start_viewer(Room(), draw_unwatched=True)
-    for panel in v.panels:      # every panel is shown: let their first background work finish
-        if hasattr(panel, "wait_idle"):
-            assert panel.wait_idle(30.0)
+    assert v.wait_idle(30.0)    # every panel is shown: let their first background work finish
     try:
         yield v
     finally:

@@ -53,6 +53,7 @@ def click(button, client=None):
 @pytest.fixture
 def viewer():
     v = start_viewer(Room(), public_url="http://127.0.0.1:8000/", draw_unwatched=True)
+    assert v.wait_idle(30.0)
     try:
         yield v
     finally:
@@ -78,6 +79,7 @@ def test_share_link_is_put_back_after_an_edit(viewer):
 
 def test_share_link_without_public_url_is_the_path():
     v = start_viewer(Room(), draw_unwatched=True)
+    assert v.wait_idle(30.0)
     try:
         assert v.gui.share.link.value == share_path(BASE)
     finally:

@@ -203,5 +203,6 @@ def test_animation_turns_the_crank_while_playing(viewer):
 
 def test_stop_ends_the_animation_thread():
     v = start_viewer(Room(), draw_unwatched=True)
+    assert v.wait_idle(30.0)
     v.stop()
     assert not v._thread.is_alive()

@@ -20,6 +20,7 @@ INVITE = "http://127.0.0.1:8000/r/abcdefghijklmnop/"
 def viewer():
     v = start_viewer(Room(), public_url="http://127.0.0.1:8000/", invite_link=INVITE,
                      draw_unwatched=True)
+    assert v.wait_idle(30.0)
     try:
         yield v
     finally:
@@ -48,6 +49,7 @@ def test_a_browser_starts_the_animation_and_leaving_stops_it(viewer):
 def test_stop_lets_go_of_the_room_and_removes_the_socket():
     room = Room()
     v = start_viewer(room, draw_unwatched=True)
+    assert v.wait_idle(30.0)
     v.stop()
     assert not os.path.exists(v.address) and not v._thread.is_alive()
     room.propose(crank_radius_mm=2.0)                 # a stopped viewer is not told

@@ -28,6 +28,7 @@ TOL_MM = 1e-4          # viser stores placements as float32
 @pytest.fixture(scope="module")
 def viewer():
     v = start_viewer(Room(), draw_unwatched=True)
+    assert v.wait_idle(30.0)
     v.gui.playing.value = False
     try:
         yield v

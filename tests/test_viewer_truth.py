@@ -41,6 +41,7 @@ WAIT_S = 10.0
 @pytest.fixture(scope="module")
 def lab():
     viewer = start_viewer(Room(PROTOTYPE), draw_unwatched=True)
+    assert viewer.wait_idle(30.0)
     viewer.settle_s = SETTLE_S
     page = SocketBrowser(viewer.address)
     wait_for(lambda: viewer.server.get_clients(), what="the socket page to connect")

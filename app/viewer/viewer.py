@@ -164,6 +164,15 @@ class Viewer(InputSync, Refusals, Playback, Cameras, Sharing, ProxyFace):
     def _panel(self, kind: type):
         return next(p for p in self.panels if isinstance(p, kind))
 
+    def wait_idle(self, timeout: float) -> bool:
+        """Wait until the room has drawn its newest design and every panel's background work
+        is done (tests, benchmarks); False on timeout."""
+        deadline = time.monotonic() + timeout
+        if not self.room.wait_idle(timeout):
+            return False
+        return all(panel.wait_idle(max(0.0, deadline - time.monotonic()))
+                   for panel in self.panels if hasattr(panel, "wait_idle"))
+
     @property
     def generation(self) -> int:
         """Generation of the snapshot on screen."""
