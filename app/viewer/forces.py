@@ -24,9 +24,10 @@ import viser
 from ..forces import JOINTS, ForceCycle, forces_of
 from ..forces.synthesis import synthesize_lift
 from ..kinematics import Cycle, Design, DesignError, joint_axes
-from ..rooms import Room, Snapshot
+from ..rooms import Room
 from .forcetext import FORCE_PLOTS, PENDING, arrow_note, figures, headline, validity
 from .jobs import LatestJob
+from .panel import WhileShown
 from .scene import AXIS_COLORS
 from .updates import assign, assign_array, assign_series
 
@@ -103,7 +104,7 @@ def arrow_table(f: ForceCycle, scales: tuple[float, float]) -> np.ndarray:
     return np.stack([start, start + vec], axis=2)
 
 
-class ForcesPanel:
+class ForcesPanel(WhileShown):
     """The Forces tab (a `Panel`): fills the tab and the arrows from each accepted cycle.
 
     The forces of a cycle are worked out in the background (`LatestJob`, newest wins), only
@@ -122,8 +123,7 @@ class ForcesPanel:
         self._lock = threading.Lock()
         self._table: np.ndarray | None = None
         self._sample = 0
-        self._visible = False
-        self._latest: Cycle = room.snapshot.cycle      # the newest cycle told
+        self.latest = room.snapshot                    # the newest snapshot told
         self._asked: Cycle | None = None               # the newest cycle submitted
         self.arrows = server.scene.add_arrows(
             "/forces/arrows", np.zeros((len(ARROW_COLORS), 2, 3)) + [[0, 0, 0], [0, 0, 1e-4]],
@@ -134,31 +134,23 @@ class ForcesPanel:
                              name=f"flaplab-lift-synthesis room {room.id}")
         handles.show_arrows.on_update(lambda e: self.show_arrows(e.target.value))
 
-    # the Panel protocol
-    def on_snapshot(self, snap: Snapshot) -> None:
-        self._latest = snap.cycle
-        self._catch_up()
-
-    def on_visible(self, visible: bool) -> None:
-        self._visible = visible
-        self._catch_up()
-
+    # the Panel protocol (with `WhileShown`)
     def on_frame(self, crank_rad: float) -> None:
         table = self._table
-        n = len(table) if table is not None else self._latest.samples
+        n = len(table) if table is not None else self.latest.cycle.samples
         self.show_sample(int(round(crank_rad / (2.0 * math.pi) * n)) % n)
 
-    def _catch_up(self) -> None:
+    def catch_up(self) -> None:
         """Work out the newest cycle's forces if someone looks (the tab or the arrows)."""
-        wanted = self._latest
-        if (self._visible or self.h.show_arrows.value) and wanted is not self._asked:
+        wanted = self.latest.cycle
+        if (self.shown or self.h.show_arrows.value) and wanted is not self._asked:
             self._asked = wanted
             self.cycle_job.submit(wanted)
 
     def on_cycle(self, cycle: Cycle) -> ForceCycle:
         """Show the forces of `cycle` now, in this thread (tests and benchmarks)."""
         f = forces_of(cycle)
-        self._latest = self._asked = cycle
+        self._asked = cycle
         self._show(cycle, f)
         return f
 
@@ -191,7 +183,7 @@ class ForcesPanel:
 
     def show_arrows(self, visible: bool) -> None:
         self.arrows.visible = visible
-        self._catch_up()
+        self.catch_up()
         self.show_sample(self._sample)
         self._server.flush()
 

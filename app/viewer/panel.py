@@ -46,6 +46,29 @@ class Panel(Protocol):
         """The animation's crank angle (rad); may do nothing."""
 
 
+class WhileShown:
+    """The Panel protocol's bookkeeping for a panel that works only while shown: it keeps the
+    newest snapshot (`latest`) and whether its tab is shown (`shown`), and calls
+    `catch_up()` after either changes; `catch_up` does the work if it is wanted now."""
+
+    latest: Snapshot
+    shown = False
+
+    def on_snapshot(self, snap: Snapshot) -> None:
+        self.latest = snap
+        self.catch_up()
+
+    def on_visible(self, visible: bool) -> None:
+        self.shown = visible
+        self.catch_up()
+
+    def on_frame(self, crank_rad: float) -> None:
+        pass
+
+    def catch_up(self) -> None:
+        """Bring the panel up to `latest` if it is wanted (subclasses)."""
+
+
 class PanelFactory(Protocol):
     """How a panel is built: with the viser server, the tab it fills and the room."""
 
@@ -53,4 +76,4 @@ class PanelFactory(Protocol):
                  room: Room) -> Panel: ...
 
 
-__all__ = ["Panel", "PanelFactory"]
+__all__ = ["Panel", "PanelFactory", "WhileShown"]

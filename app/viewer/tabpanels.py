@@ -21,12 +21,13 @@ from .analysis import jacobian_markdown
 from .explore import MapPanel, SynthesisPanel
 from .gui import label
 from .jobs import LatestJob
+from .panel import WhileShown
 from .panels import add_jacobian, add_map, add_synthesis
 
 JACOBIAN_REST_S = 0.3       # the crank angle rests this long before the Jacobian is evaluated
 
 
-class MapTab:
+class MapTab(WhileShown):
     """The sweep map (`MapPanel`); a click's pick is wired by the viewer (it refuses)."""
 
     name = "Map"
@@ -36,30 +37,18 @@ class MapTab:
         with tab:
             self.h = m = add_map(server.gui, label)
         self.panel = panel = MapPanel(m, room, label, server.flush)
-        self._visible = False
-        self._latest: Design = room.design
-        self._shown: Design | None = None
+        self.latest = room.snapshot
+        self._drawn: Design | None = None
         for axis in (m.x, m.y):
             axis.param.on_update(lambda e, a=axis: panel.reset_axis(a))
         m.quantity.on_update(lambda e: panel.redraw())
         m.compute.on_click(lambda e: panel.compute())
         m.live.on_update(lambda e: panel.set_live(e.target.value))
 
-    def on_snapshot(self, snap: Snapshot) -> None:
-        self._latest = snap.design
-        self._catch_up()
-
-    def on_visible(self, visible: bool) -> None:
-        self._visible = visible
-        self._catch_up()
-
-    def on_frame(self, crank_rad: float) -> None:
-        pass
-
-    def _catch_up(self) -> None:
-        design = self._latest
-        if self._visible and design is not self._shown:
-            self._shown = design
+    def catch_up(self) -> None:
+        design = self.latest.design
+        if self.shown and design is not self._drawn:
+            self._drawn = design
             self.panel.on_design(design)
 
     def stop(self) -> None:
