@@ -11,7 +11,6 @@ import contextlib
 import numpy as np
 import pytest
 import viser.transforms as tf
-from conftest import wait_for_panels
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -28,7 +27,8 @@ TOL_MM = 1e-4          # viser stores placements as float32
 
 @pytest.fixture(scope="module")
 def viewer():
-    v = wait_for_panels(start_viewer(Room(), draw_unwatched=True))
+    v = start_viewer(Room(), draw_unwatched=True)
+    assert v.wait_idle(30.0)
     v.gui.playing.value = False
     try:
         yield v
