@@ -43,7 +43,7 @@ this module was written (to move here with a one-line change each; the names to 
   (`message_counter`, `generator_cursors`, `message_event` / `flush_event`) ->
   `websock_server`, `event_loop_of`, `broadcast_buffer`, `buffer_position`, `page_cursors`,
   `BUFFER_EVENTS`.
-- app/viewer/face.py, inputs.py, refusals.py, tabs.py: `handle._impl.uuid` / `.value` ->
+- app/viewer/face.py, inputs.py, refusals.py, tabs.py, typed.py: `handle._impl.uuid` / `.value` ->
   `handle_uuid`, `handle_value`; refusals.py also `gui._gui_input_handle_from_uuid` ->
   `input_handles_by_uuid`.
 - app/web/viser_client.py: the client page's path -> `client_page_path` (the loader format
