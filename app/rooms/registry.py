@@ -47,13 +47,13 @@ FaceFactory = Callable[[Room], Face]
 
 
 class Reclaimer(Protocol):
-    """Who knows which rooms are held by sockets nobody uses (the web face's socket book)."""
+    """Who knows which rooms are held by sockets nobody uses (the web face's socket book):
+    `idle_room(ids)` picks one whose browsers have all been idle long enough (or None),
+    `evict(id)` tells that room's browsers why it closes."""
 
-    def idle_room(self, candidates: list[str]) -> str | None:
-        """Of these room ids, one whose browsers have all been idle long enough, or None."""
+    def idle_room(self, candidates: list[str]) -> str | None: ...
 
-    def evict(self, room_id: str) -> None:
-        """Tell the browsers of a reclaimed room why, and let them go."""
+    def evict(self, room_id: str) -> None: ...
 
 
 class RoomsBusy(Exception):
@@ -113,9 +113,7 @@ class RoomRegistry:
         self._presence: dict[str, _Presence] = {}
         self._closed: OrderedDict[str, None] = OrderedDict()
         self._default: Room | None = None
-        #: Asked for an idle room with browsers when the limit is reached and no room is
-        #: empty (set by the web face); None: rooms with browsers are never reclaimed.
-        self.reclaimer: Reclaimer | None = None
+        self.reclaimer: Reclaimer | None = None   # set by the web face (see the module)
 
     # ------------------------------------------------------------------ reading
 
@@ -327,8 +325,7 @@ class RoomRegistry:
         return min(empty)[1] if empty else None
 
     def _idle_victim(self) -> str | None:
-        """An unpinned room with browsers that have all been idle a while, as the reclaimer
-        judges (the caller holds `_lock`)."""
+        """An unpinned room whose browsers are all idle, as judged by the reclaimer."""
         if self.reclaimer is None:
             return None
         held = [rid for rid, p in self._presence.items() if p.browsers > 0 and not p.pinned]
