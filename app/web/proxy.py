@@ -57,7 +57,9 @@ from .viser_wire import read_client_message, screen_client_message
 ROOM_SOCKET_PATH = "/r/{room_id}"
 LEGACY_SOCKET_PATH = "/viewer"
 TOO_MUCH = 1008                  # websocket close code: policy violation
-DEFAULT_FIRST_CAMERA_S = 10.0
+#: A real page sends its camera once it has drawn the room's first frame: in 1-3 s on an idle
+#: machine, but a software-rendered page on a loaded one took over 10 s (the browser tests).
+DEFAULT_FIRST_CAMERA_S = 30.0
 MAX_FRAME_BYTES = WS_MAX_BYTES       # uvicorn already refuses larger ones (1009)
 BYTES_PER_S, BYTES_BURST = 256 * 1024, 1024 * 1024
 FRAMES_PER_S, FRAMES_BURST = 120.0, 240
