@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import viser
+from viewer_helpers import reset_viewer
 
 from app.forces import JOINTS, solve_forces
 from app.forces.sweep import force_sweep
@@ -34,8 +35,6 @@ def module_viewer():
 @pytest.fixture
 def viewer(module_viewer):
     """The module's viewer, reset to a fresh one's state."""
-    from conftest import reset_viewer
-
     return reset_viewer(module_viewer)
 
 
