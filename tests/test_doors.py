@@ -443,7 +443,7 @@ def test_two_host_or_origin_headers_are_refused(lab):
         with socket.create_connection(("127.0.0.1", port), timeout=10) as sock:
             sock.sendall(b"GET /api/health HTTP/1.1\r\nHost: " + host.encode() + b"\r\n"
                          + extra + b"Connection: close\r\n\r\n")
-            answer = sock.recv(4096)
+            answer = b"".join(iter(lambda: sock.recv(4096), b""))   # to the server's close
         assert answer.split(b" ")[1] == status and body in answer
 
 
