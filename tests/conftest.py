@@ -38,31 +38,11 @@ def lab_client(rooms):
         yield c
 
 
-def wait_for_panels(v):
-    """`v` once every panel it shows has finished its background work (a viewer drawn for
-    nobody shows every panel, so each starts its first job at once)."""
-    for panel in v.panels:
-        if hasattr(panel, "wait_idle"):
-            assert panel.wait_idle(30.0)
-    return v
-
-
-def reset_viewer(v, design=None):
-    """Put a module-scoped viewer back as a fresh one shows it: the prototype (or `design`),
-    playing, no reference, no force arrows, every panel idle."""
-    v.room.propose(design or PRESETS["paper-prototype"], source="test reset", require=False)
-    assert v.room.wait_idle(10.0)
-    v.gui.playing.value = True
-    v.clear_reference()
-    v.gui.forces.show_arrows.value = False
-    assert v.forces.wait_idle(10.0)
-    return v
-
-
 @pytest.fixture
 def viewer():
     """A viewer of a fresh paper-prototype room (its viser server on a private socket)."""
-    v = wait_for_panels(start_viewer(Room(), draw_unwatched=True))
+    v = start_viewer(Room(), draw_unwatched=True)
+    assert v.wait_idle(30.0)    # every panel is shown: let their first background work finish
     try:
         yield v
     finally:

@@ -33,6 +33,7 @@ from .api import rooms as rooms_api
 from .docs import install_docs
 from .doors import Doors, allowed_hosts, allowed_ports
 from .errors import install_error_handlers
+from .head import HeadAsGet
 from .headers import SecurityHeaders
 from .heavy import HeavyPool
 from .jobs import SweepService
@@ -132,6 +133,7 @@ def create_app(rooms: RoomRegistry | Room, static_dir: Path = STATIC_DIR,
     install_docs(app)
     app.include_router(proxy.build_router())
     app.mount("/static", StaticFiles(directory=static_dir), name="static")
+    app.add_middleware(HeadAsGet)        # HEAD answers as GET, without the body
     app.add_middleware(BodyLimit, limit=max_body_bytes)
     app.state.allowed_ports = allowed_ports(public_url)
     app.add_middleware(Doors, allowed=app.state.allowed_hosts, ports=app.state.allowed_ports)
