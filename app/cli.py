@@ -88,6 +88,11 @@ def _serve_options(p: argparse.ArgumentParser) -> None:
                    default=DEFAULT_MAX_BROWSERS_PER_ROOM,
                    help=f"at most this many viewer pages in one room (default "
                         f"{DEFAULT_MAX_BROWSERS_PER_ROOM})")
+    # workers mode (app/workers.py): N processes behind nginx; the limits above are totals
+    p.add_argument("--workers", type=_positive_int, default=None, metavar="N",
+                   help="run N worker processes (one core each) behind nginx, the one public "
+                        "door (needs nginx: apt-get install nginx); the limits are totals, "
+                        "spread over the workers (default: one process, nothing else needed)")
 
 
 def _positive_int(text: str) -> int:
@@ -98,6 +103,10 @@ def _positive_int(text: str) -> int:
 
 
 def _serve(args: argparse.Namespace) -> int:
+    if args.workers is not None:          # workers mode: app/workers.py
+        from .workers import launch
+
+        return launch(args)
     from .server import run
 
     return run(host=args.host, port=args.port, preset=args.preset, review=args.review,

@@ -140,11 +140,36 @@ def review_links(url: str, room: Room) -> tuple[str, str]:
 def serve(rooms: RoomRegistry, sock: socket.socket, url: str, recorder: TurnRecorder,
           hosts: frozenset[str], review: bool = False,
           max_viewers: int = DEFAULT_MAX_BROWSERS,
-          max_viewers_per_room: int = DEFAULT_MAX_BROWSERS_PER_ROOM) -> None:
-    """Run uvicorn on `sock` until SIGINT / SIGTERM, then shut down gracefully."""
+          max_viewers_per_room: int = DEFAULT_MAX_BROWSERS_PER_ROOM,
+          wrap=None) -> None:
+    """Run uvicorn on `sock` until SIGINT / SIGTERM, then shut down gracefully.
+
+    `wrap` (workers mode, `app.workers`): wraps the ASGI app (the proxy-only door) and
+    nothing is printed (the launcher prints the public links)."""
     from .web import create_app
     from .web.limits import uvicorn_config
 
+    if wrap is None:
+        _banner(rooms, sock, url, hosts, review)
+    app = create_app(rooms, recorder=recorder, hosts=hosts, public_url=url,
+                     review_mode=review, max_viewers=max_viewers,
+                     max_viewers_per_room=max_viewers_per_room)
+    config = uvicorn_config(app if wrap is None else wrap(app),
+                            timeout_graceful_shutdown=GRACEFUL_SHUTDOWN_S)
+    server = uvicorn.Server(config)
+    # What startup built (modules, the default room's scene, meshes, schemas: ~10^5 objects)
+    # lives until exit; a full garbage collection scanning it stalls every request ~0.1 s.
+    gc.collect()
+    gc.freeze()
+    # uvicorn re-raises the Ctrl-C it handled once its graceful shutdown is done.
+    with contextlib.suppress(KeyboardInterrupt):
+        server.run(sockets=[sock])
+    if wrap is None:
+        print("FlapLab stopped.")
+
+
+def _banner(rooms: RoomRegistry, sock: socket.socket, url: str, hosts: frozenset[str],
+            review: bool) -> None:
     print(f"FlapLab is running: open {url}  (a room of its own for each browser; "
           f"about {url}about, API docs {url}docs)")
     if review:
@@ -156,16 +181,3 @@ def serve(rooms: RoomRegistry, sock: socket.socket, url: str, recorder: TurnReco
         print("Other machines must use an allowed host name; add theirs with --allowed-host "
               f"(now: {', '.join(sorted(hosts))}).")
     print("Press Ctrl-C to stop.", flush=True)
-    app = create_app(rooms, recorder=recorder, hosts=hosts, public_url=url,
-                     review_mode=review, max_viewers=max_viewers,
-                     max_viewers_per_room=max_viewers_per_room)
-    config = uvicorn_config(app, timeout_graceful_shutdown=GRACEFUL_SHUTDOWN_S)
-    server = uvicorn.Server(config)
-    # What startup built (modules, the default room's scene, meshes, schemas: ~10^5 objects)
-    # lives until exit; a full garbage collection scanning it stalls every request ~0.1 s.
-    gc.collect()
-    gc.freeze()
-    # uvicorn re-raises the Ctrl-C it handled once its graceful shutdown is done.
-    with contextlib.suppress(KeyboardInterrupt):
-        server.run(sockets=[sock])
-    print("FlapLab stopped.")

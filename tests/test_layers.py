@@ -16,7 +16,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 APP = ROOT / "app"
 FACES = ("app.viewer", "app.web")
-MOUNTS = {"app.server"}
+MOUNTS = {"app.server", "app.workers"}   # app.workers: the --workers launcher
 #: What the kinematics core may never use: the faces' libraries and meshes.
 NOT_IN_KINEMATICS = ("viser", "fastapi", "starlette", "uvicorn", "websockets", "trimesh")
 

@@ -81,18 +81,21 @@ class RoomRegistry:
         idle_s: a room without browsers for this long is closed by `expire`.
         clock: monotonic seconds (tests pass a fake one).
         samples: crank angles per solved turn in every room.
+        id_prefix: put in front of every id this registry makes (workers mode: the worker's
+            name, e.g. "w1-", which the proxy routes by; see `app.workers`).
     """
 
     def __init__(self, start: Design, open_face: FaceFactory | None = None,
                  max_rooms: int = DEFAULT_MAX_ROOMS, idle_s: float = DEFAULT_IDLE_S,
                  clock: Callable[[], float] = time.monotonic,
-                 samples: int = DEFAULT_SAMPLES):
+                 samples: int = DEFAULT_SAMPLES, id_prefix: str = ""):
         if max_rooms < 1:
             raise ValueError(f"max_rooms must be at least 1, not {max_rooms}")
         self.start = start
         self.max_rooms = max_rooms
         self.idle_s = idle_s
         self.samples = samples
+        self.id_prefix = id_prefix
         self._open_face = open_face
         self._clock = clock
         self._lock = threading.Lock()            # the dictionaries below
@@ -140,6 +143,10 @@ class RoomRegistry:
         with `require=False`, only for designs that cannot turn (see `room_cycle`)."""
         room_cycle(design, self.samples, require)
 
+    def new_id(self) -> str:
+        """A fresh room id, with this registry's prefix (workers mode)."""
+        return new_room_id(self.id_prefix)
+
     @property
     def default(self) -> Room:
         """The pinned room `/api/design` works on (opened on first use)."""
@@ -151,7 +158,7 @@ class RoomRegistry:
         open already; returns it."""
         with self._create_lock:
             if self._default is None:
-                self._default = self._create(design, editor_token, new_room_id(), True)
+                self._default = self._create(design, editor_token, self.new_id(), True)
             return self._default
 
     def adopt_default(self, room: Room) -> None:
@@ -176,7 +183,7 @@ class RoomRegistry:
             ValueError: `room_id` is already open.
         """
         with self._creating():
-            return self._create(design, editor_token, room_id or new_room_id(), pinned)
+            return self._create(design, editor_token, room_id or self.new_id(), pinned)
 
     def join(self, room_id: str) -> tuple[Room, bool, bool]:
         """A browser enters room `room_id`, which is opened on the start design if needed.

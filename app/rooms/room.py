@@ -83,9 +83,12 @@ def room_cycle(design: Design, samples: int = DEFAULT_SAMPLES, require: bool = T
     return solve(design, samples) if require else solve(design, samples, require=False)
 
 
-def new_room_id() -> str:
-    """A fresh random room id (96 bits): knowing it is the right to join the room."""
-    return secrets.token_urlsafe(ROOM_ID_BYTES)
+def new_room_id(prefix: str = "") -> str:
+    """A fresh random room id (96 bits): knowing it is the right to join the room.
+
+    `prefix` (workers mode, `app.workers`: e.g. "w1-") names the worker process that holds
+    the room, so that the reverse proxy sends every path of the room to it."""
+    return prefix + secrets.token_urlsafe(ROOM_ID_BYTES)
 
 
 def new_token() -> str:

@@ -32,7 +32,7 @@ from fastapi import APIRouter, Request
 from fastapi.responses import FileResponse, HTMLResponse, RedirectResponse, Response
 
 from ..kinematics import Design, DesignError
-from ..rooms import RoomRegistry, RoomsBusy, RoomsFull, new_room_id, valid_room_id
+from ..rooms import RoomRegistry, RoomsBusy, RoomsFull, valid_room_id
 from .html import notice_page, post_page
 from .proxy import SocketBook
 from .review import EDITOR_QUERY, editor_cookie, is_editor
@@ -86,7 +86,7 @@ def entrance(request: Request) -> Response:
 def _entrance_path(request: Request) -> str:
     if request.app.state.review_mode:
         return room_path(rooms_of(request).default.id)
-    return room_path(new_room_id())
+    return room_path(rooms_of(request).new_id())   # with the worker's prefix (workers mode)
 
 
 def about(request: Request) -> FileResponse:
