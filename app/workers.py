@@ -32,6 +32,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
+import re
 import secrets
 import shutil
 import signal
@@ -106,6 +107,8 @@ class ProxyConfig:
 def nginx_config(c: ProxyConfig) -> str:
     """nginx's whole config (for `nginx -c`), or with `directory=None` a config whose
     `http {}` part a system nginx can include."""
+    if not re.fullmatch(r"[A-Za-z0-9_./-]+", c.secret):
+        raise ValueError("the proxy secret must be URL-safe characters (no quotes or spaces)")
     n = len(c.workers)
     upstreams = "".join(_upstream(f"flaplab_w{k}", [a]) for k, a in enumerate(c.workers))
     upstreams += _upstream("flaplab_any", c.workers, "least_conn;")
@@ -165,13 +168,7 @@ http {{
 """
 
 _HTTP = """\
-    access_log off;
-    server_tokens off;
-{temp}    client_max_body_size {body};
-    client_header_timeout {header_timeout};
-    client_body_timeout {header_timeout};
-
-{upstreams}
+{temp}{upstreams}
     # Which worker: a room's paths by the worker its id names; the entrance round robin;
     # the stateless API anywhere; the rest of /api (the default room's) to worker 0.
     map "$request_method $uri" $flaplab_upstream {{
@@ -188,7 +185,12 @@ _HTTP = """\
     server {{
         listen {listen};
         server_name {names};
-{tls}
+{tls}        access_log off;
+        server_tokens off;
+        client_max_body_size {body};
+        client_header_timeout {header_timeout};
+        client_body_timeout {header_timeout};
+
         location / {{
             proxy_pass http://$flaplab_upstream;
             proxy_http_version 1.1;
@@ -512,13 +514,29 @@ def worker_parser() -> argparse.ArgumentParser:
     s.add_argument("--max-viewers-per-room", type=int, default=40)
     s.add_argument("--generation", type=int, default=0, help="how often it was restarted")
     s.set_defaults(run=serve_worker)
-    c = sub.add_parser("config", help="print nginx's config for workers at these addresses")
-    c.add_argument("--listen", default="127.0.0.1:8000")
-    c.add_argument("--secret-file", required=True)
+    c = sub.add_parser("config", help="print the http {} part of nginx's config for workers "
+                       "at these addresses (for a system nginx: docs/deploying.md)")
+    c.add_argument("--listen", default="443", help="nginx's listen address (default 443)")
+    c.add_argument("--secret", required=True, help="the secret nginx adds (the workers' "
+                   "--secret-file holds the same)")
+    c.add_argument("--tls", nargs=2, metavar=("CERT", "KEY"), help="TLS at the proxy")
+    c.add_argument("--server-name", action="append", default=[], metavar="NAME")
+    c.add_argument("--review", action="store_true")
     c.add_argument("worker", nargs="+", help="unix:/path or HOST:PORT, worker 0 first")
-    c.set_defaults(run=lambda a: print(nginx_config(ProxyConfig(
-        a.listen, tuple(a.worker), Path(a.secret_file).read_text().strip()))) or 0)
+    c.set_defaults(run=_print_config)
     return p
+
+
+def _print_config(a: argparse.Namespace) -> int:
+    print(CONFIG_HEAD + nginx_config(ProxyConfig(
+        a.listen, tuple(a.worker), a.secret, review=a.review,
+        tls=tuple(a.tls) if a.tls else None, server_names=tuple(a.server_name))), end="")
+    return 0
+
+
+CONFIG_HEAD = ("# FlapLab behind nginx: made by `python -m app.workers config` "
+               "(docs/deploying.md).\n# Goes inside http {} (e.g. /etc/nginx/conf.d/flaplab.conf)."
+               "\n\n")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
