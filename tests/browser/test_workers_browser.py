@@ -27,7 +27,7 @@ from pathlib import Path
 import httpx
 import pytest
 from browser_helpers import link_field, room_id_of
-from web_helpers import wait_for
+from web_helpers import listening_addresses, listening_unix_paths, wait_for
 
 from app.kinematics import PRESETS
 
@@ -101,37 +101,6 @@ def worker_pid(launch: Launch, index: int) -> int:
             if b"app.workers" in argv and argv[argv.index(b"--index") + 1] == str(index).encode():
                 return pid
     raise AssertionError(f"no worker {index}")
-
-
-def socket_inodes(pids: list[int]) -> set[int]:
-    inodes = set()
-    for pid in pids:
-        with contextlib.suppress(OSError):
-            for fd in Path(f"/proc/{pid}/fd").iterdir():
-                with contextlib.suppress(OSError):
-                    target = os.readlink(fd)
-                    if target.startswith("socket:["):
-                        inodes.add(int(target[8:-1]))
-    return inodes
-
-
-def listening_ports(inodes: set[int]) -> set[int]:
-    ports = set()
-    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
-        for row in Path(table).read_text().splitlines()[1:]:
-            cols = row.split()
-            if cols[3] == "0A" and int(cols[9]) in inodes:      # LISTEN
-                ports.add(int(cols[1].rpartition(":")[2], 16))
-    return ports
-
-
-def unix_paths(inodes: set[int]) -> set[str]:
-    paths = set()
-    for row in Path("/proc/net/unix").read_text().splitlines()[1:]:
-        cols = row.split()
-        if len(cols) >= 8 and int(cols[6]) in inodes and cols[7].startswith("/"):
-            paths.add(cols[7])
-    return paths
 
 
 @pytest.fixture(scope="module")
@@ -214,9 +183,8 @@ def test_a_review_rooms_follower_is_read_only(lab, new_context):
 
 def test_only_the_proxys_port_takes_connections(lab):
     pids = tree(lab.proc.pid)
-    inodes = socket_inodes(pids)
-    assert listening_ports(inodes) == {lab.port}
-    paths = unix_paths(inodes)
+    assert {port for pid in pids for _, port in listening_addresses(pid)} == {lab.port}
+    paths = {path for pid in pids for path in listening_unix_paths(pid)}
     assert paths, "the workers listen on Unix sockets"
     for path in paths:
         assert stat.S_IMODE(os.stat(os.path.dirname(path)).st_mode) == 0o700, path
