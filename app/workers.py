@@ -441,7 +441,7 @@ def _restart(w: Worker, env: dict, stopping: threading.Event) -> None:
 
 def serve_worker(args: argparse.Namespace) -> int:
     """One worker: FlapLab's service on a Unix socket (or TCP), behind the proxy only."""
-    from .export.files import TurnRecorder
+    from .turn_recorder import TurnRecorder
     from .kinematics import PRESETS
     from .rooms import RoomRegistry, new_token
     from .server import bind_socket, serve, viewer_factory
