@@ -48,6 +48,7 @@ from pathlib import Path
 
 SECRET_HEADER = "X-FlapLab-Proxy"
 SECRET_ENV = "FLAPLAB_PROXY_SECRET"
+EDITOR_ENV = "FLAPLAB_EDITOR_TOKEN"      # review mode: worker 0's presenter room
 NGINX_CANDIDATES = ("nginx", "/usr/sbin/nginx")
 INSTALL_HINT = ("FlapLab --workers needs nginx, the reverse proxy in front of the workers. "
                 "Install it with: sudo apt-get install nginx   (Debian / Ubuntu; only the "
@@ -276,6 +277,8 @@ def launch(options) -> int:
     directory = tempfile.mkdtemp(prefix="flaplab-workers-")   # mode 0700
     secret = secrets.token_urlsafe(32)
     env = {**os.environ, SECRET_ENV: secret}
+    if options.review:
+        env[EDITOR_ENV] = secrets.token_urlsafe(24)
     workers = [Worker(k, os.path.join(directory, f"w{k}.sock"), [])
                for k in range(options.workers)]
     for w in workers:
@@ -305,7 +308,7 @@ def launch(options) -> int:
                 print(f"FlapLab: nginx could not listen on {options.host}:{port} (see its "
                       "message above)", file=sys.stderr)
                 return 1
-            _banner(url, options, workers)
+            _banner(url, options, workers, secret, env.get(EDITOR_ENV))
             return _watch(workers, proxy, env, secret, stopping)
     finally:
         probe.close()
@@ -374,19 +377,27 @@ def _all_ready(workers: list[Worker], secret: str, stopping: threading.Event) ->
     return not pending
 
 
-def worker_health(address: str, secret: str, timeout: float = 2.0) -> int | None:
+def worker_health(address: str, secret: str) -> int | None:
     """The status of `GET /api/health` on a worker's Unix socket (None: no answer)."""
-    request = (f"GET /api/health HTTP/1.1\r\nHost: localhost\r\n{SECRET_HEADER}: {secret}\r\n"
+    head = worker_head(address, secret, "/api/health")
+    try:
+        return int(head.split()[1])
+    except (ValueError, IndexError):
+        return None
+
+
+def worker_head(address: str, secret: str, path: str, timeout: float = 2.0) -> str:
+    """The status line and headers of `GET path` on a worker's Unix socket ("" if none)."""
+    request = (f"GET {path} HTTP/1.1\r\nHost: localhost\r\n{SECRET_HEADER}: {secret}\r\n"
                "Connection: close\r\n\r\n").encode()
     try:
         with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as s:
             s.settimeout(timeout)
             s.connect(address)
             s.sendall(request)
-            head = s.recv(64).decode("latin-1")
-        return int(head.split()[1])
-    except (OSError, ValueError, IndexError):
-        return None
+            return s.recv(4096).decode("latin-1").partition("\r\n\r\n")[0]
+    except OSError:
+        return ""
 
 
 def _port_answers(host: str, port: int, proxy: subprocess.Popen) -> bool:
@@ -399,14 +410,19 @@ def _port_answers(host: str, port: int, proxy: subprocess.Popen) -> bool:
     return False
 
 
-def _banner(url: str, options, workers: list[Worker]) -> None:
+def _banner(url: str, options, workers: list[Worker], secret: str,
+            token: str | None) -> None:
     print(f"FlapLab is running with {len(workers)} workers behind nginx: open {url}  "
           f"(a room of its own for each browser; about {url}about, API docs {url}docs)")
     print(f"  limits in all: {options.max_rooms} rooms, {options.max_viewers} viewer pages "
           f"(each worker its share); {options.max_viewers_per_room} pages per room")
-    if options.review:
-        print(f"Review mode: the presenter's room is in worker 0. Its editor and viewer links: "
-              f"{url}r/ (follow the redirect of {url})")
+    if token is not None:
+        head = worker_head(workers[0].address, secret, "/")    # redirects to the room
+        found = re.search(r"(?im)^location: (/r/[^/\s]+/)", head)
+        viewer = url.rstrip("/") + (found.group(1) if found else "/")
+        print("Review mode: only the editor can change the design; everyone else follows.")
+        print(f"  editor link (keep it to yourself): {viewer}?editor={token}")
+        print(f"  viewer link (share this):          {viewer}")
     print("Press Ctrl-C to stop.", flush=True)
 
 
@@ -441,10 +457,10 @@ def _restart(w: Worker, env: dict, stopping: threading.Event) -> None:
 
 def serve_worker(args: argparse.Namespace) -> int:
     """One worker: FlapLab's service on a Unix socket (or TCP), behind the proxy only."""
-    from .turn_recorder import TurnRecorder
     from .kinematics import PRESETS
     from .rooms import RoomRegistry, new_token
     from .server import bind_socket, serve, viewer_factory
+    from .turn_recorder import TurnRecorder
     from .web.doors import allowed_hosts
     from .web.proxy_door import Journal, ProxyDoor
 
@@ -466,7 +482,8 @@ def serve_worker(args: argparse.Namespace) -> int:
         sock = bind_socket(host.strip("[]"), int(port))
     hosts = allowed_hosts(args.bound, args.allowed_host)
     try:
-        rooms.open_default(editor_token=new_token() if args.review else None)
+        token = os.environ.get(EDITOR_ENV) if args.index == 0 else None
+        rooms.open_default(editor_token=(token or new_token()) if args.review else None)
         serve(rooms, sock, args.url, recorder, hosts, args.review, args.max_viewers,
               args.max_viewers_per_room,
               wrap=lambda app: ProxyDoor(app, secret, journal, rooms))
