@@ -329,6 +329,21 @@ def _nginx_user() -> str | None:
     return pwd.getpwuid(os.geteuid()).pw_name
 
 
+def process_tree(pid: int) -> list[int]:
+    """`pid` and its descendants (Linux /proc): the launcher, its workers and nginx."""
+    children: dict[int, list[int]] = {}
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            with contextlib.suppress(OSError):
+                ppid = int((entry / "stat").read_text().rpartition(")")[2].split()[1])
+                children.setdefault(ppid, []).append(int(entry.name))
+    out, todo = [], [pid]
+    while todo:
+        out.append(todo.pop())
+        todo += children.get(out[-1], [])
+    return out
+
+
 def _die_with_parent() -> None:
     """In the child: get SIGTERM when the launcher dies, however it dies (Linux)."""
     with contextlib.suppress(Exception):

@@ -49,6 +49,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from app.kinematics import PRESETS  # noqa: E402
 from app.kinematics.design import parameter_range  # noqa: E402
+from app.workers import process_tree  # noqa: E402
 
 CHROMIUM = os.environ.get("FLAPLAB_CHROMIUM", "/usr/bin/chromium")
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
@@ -125,7 +126,7 @@ class Server:
     def processes(self) -> dict[int, str]:
         """pid -> name of every process of the server (the launcher's tree)."""
         named = {}
-        for pid in _tree(self.proc.pid):
+        for pid in process_tree(self.proc.pid):
             with contextlib.suppress(OSError):
                 argv = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
                 text = b" ".join(argv).decode(errors="replace")
@@ -136,20 +137,6 @@ class Server:
                 elif pid == self.proc.pid:
                     named[pid] = "launcher" if "--workers" in text else "server"
         return named
-
-
-def _tree(pid: int) -> list[int]:
-    children: dict[int, list[int]] = {}
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            with contextlib.suppress(OSError):
-                ppid = int((entry / "stat").read_text().rpartition(")")[2].split()[1])
-                children.setdefault(ppid, []).append(int(entry.name))
-    out, todo = [], [pid]
-    while todo:
-        out.append(todo.pop())
-        todo += children.get(out[-1], [])
-    return out
 
 
 def cpu_seconds(pid: int) -> float:

@@ -30,6 +30,7 @@ from browser_helpers import link_field, room_id_of
 from web_helpers import listening_addresses, listening_unix_paths, wait_for
 
 from app.kinematics import PRESETS
+from app.workers import process_tree
 
 pytestmark = pytest.mark.browser
 ROOT = Path(__file__).resolve().parents[2]
@@ -79,23 +80,8 @@ def launched(*args: str) -> Iterator[Launch]:
         proc.wait(30)
 
 
-def tree(pid: int) -> list[int]:
-    """`pid` and its descendants (from /proc)."""
-    children: dict[int, list[int]] = {}
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            with contextlib.suppress(OSError):
-                ppid = int((entry / "stat").read_text().rpartition(")")[2].split()[1])
-                children.setdefault(ppid, []).append(int(entry.name))
-    out, todo = [], [pid]
-    while todo:
-        out.append(todo.pop())
-        todo += children.get(out[-1], [])
-    return out
-
-
 def worker_pid(launch: Launch, index: int) -> int:
-    for pid in tree(launch.proc.pid):
+    for pid in process_tree(launch.proc.pid):
         with contextlib.suppress(OSError):
             argv = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
             if b"app.workers" in argv and argv[argv.index(b"--index") + 1] == str(index).encode():
@@ -182,7 +168,7 @@ def test_a_review_rooms_follower_is_read_only(lab, new_context):
 
 
 def test_only_the_proxys_port_takes_connections(lab):
-    pids = tree(lab.proc.pid)
+    pids = process_tree(lab.proc.pid)
     assert {port for pid in pids for _, port in listening_addresses(pid)} == {lab.port}
     paths = {path for pid in pids for path in listening_unix_paths(pid)}
     assert paths, "the workers listen on Unix sockets"
