@@ -318,7 +318,9 @@ def run_class(browser, srv: Server, students: int, seconds: float, rate: float,
         for page in pages:
             page.evaluate("() => { window.__bench.changes = []; window.__bench.shown = []; }")
         processes = srv.processes()
-        before = {pid: cpu_seconds(pid) for pid in processes}
+        browsers = [p for p in process_tree(os.getpid()) if p not in processes
+                    and p != os.getpid() and p not in process_tree(srv.proc.pid)]
+        before = {pid: cpu_seconds(pid) for pid in [*processes, *browsers]}
         wall = time.monotonic()
         count = round(seconds * rate)
         rooms = [page.url.split("/r/")[1].split("/")[0] for page in pages]
@@ -335,6 +337,7 @@ def run_class(browser, srv: Server, students: int, seconds: float, rate: float,
         cpu = {name: 0.0 for name in processes.values()}
         for pid, name in processes.items():
             cpu[name] += cpu_seconds(pid) - before[pid]
+        pages_cpu = sum(cpu_seconds(pid) - before[pid] for pid in browsers)
         results = []
         for i, page in enumerate(pages):
             probe = page.evaluate("() => window.__bench")
@@ -343,7 +346,7 @@ def run_class(browser, srv: Server, students: int, seconds: float, rate: float,
     finally:
         for context in contexts:
             context.close()
-    return summarise(results, cpu, wall, rooms)
+    return {**summarise(results, cpu, wall, rooms), "pages_cpu": pages_cpu}
 
 
 def summarise(results: list[PageResult], cpu: dict[str, float], wall: float,
@@ -385,7 +388,8 @@ def line(label: str, k: int, r: dict) -> str:
             f"{r['rate']:.1f}/s), shown {r['shown']}; last value shown within "
             f"{LAST_SHOWN_MS:.0f} ms in {r['last_ok']}"
             f"/{r['pages']} rooms (ms: {lasts}); CPU over {r['wall']:.1f} s: {cpu} "
-            f"({r['cpu_per_change_ms']:.1f} ms per change); workers used "
+            f"({r['cpu_per_change_ms']:.1f} ms per change; the pages' Chromium "
+            f"{r['pages_cpu']:.1f} s); workers used "
             f"{','.join(r['rooms'])}; {load()}")
 
 
