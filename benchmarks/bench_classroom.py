@@ -352,16 +352,17 @@ def run_class(browser, srv: Server, students: int, seconds: float, rate: float,
 def summarise(results: list[PageResult], cpu: dict[str, float], wall: float,
               rooms: list[str]) -> dict:
     latencies = sorted(x for r in results for x in r.latencies)
-    sent = sum(r.sent for r in results)
+    sent, shown = sum(r.sent for r in results), sum(r.shown for r in results)
     rates = [r.rate for r in results if r.rate]
     last_ok = sum(r.last_ms is not None and r.last_ms <= LAST_SHOWN_MS for r in results)
     return {"p50": _pct(latencies, 50), "p95": _pct(latencies, 95),
             "max": latencies[-1] if latencies else float("nan"),
-            "sent": sent, "shown": sum(r.shown for r in results),
+            "sent": sent, "shown": shown,
             "last_ok": last_ok, "pages": len(results),
             "rate": statistics.median(rates) if rates else float("nan"),
             "last_ms": [r.last_ms for r in results], "cpu": cpu, "wall": wall,
             "cpu_per_change_ms": 1e3 * sum(cpu.values()) / sent if sent else float("nan"),
+            "cpu_per_shown_ms": 1e3 * sum(cpu.values()) / shown if shown else float("nan"),
             "rooms": sorted({r[:3] if r[:2] in ("w0", "w1", "w2", "w3") else "-" for r in rooms})}
 
 
@@ -388,7 +389,8 @@ def line(label: str, k: int, r: dict) -> str:
             f"{r['rate']:.1f}/s), shown {r['shown']}; last value shown within "
             f"{LAST_SHOWN_MS:.0f} ms in {r['last_ok']}"
             f"/{r['pages']} rooms (ms: {lasts}); CPU over {r['wall']:.1f} s: {cpu} "
-            f"({r['cpu_per_change_ms']:.1f} ms per change; the pages' Chromium "
+            f"({r['cpu_per_change_ms']:.1f} ms per change sent, {r['cpu_per_shown_ms']:.1f} ms "
+            f"per value shown; the pages' Chromium "
             f"{r['pages_cpu']:.1f} s); workers used "
             f"{','.join(r['rooms'])}; {load()}")
 
@@ -396,7 +398,8 @@ def line(label: str, k: int, r: dict) -> str:
 def figure(r: dict) -> str:
     return (f"p50 {r['p50']:.0f} ms / p95 {r['p95']:.0f} ms, {r['shown']} of {r['sent']} "
             f"shown, last shown <200 ms in {r['last_ok']}/{r['pages']}, "
-            f"{r['cpu_per_change_ms']:.1f} ms CPU per change")
+            f"server CPU {r['cpu_per_change_ms']:.1f} ms per change sent, "
+            f"{r['cpu_per_shown_ms']:.0f} ms per value shown")
 
 
 def main() -> None:
