@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import gc
+import logging
 import socket
 import sys
 from collections.abc import Iterable
@@ -22,6 +23,7 @@ from collections.abc import Iterable
 import uvicorn
 
 from .kinematics import PRESETS
+from .kinematics.sweep import warm_up_in_background
 from .rooms import (
     DEFAULT_MAX_BROWSERS,
     DEFAULT_MAX_BROWSERS_PER_ROOM,
@@ -60,12 +62,14 @@ def run(host: str = LOOPBACK, port: int = 8000, preset: str = "paper-prototype",
         idle_minutes: a room nobody has been in for this long closes.
         max_viewers, max_viewers_per_room: caps on connected viewer pages.
     """
+    configure_logging()
     try:
         sock = bind_socket(host, port)
     except OSError as err:
         print(f"FlapLab: cannot listen on {host}:{port}: {err.strerror or err}",
               file=sys.stderr)
         return 1
+    warm_up_in_background()     # the compiled sweep, so that the first map is fast
     allowed = list(allowed)
     url = lab_url(*sock.getsockname()[:2], allowed)
     recorder = TurnRecorder()   # one private recorder for the viewers' and the API's HTML
@@ -80,6 +84,21 @@ def run(host: str = LOOPBACK, port: int = 8000, preset: str = "paper-prototype",
         recorder.close()
         sock.close()
     return 0
+
+
+#: Every line of FlapLab's own log: when, how bad, where; the rooms' lines name their room.
+LOG_FORMAT = "%(asctime)s %(levelname)s %(name)s [%(threadName)s]: %(message)s"
+
+
+def configure_logging() -> None:
+    """Timestamped log lines for FlapLab's own loggers (uvicorn keeps its own)."""
+    log = logging.getLogger("app")
+    if not log.handlers:
+        handler = logging.StreamHandler()
+        handler.setFormatter(logging.Formatter(LOG_FORMAT))
+        log.addHandler(handler)
+        log.setLevel(logging.INFO)
+        log.propagate = False
 
 
 def viewer_factory(url: str, recorder: TurnRecorder):

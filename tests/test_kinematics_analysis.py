@@ -6,10 +6,10 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import event, given
 from hypothesis import strategies as st
 
-from app.kinematics import PRESETS, DesignError, solve
+from app.kinematics import PRESETS, DesignError, joint_axes, solve
 from app.kinematics.analysis import jacobian_at, synthesize
 
 PROTOTYPE = PRESETS["paper-prototype"]
@@ -21,7 +21,9 @@ def test_synthesis_hits_the_target_on_the_prototype(target, parameter):
         p = synthesize(PROTOTYPE, target, parameter)
     except DesignError as err:
         assert err.reason in {"stroke-exceeded", "invalid-parameter"}
+        event(f"rejected: {err.reason}")
         return
+    event("synthesized")
     assert p.method == "exact"
     assert solve(p.design).summary.flap_pp_deg == pytest.approx(target, abs=1e-9)
     assert getattr(p.design, parameter) == p.value
@@ -75,7 +77,7 @@ def test_jacobian_columns_are_the_current_joint_axes():
     assert np.allclose(np.linalg.norm(jac[3:], axis=0), 1.0)
     # Closed loop: the rotation rates (1, c1, -c2, -c3 turn rates) make the angular parts sum
     # to zero; the c3 column is the fixed hinge.
-    assert np.allclose(jac[3:, 3], PROTOTYPE.joint_axes()["c3"].direction)
+    assert np.allclose(jac[3:, 3], joint_axes(PROTOTYPE)["c3"].direction)
     assert report.manipulability > 0 and report.slide_condition >= 1.0
 
 

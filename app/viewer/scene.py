@@ -14,7 +14,7 @@ Scene tree (mm, z up = the crank axis):
 
 from __future__ import annotations
 
-import math
+import functools
 import threading
 from typing import NamedTuple
 
@@ -40,11 +40,6 @@ GHOST_OPACITY = 0.35            # see-through, so the current trail shows inside
 GHOST_RADIUS_MM = {"wing": 0.35, "lever": 0.25}
 GHOST_SIDES = 6
 TRAIL_SEGMENTS = 180          # at most this many segments per trail (see trail_samples)
-VIEW_DIRECTION = np.array([0.9, -1.0, 0.6])   # from the look-at point towards the camera
-VIEW_FOV_DEG = 75.0   # viser's vertical field of view
-VIEW_ASPECT = 0.6     # width / height of the 3D area between the two side panels (narrowest)
-VIEW_MARGIN = 1.12    # room around what is framed
-VIEW_POSES = 12       # crank angles whose poses the framing covers
 
 
 def pose_table(cycle: Cycle) -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -67,6 +62,24 @@ class Instances(NamedTuple):
     wxyzs: np.ndarray
     positions: np.ndarray
     scales: np.ndarray
+
+
+PLACED_CACHE = 64           # designs whose placed parts are kept (a drag back and forth)
+
+
+@functools.lru_cache(maxsize=PLACED_CACHE)
+def placed_parts(design: Design) -> tuple[dict[str, PartMesh], dict[tuple[str, str], Instances]]:
+    """(part meshes, their instances) of `design`, kept for the last `PLACED_CACHE` designs
+    (a dragged slider goes back over the same values; every user of a design's parts in the
+    viewer asks here). Treat both as read-only."""
+    parts = part_meshes(design)
+    return parts, part_instances(parts)
+
+
+@functools.lru_cache(maxsize=PLACED_CACHE)
+def joint_segments(design: Design) -> dict[str, tuple]:
+    """The joint axis lines of `design` (`app.meshes.axis_segments`), kept like its parts."""
+    return axis_segments(design)
 
 
 def part_instances(parts: dict[str, PartMesh]) -> dict[tuple[str, str], Instances]:
@@ -137,66 +150,6 @@ def ghost_tube(points: np.ndarray, radius: float, sides: int = GHOST_SIDES
     return rings.reshape(-1, 3), faces
 
 
-def mechanism_points(cycle: Cycle, poses: int = VIEW_POSES) -> np.ndarray:
-    """Points (M, 3) mm the whole mechanism passes through: every part's vertices posed at
-    `poses` crank angles over the cycle, and both tip trails."""
-    n = cycle.samples
-    ks = np.unique(np.linspace(0, n, poses, endpoint=False).astype(int))
-    out = [cycle.wing_tip_mm, cycle.lever_tip_mm]
-    for part in part_meshes(cycle.design).values():
-        if part.body == "ground":
-            out.append(part.vertices)
-            continue
-        T = cycle.poses[part.body][ks]                        # (K, 4, 4)
-        moved = np.einsum("kij,vj->kvi", T[:, :3, :3], part.vertices) + T[:, None, :3, 3]
-        out.append(moved.reshape(-1, 3))
-    return np.concatenate(out)
-
-
-def fit_view(points: np.ndarray, direction: np.ndarray, up=(0.0, 0.0, 1.0)
-             ) -> tuple[np.ndarray, np.ndarray]:
-    """(camera position, look-at point), mm: looking along -`direction` at the centre of
-    `points` (M, 3) from just far enough that every point is in view (vertical field of view
-    `VIEW_FOV_DEG`, width / height `VIEW_ASPECT`, with `VIEW_MARGIN`)."""
-    back = direction / np.linalg.norm(direction)          # from the look-at point to the eye
-    right = np.cross(np.asarray(up, float), back)
-    if np.linalg.norm(right) < 1e-9:
-        right = np.cross([0.0, 1.0, 0.0], back)
-    right /= np.linalg.norm(right)
-    upward = np.cross(back, right)
-    lo, hi = points.min(axis=0), points.max(axis=0)
-    centre = 0.5 * (lo + hi)
-    rel = points - centre
-    tan_v = math.tan(math.radians(VIEW_FOV_DEG) / 2.0) / VIEW_MARGIN
-    tan_h = tan_v * VIEW_ASPECT
-    # A point at depth (distance - rel . back) must have |x| <= tan_h depth, |y| <= tan_v depth.
-    need = np.maximum(np.abs(rel @ right) / tan_h, np.abs(rel @ upward) / tan_v) + rel @ back
-    distance = max(float(need.max()), 1.0)
-    return centre + distance * back, centre
-
-
-def camera_view(cycle: Cycle) -> tuple[np.ndarray, np.ndarray]:
-    """(camera position, look-at point), mm: the whole mechanism over its cycle, trails
-    included, in view from the front, a little above."""
-    return fit_view(mechanism_points(cycle), VIEW_DIRECTION)
-
-
-def tips_view(cycle: Cycle) -> tuple[np.ndarray, np.ndarray]:
-    """(camera position, look-at point), mm: close to the tip trails, from half-way between
-    the usual view and face on (from outside the cylinder about c3 they lie on, where both
-    u and w show), so the trails fill the view."""
-    points = np.concatenate([cycle.wing_tip_mm, cycle.lever_tip_mm])
-    centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
-    c3 = cycle.design.joint_axes()["c3"]
-    axis = np.asarray(c3.direction, float)
-    out = centre - np.asarray(c3.point, float)
-    out -= (out @ axis) * axis
-    if np.linalg.norm(out) < 1e-9:
-        out = np.array([0.0, -1.0, 0.0])
-    usual = VIEW_DIRECTION / np.linalg.norm(VIEW_DIRECTION)
-    return fit_view(points, out / np.linalg.norm(out) + usual)
-
-
 def client_visibility(client: viser.ClientHandle, names: tuple[str, ...], visible: bool
                       ) -> None:
     """Show or hide shared scene nodes (and their children) in one browser only.
@@ -222,9 +175,9 @@ class MechanismScene:
         scene.set_up_direction("+z")
         self.bodies = {b: scene.add_frame(f"/mechanism/{b}", show_axes=False)
                        for b in ("ground", *BODIES)}
-        self.parts = part_meshes(cycle.design)
+        self.parts, instances = placed_parts(cycle.design)
         self.meshes: dict[tuple[str, str], viser.BatchedMeshHandle] = {
-            key: self._add_mesh(key, inst) for key, inst in part_instances(self.parts).items()}
+            key: self._add_mesh(key, inst) for key, inst in instances.items()}
         self.axes = self._add_axes(cycle.design)
         self.trails = {tip: scene.add_line_segments(
             f"/trails/{tip}", np.zeros((1, 2, 3)), (0, 0, 0), thickness=width,
@@ -252,7 +205,7 @@ class MechanismScene:
 
     def _add_axes(self, design: Design) -> dict[str, tuple]:
         out = {}
-        for joint, (start, end) in axis_segments(design).items():
+        for joint, (start, end) in joint_segments(design).items():
             base = f"/mechanism/{AXIS_BODY[joint]}/axis_{joint}"
             line = self._server.scene.add_line_segments(
                 f"{base}/line", np.array([[start, end]]), AXIS_COLORS[joint], thickness=2.0,
@@ -275,8 +228,7 @@ class MechanismScene:
     def _place(self, design: Design) -> None:
         """Move and scale every piece to `design`; shapes are never sent again, except when
         a part gains or loses pieces of a shape (a new node, never arrays out of step)."""
-        self.parts = part_meshes(design)
-        wanted = part_instances(self.parts)
+        self.parts, wanted = placed_parts(design)
         for key, inst in wanted.items():
             handle = self.meshes.get(key)
             if handle is None or len(handle.batched_positions) != len(inst.positions):
@@ -292,7 +244,7 @@ class MechanismScene:
         self._place_axes(design)       # each browser shows or hides them itself
 
     def _place_axes(self, design: Design) -> None:
-        for joint, (start, end) in axis_segments(design).items():
+        for joint, (start, end) in joint_segments(design).items():
             line, label = self.axes[joint]
             assign_array(line, "points", np.array([[start, end]]))
             assign_array(label, "position", np.asarray(end, float))
