@@ -60,7 +60,7 @@ VIEWPORT = {"width": 640, "height": 420}     # small: software WebGL costs the c
 LABEL = "crank radius (mm)"
 LAST_SHOWN_MS = 200.0
 STEP = 0.05                                   # mm: the crank radius slider's step
-START_S, PAGE_MS = 180.0, 120_000
+START_S, PAGE_MS = 180.0, 300_000     # pages on a loaded 2-core machine open slowly
 
 #: In every page before its scripts: when the readout shows which value; the 3D canvas drawn
 #: at a few pixels (a student's own GPU would draw it: here the pages share the server's cores).
