@@ -22,7 +22,9 @@ tests/test_doors.py checks this against the installed viser.
 from __future__ import annotations
 
 import atexit
+import base64
 import contextlib
+import hashlib
 import hmac
 import io
 import logging
@@ -153,6 +155,24 @@ def _described(state: Any) -> dict[str, Any]:
         {"value": state.value, "options": tuple(options)}
 
 
+#: Inline event handlers the faces put into viser's HTML widgets (fixed text, e.g. the map's):
+#: the viewer page's Content-Security-Policy allows exactly these, by hash ('unsafe-hashes'),
+#: and no other inline script (`app.web.headers.viewer_policy`).
+_PAGE_HANDLERS: set[str] = set()
+
+
+def allow_page_handler(source: str) -> str:
+    """Declare one inline handler a widget's HTML carries (its exact text); returns it."""
+    _PAGE_HANDLERS.add(source)
+    return source
+
+
+def page_handler_hashes() -> tuple[str, ...]:
+    """The CSP hash sources of the declared handlers."""
+    return tuple(sorted("'sha256-" + base64.b64encode(hashlib.sha256(s.encode()).digest())
+                        .decode() + "'" for s in _PAGE_HANDLERS))
+
+
 def connect(address: str, subprotocols: Sequence[str] | None = None,
             open_timeout: float = 5.0) -> Any:
     """Open a websocket to an internal server (use as `async with` or `await`)."""
@@ -170,10 +190,12 @@ def door_header() -> dict[str, str]:
 
 def admits(request_headers: Any) -> bool:
     """Whether a handshake's headers carry the secret and ask for a websocket."""
-    offered = request_headers.get(DOOR_HEADER, "")
-    upgrade = request_headers.get("Upgrade", "")
-    return hmac.compare_digest(offered.encode(), _SECRET.encode()) and \
-        upgrade.lower() == "websocket"
+    offered = request_headers.get_all(DOOR_HEADER)
+    upgrade = request_headers.get_all("Upgrade")
+    if len(offered) != 1 or len(upgrade) != 1:      # two door headers: refused, not a 500
+        return False
+    return hmac.compare_digest(offered[0].encode(), _SECRET.encode()) and \
+        upgrade[0].lower() == "websocket"
 
 
 @contextlib.contextmanager

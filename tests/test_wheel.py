@@ -27,6 +27,7 @@ from pathlib import Path
 
 import httpx
 import pytest
+import viser
 
 from app.web.docs import ASSETS_URL
 
@@ -37,6 +38,9 @@ START_TIMEOUT_S = 60
 #: What never goes into the copy the wheel is built from.
 NOT_SOURCES = shutil.ignore_patterns(".git", ".venv", "build", "dist", "*.egg-info", "__pycache__",
                                      ".pytest_cache", ".hypothesis", ".ruff_cache", "out")
+
+
+pytestmark = pytest.mark.slow     # builds a wheel and a fresh venv: about a minute
 
 
 @contextlib.contextmanager
@@ -132,7 +136,9 @@ def test_installed_flaplab_serves_the_about_page_lab_docs_and_api(lab):
         for entrance in ("/", "/viewer/"):          # both lead to a room of the lab's own
             viewer = http.get(entrance, follow_redirects=True)
             assert viewer.status_code == 200 and "/r/" in str(viewer.url)
-            assert "viser" in viewer.text.lower() and len(viewer.content) > 100_000
+            assert "/viser-client/" in viewer.text          # viser's client, as files
+        client = http.get(f"/viser-client/{viser.__version__}/client.js")
+        assert client.status_code == 200 and len(client.content) > 1_000_000
         for page, asset in (("/docs", "swagger-ui-bundle.js"), ("/redoc", "redoc.standalone.js")):
             docs = http.get(page)
             assert docs.status_code == 200 and f"{ASSETS_URL}/{asset}" in docs.text

@@ -8,7 +8,7 @@ import numpy as np
 from ..forces import ForceCycle
 from ..forces.aero import VALID_REYNOLDS, VALID_STROKE_CHORDS
 from ..forces.synthesis import LiftProposal
-from ..kinematics import DesignError
+from ..kinematics import DesignError, parameter_words
 from ..kinematics.design import parameter_range
 from .plots import BLUE, GREEN, GREY, ORANGE, PURPLE, RED, PlotSpec
 
@@ -79,7 +79,8 @@ def headline(f: ForceCycle, hover: tuple | DesignError | None) -> str:
 
     Args:
         hover: (by frequency, by amplitude) `LiftProposal`s or a `DesignError` for the
-            amplitude, a `DesignError` if none could be made, None while they are computed.
+            amplitude, an exception (a `DesignError`, or another a solver raised) if none
+            could be made, None while they are computed.
     """
     s, d = f.summary, f.design
     head = (f"**Lift {s.lift_to_weight:.2g} of its {d.vehicle_mass_g:g} g** "
@@ -89,8 +90,10 @@ def headline(f: ForceCycle, hover: tuple | DesignError | None) -> str:
                 f"(two wings: {s.mean_lift_mn:.3g} of {s.weight_mn:.3g} mN)")
     if hover is None:
         return f"{head}\n\n{PENDING}"
-    if isinstance(hover, DesignError):
-        return f"{head}\n\nTo hover: no answer ({hover.reason}): {hover.message}"
+    if isinstance(hover, Exception):       # a DesignError, or a solver that gave up
+        reason = getattr(hover, "reason", "no-solution")
+        message = getattr(hover, "message", "the search for a value did not converge.")
+        return f"{head}\n\nTo hover: no answer ({reason}): {message}"
     by_hz, by_amplitude = hover
     verb = "would need" if s.lift_to_weight < 1.0 else "hovers at"
     words = f"{verb} about **{by_hz.value:.0f} Hz** at this amplitude"
@@ -109,8 +112,7 @@ def headline(f: ForceCycle, hover: tuple | DesignError | None) -> str:
 
 def _note(p: LiftProposal) -> str:
     unit = parameter_range(p.parameter).unit
-    what = {"crank_hz": "crank frequency", "rod_length_mm": "rod length",
-            "crank_radius_mm": "crank radius"}[p.parameter]
+    what = parameter_words(p.parameter)
     if p.design is not None:
         return f"{what.capitalize()} {p.value:.3g} {unit} does it."
     if not p.in_range:

@@ -32,8 +32,14 @@ from fastapi.responses import FileResponse, HTMLResponse, RedirectResponse, Resp
 
 from .. import compat
 from ..kinematics import Design, DesignError
-from ..rooms import RoomRegistry, RoomsBusy, RoomsFull, valid_room_id
-from .headers import VIEWER_POLICY
+from ..rooms import (
+    RoomRegistry,
+    RoomsBusy,
+    RoomsFull,
+    made_here,
+    valid_room_id,
+)
+from .headers import viewer_policy
 from .html import notice_page, post_page
 from .review import EDITOR_QUERY, editor_cookie, is_editor
 from .share import SHARE_PATH, design_from_query, has_design_parameters, share_query
@@ -51,12 +57,14 @@ def room_path(room_id: str) -> str:
 
 
 #: What FlapLab adds to viser's page: its icon, and its assets under static/ (arrow keys on
-#: a slider move the slider only; the tab title names the design; number boxes fit values).
+#: a slider move the slider only; the tab title names the design; number boxes fit values;
+#: what is typed into a number box reaches the lab as typed).
 PAGE_ICON = '<link rel="icon" href="/favicon.ico" type="image/svg+xml" />'
 PAGE_ASSETS = ('<link rel="stylesheet" href="/static/viewer.css">\n'
                '<script src="/static/viewer-keys.js"></script>\n'
                '<script src="/static/viewer-title.js"></script>\n'
-               '<script src="/static/viewer-tabs.js"></script>\n')
+               '<script src="/static/viewer-tabs.js"></script>\n'
+               '<script src="/static/viewer-numbers.js"></script>\n')
 
 
 @functools.cache
@@ -119,14 +127,17 @@ def room(request: Request, room_id: str) -> Response:
         return _without_foreign_source(request, room_id)
     if EDITOR_QUERY in query:
         return editor_login(request, room_id, query[EDITOR_QUERY])
-    if not valid_room_id(room_id):
-        return notice_page("No such room", [
-            "This is not the address of a FlapLab room: a room's address is /r/ followed "
-            "by its id, as in the link you were given."], 404,
-            links=[("Open the lab", "/")], reason="not-found")
     rooms = rooms_of(request)
     if request.app.state.review_mode and room_id not in rooms:
         return RedirectResponse(room_path(rooms.default.id), status_code=303)
+    if not valid_room_id(room_id) or (room_id not in rooms and not made_here(room_id)):
+        # 404, not a fresh room under another id: a mistyped or made-up address says so
+        # instead of silently opening an empty room; a room's id is made by the lab only.
+        return notice_page("No such room", [
+            "This is not the address of a room of this lab: a room's address is /r/ followed by "
+            "the id the lab made for it, as in the link you were given. It may be mistyped, "
+            "or from before the lab restarted."], 404,
+            links=[("Open a new room", "/")], reason="not-found")
     if has_design_parameters(query):
         return RedirectResponse(f"{SHARE_PATH}?{request.url.query}", status_code=303)
     full = _full_reason(request, room_id)
@@ -134,7 +145,7 @@ def room(request: Request, room_id: str) -> Response:
         return notice_page("The lab is full", [full], 503, links=[("Try again", room_path(
             room_id))], reason="lab-full", headers={"Retry-After": "30"})
     return HTMLResponse(viewer_page(), headers={"Cache-Control": "no-cache",
-                                                "Content-Security-Policy": VIEWER_POLICY})
+                                                "Content-Security-Policy": viewer_policy()})
 
 
 def _without_foreign_source(request: Request, room_id: str) -> Response:
