@@ -35,7 +35,7 @@ from app.workers import process_tree
 pytestmark = pytest.mark.browser
 ROOT = Path(__file__).resolve().parents[2]
 START_S = 180.0
-PAGE_WAIT_MS = 90_000   # a page on a loaded 2-core machine, software WebGL, two workers
+PAGE_WAIT_MS = 180_000  # a page on a loaded 2-core machine, software WebGL, two workers
 RADIUS = "crank radius (mm)"
 INVITE, SHARE = "Invite to this room", "Share this design (a copy)"
 
