@@ -98,10 +98,12 @@ def lab() -> Iterator[Launch]:
 def open_room(new_context, url: str, frames: list | None = None):
     """A page of its own (a new person) at `url`, once its sliders are there."""
     page = new_context().new_page()
+    page.set_default_timeout(60_000)          # a loaded machine: every step may be slow
     if frames is not None:
         page.on("websocket", lambda ws: ws.on("framereceived", lambda _: frames.append(1)))
     page.goto(url, wait_until="domcontentloaded")
     page.wait_for_selector('[role="slider"]', state="attached", timeout=PAGE_WAIT_MS)
+    page.get_by_text(RADIUS, exact=True).first.wait_for(timeout=PAGE_WAIT_MS)
     return page
 
 
