@@ -27,7 +27,7 @@ def lab_page(chromium):
         page.set_viewport_size({"width": 1100, "height": 800})
         errors: list[str] = []
         page.on("pageerror", lambda e: errors.append(str(e)))
-        page.goto(f"{base}/r/{viewer.shared.id}/", wait_until="domcontentloaded")
+        page.goto(f"{base}/r/{viewer.room.id}/", wait_until="domcontentloaded")
         page.wait_for_selector(f'[id="{viewer.gui.params["crank_radius_mm"]._impl.uuid}"]',
                                state="attached", timeout=WAIT_MS)
         viewer.gui.playing.value = False           # a still page: the test reads its boxes
@@ -78,11 +78,11 @@ def test_letters_in_every_design_box_are_refused_by_name_and_the_box_shows_the_d
         type_into(page, box, "abc")
         refusal = html.escape(f"Refused: {parameter_words(name)} 'abc'")
         wait_for(lambda r=refusal: r in viewer.gui.status.content, what=f"{name}'s refusal")
-        want = to_gui(name, getattr(viewer.shared.design, name))
+        want = to_gui(name, getattr(viewer.room.design, name))
         wait_for(lambda b=box, w=want, d=handle.precision: shows(b, w, d),
                  what=f"{name}'s box on {want}")
         assert "_mm" not in viewer.gui.status.content and "_deg" not in viewer.gui.status.content
-    assert viewer.shared.design == PRESETS["paper-prototype"]          # nothing changed it
+    assert viewer.room.design == PRESETS["paper-prototype"]          # nothing changed it
     page.get_by_text("Refused: stroke limit 'abc'", exact=False).first.wait_for(
         timeout=WAIT_MS)                                   # the page shows the newest refusal
 
@@ -97,7 +97,7 @@ def test_an_empty_box_is_refused_as_empty_not_as_the_previous_refusal(lab_page):
     wait_for(lambda: "left empty" in viewer.gui.status.content, what="the empty box refused")
     assert "-5" not in viewer.gui.status.content
     wait_for(lambda: shows(box, 1.5, handle.precision), what="the box on 1.5")
-    assert viewer.shared.design.crank_radius_mm == 1.5
+    assert viewer.room.design.crank_radius_mm == 1.5
 
 
 def test_a_comma_is_never_a_thousands_separator_and_2e0_is_2(lab_page):
@@ -109,13 +109,13 @@ def test_a_comma_is_never_a_thousands_separator_and_2e0_is_2(lab_page):
              what="1,7 refused by name")
     assert "as in 1.7" in viewer.gui.status.content
     wait_for(lambda: shows(box, 1.5, handle.precision), what="the box on 1.5")
-    assert viewer.shared.design.crank_radius_mm == 1.5
+    assert viewer.room.design.crank_radius_mm == 1.5
     type_into(page, box, "1,7")                           # key by key: "1" is sent, then kept
-    wait_for(lambda: shows(box, viewer.shared.design.crank_radius_mm, handle.precision),
+    wait_for(lambda: shows(box, viewer.room.design.crank_radius_mm, handle.precision),
              what="the box on the design")
-    assert viewer.shared.design.crank_radius_mm != 17.0
+    assert viewer.room.design.crank_radius_mm != 17.0
     type_into(page, box, "2e0", paste=True)
-    wait_for(lambda: viewer.shared.design.crank_radius_mm == 2.0, what="2e0 read as 2 mm")
+    wait_for(lambda: viewer.room.design.crank_radius_mm == 2.0, what="2e0 read as 2 mm")
     wait_for(lambda: shows(box, 2.0, handle.precision), what="the box on 2")
 
 
