@@ -73,6 +73,7 @@ def test_letters_in_every_design_box_are_refused_by_name_and_the_box_shows_the_d
     for name, handle in viewer.gui.params.items():
         if not hasattr(handle, "precision"):
             continue                                       # a dropdown
+        last = name
         box = slider_box(page, handle)
         box.scroll_into_view_if_needed()
         type_into(page, box, "abc")
@@ -83,7 +84,7 @@ def test_letters_in_every_design_box_are_refused_by_name_and_the_box_shows_the_d
                  what=f"{name}'s box on {want}")
         assert "_mm" not in viewer.gui.status.content and "_deg" not in viewer.gui.status.content
     assert viewer.room.design == PRESETS["paper-prototype"]          # nothing changed it
-    page.get_by_text("Refused: stroke limit 'abc'", exact=False).first.wait_for(
+    page.get_by_text(f"Refused: {parameter_words(last)} 'abc'", exact=False).first.wait_for(
         timeout=WAIT_MS)                                   # the page shows the newest refusal
 
 
