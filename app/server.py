@@ -191,26 +191,23 @@ def running_line(url: str, review: bool = False) -> str:
 def serve(rooms: RoomRegistry, sock: socket.socket, url: str, recorder: TurnRecorder,
           hosts: frozenset[str], review: bool = False,
           max_viewers: int = DEFAULT_MAX_BROWSERS,
-          max_viewers_per_room: int = DEFAULT_MAX_BROWSERS_PER_ROOM) -> None:
-    """Run uvicorn on `sock` until SIGINT / SIGTERM, then shut down gracefully."""
+          max_viewers_per_room: int = DEFAULT_MAX_BROWSERS_PER_ROOM,
+          wrap=None) -> None:
+    """Run uvicorn on `sock` until SIGINT / SIGTERM, then shut down gracefully.
+
+    `wrap` (workers mode, `app.workers`): wraps the ASGI app (the proxy-only door) and
+    nothing is printed (the launcher prints the public links)."""
     from .web import create_app
     from .web.limits import uvicorn_config
 
-    print(running_line(url, review))
-    if review:
-        editor, viewer = review_links(url, rooms.default)
-        print("Review mode: only the editor can change the design; everyone else follows.")
-        print(f"  editor link (keep it to yourself): {editor}")
-        print(f"  viewer link (share this):          {viewer}")
-    if sock.getsockname()[0] in WILDCARDS:
-        print("Other machines must use an allowed host name; add theirs with --allowed-host "
-              f"(now: {', '.join(sorted(hosts))}).")
-    print("Press Ctrl-C to stop.", flush=True)
+    if wrap is None:
+        _banner(rooms, sock, url, hosts, review)
     app = create_app(rooms, recorder=recorder, hosts=hosts, public_url=url,
                      review_mode=review, max_viewers=max_viewers,
                      max_viewers_per_room=max_viewers_per_room)
     heavy_downloads(app.state.heavy)
-    config = uvicorn_config(app, timeout_graceful_shutdown=GRACEFUL_SHUTDOWN_S)
+    config = uvicorn_config(app if wrap is None else wrap(app),
+                            timeout_graceful_shutdown=GRACEFUL_SHUTDOWN_S)
     server = uvicorn.Server(config)
     # What startup built (modules, the default room's scene, meshes, schemas: ~10^5 objects)
     # lives until exit; a full garbage collection scanning it stalls every request
@@ -226,4 +223,19 @@ def serve(rooms: RoomRegistry, sock: socket.socket, url: str, recorder: TurnReco
             server.run(sockets=[sock])
     finally:
         signal.signal(signal.SIGTERM, previous)
-    print("FlapLab stopped.")
+    if wrap is None:
+        print("FlapLab stopped.")
+
+
+def _banner(rooms: RoomRegistry, sock: socket.socket, url: str, hosts: frozenset[str],
+            review: bool) -> None:
+    print(running_line(url, review))
+    if review:
+        editor, viewer = review_links(url, rooms.default)
+        print("Review mode: only the editor can change the design; everyone else follows.")
+        print(f"  editor link (keep it to yourself): {editor}")
+        print(f"  viewer link (share this):          {viewer}")
+    if sock.getsockname()[0] in WILDCARDS:
+        print("Other machines must use an allowed host name; add theirs with --allowed-host "
+              f"(now: {', '.join(sorted(hosts))}).")
+    print("Press Ctrl-C to stop.", flush=True)

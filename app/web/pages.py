@@ -37,7 +37,6 @@ from ..rooms import (
     RoomsBusy,
     RoomsFull,
     made_here,
-    new_room_id,
     valid_room_id,
 )
 from .headers import viewer_policy
@@ -102,7 +101,7 @@ def entrance(request: Request) -> Response:
 def _entrance_path(request: Request) -> str:
     if request.app.state.review_mode:
         return room_path(rooms_of(request).default.id)
-    return room_path(new_room_id())
+    return room_path(rooms_of(request).new_id())   # with the worker's prefix (workers mode)
 
 
 def about(request: Request) -> FileResponse:
