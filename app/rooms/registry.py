@@ -47,13 +47,13 @@ FaceFactory = Callable[[Room], Face]
 
 
 class Reclaimer(Protocol):
-    """Who knows which rooms are held by sockets nobody uses (the web face's socket book)."""
+    """Who knows which rooms are held by sockets nobody uses (the web face's socket book):
+    `idle_room(ids)` picks one whose browsers have all been idle long enough (or None),
+    `evict(id)` tells that room's browsers why it closes."""
 
-    def idle_room(self, candidates: list[str]) -> str | None:
-        """Of these room ids, one whose browsers have all been idle long enough, or None."""
+    def idle_room(self, candidates: list[str]) -> str | None: ...
 
-    def evict(self, room_id: str) -> None:
-        """Tell the browsers of a reclaimed room why, and let them go."""
+    def evict(self, room_id: str) -> None: ...
 
 
 class RoomsBusy(Exception):
@@ -93,18 +93,21 @@ class RoomRegistry:
         idle_s: a room without browsers for this long is closed by `expire`.
         clock: monotonic seconds (tests pass a fake one).
         samples: crank angles per solved turn in every room.
+        id_prefix: put in front of every id this registry makes (workers mode: the worker's
+            name, e.g. "w1-", which the proxy routes by; see `app.workers`).
     """
 
     def __init__(self, start: Design, open_face: FaceFactory | None = None,
                  max_rooms: int = DEFAULT_MAX_ROOMS, idle_s: float = DEFAULT_IDLE_S,
                  clock: Callable[[], float] = time.monotonic,
-                 samples: int = DEFAULT_SAMPLES):
+                 samples: int = DEFAULT_SAMPLES, id_prefix: str = ""):
         if max_rooms < 1:
             raise ValueError(f"max_rooms must be at least 1, not {max_rooms}")
         self.start = start
         self.max_rooms = max_rooms
         self.idle_s = idle_s
         self.samples = samples
+        self.id_prefix = id_prefix
         self._open_face = open_face
         self._clock = clock
         self._lock = threading.Lock()            # the dictionaries below
@@ -113,9 +116,7 @@ class RoomRegistry:
         self._presence: dict[str, _Presence] = {}
         self._closed: OrderedDict[str, None] = OrderedDict()
         self._default: Room | None = None
-        #: Asked for an idle room with browsers when the limit is reached and no room is
-        #: empty (set by the web face); None: rooms with browsers are never reclaimed.
-        self.reclaimer: Reclaimer | None = None
+        self.reclaimer: Reclaimer | None = None   # set by the web face (see the module)
 
     # ------------------------------------------------------------------ reading
 
@@ -156,6 +157,10 @@ class RoomRegistry:
         with `require=False`, only for designs that cannot turn (see `room_cycle`)."""
         room_cycle(design, self.samples, require)
 
+    def new_id(self) -> str:
+        """A fresh room id, with this registry's prefix (workers mode)."""
+        return new_room_id(self.id_prefix)
+
     @property
     def default(self) -> Room:
         """The pinned room `/api/design` works on (opened on first use)."""
@@ -167,7 +172,7 @@ class RoomRegistry:
         open already; returns it."""
         with self._create_lock:
             if self._default is None:
-                self._default = self._create(design, editor_token, new_room_id(), True)
+                self._default = self._create(design, editor_token, self.new_id(), True)
             return self._default
 
     def adopt_default(self, room: Room) -> None:
@@ -192,7 +197,7 @@ class RoomRegistry:
             ValueError: `room_id` is already open.
         """
         with self._creating():
-            return self._create(design, editor_token, room_id or new_room_id(), pinned)
+            return self._create(design, editor_token, room_id or self.new_id(), pinned)
 
     def join(self, room_id: str) -> tuple[Room, bool, bool]:
         """A browser enters room `room_id`, which is opened on the start design if needed.
@@ -327,8 +332,7 @@ class RoomRegistry:
         return min(empty)[1] if empty else None
 
     def _idle_victim(self) -> str | None:
-        """An unpinned room with browsers that have all been idle a while, as the reclaimer
-        judges (the caller holds `_lock`)."""
+        """An unpinned room whose browsers are all idle, as judged by the reclaimer."""
         if self.reclaimer is None:
             return None
         held = [rid for rid, p in self._presence.items() if p.browsers > 0 and not p.pinned]

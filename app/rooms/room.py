@@ -126,10 +126,13 @@ def _kinematics_same(current: Snapshot, candidate: Design, require: bool) -> boo
                for n in changed_fields(current.design, candidate))
 
 
-def new_room_id() -> str:
+def new_room_id(prefix: str = "") -> str:
     """A fresh random room id (96 bits) with this process's tag: knowing it is the right to
-    join the room, and only ids made here open one (`made_here`)."""
-    body = secrets.token_urlsafe(ROOM_ID_BYTES)
+    join the room, and only ids made here open one (`made_here`).
+
+    `prefix` (workers mode, `app.workers`: e.g. "w1-") names the worker process that holds
+    the room, so that the reverse proxy sends every path of the room to it."""
+    body = prefix + secrets.token_urlsafe(ROOM_ID_BYTES)
     return body + _room_tag(body)
 
 
