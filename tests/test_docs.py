@@ -19,6 +19,8 @@ DOCUMENTS = [ROOT / "README.md", ROOT / "meshes" / "README.md", *sorted((ROOT / 
 MODEL = ROOT / "docs" / "model.md"
 #: The lab's own server, which the README tells a reader to open: not outside the repository.
 LOCAL_URL = re.compile(r"https?://(127\.0\.0\.1|localhost)(:\d+)?(/\S*)?$")
+#: Placeholders for the reader's own host (RFC 2606's reserved names): not outside links.
+EXAMPLE_URL = re.compile(r"https?://([\w-]+\.)*(example|example\.(org|com|net))(:\d+)?(/\S*)?$")
 
 
 def links(text: str) -> list[str]:
@@ -26,6 +28,7 @@ def links(text: str) -> list[str]:
     targets = re.findall(r"\]\(([^)\s]+)\)", text)
     urls = [u.rstrip(".,;:") for u in
             re.findall(r"(?<![\w(])(?:https?|ftp)://[^\s)`>\]]+", text)]
+    urls = [u for u in urls if not re.fullmatch(r"[a-z]+://", u)]    # "https://..." in a hint
     climbing = re.findall(r"`(\.\./[^`]*)`", text)
     return targets + [u for u in urls if u not in targets] + climbing
 
@@ -34,11 +37,18 @@ def links(text: str) -> list[str]:
 def test_no_link_leaves_the_repository(document):
     for target in links(document.read_text()):
         if re.match(r"[a-z]+:", target):
-            assert LOCAL_URL.match(target), f"{target} points outside the repository"
+            assert LOCAL_URL.match(target) or EXAMPLE_URL.match(target), \
+                f"{target} points outside the repository"
             continue
         path = (document.parent / target.split("#")[0]).resolve()
         assert path.is_relative_to(ROOT), f"{target} points outside the repository"
         assert path.exists(), f"{target} does not exist"
+
+
+def test_example_hosts_are_placeholders_and_others_are_not():
+    assert EXAMPLE_URL.match("https://lab.example.org/") and EXAMPLE_URL.match("http://lab.example/")
+    assert not EXAMPLE_URL.match("https://example.org.evil.com/")
+    assert not EXAMPLE_URL.match("https://cdn.jsdelivr.net/x")
 
 
 def test_the_link_check_sees_outside_links():
@@ -50,7 +60,8 @@ def test_the_link_check_sees_outside_links():
 
 def test_the_readme_links_every_document():
     text = (ROOT / "README.md").read_text()
-    for name in ("using", "model", "mechanisms", "architecture", "deploying", "benchmarks"):
+    for name in ("using", "model", "mechanisms", "architecture", "deploying", "security",
+                 "benchmarks"):
         assert f"](docs/{name}.md)" in text, name
 
 
