@@ -3,11 +3,13 @@ its socket), its two links, and which controls a read-only browser gets disabled
 
 from __future__ import annotations
 
+import logging
 import os
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 import pytest
-from web_helpers import visiting, wait_for
+from web_helpers import SocketBrowser, visiting, wait_for
 
 from app.kinematics import PRESETS
 from app.rooms import Room
@@ -77,3 +79,21 @@ def test_read_only_browsers_get_every_control_disabled_but_links_and_downloads(v
         assert handle._impl.uuid not in controls
     assert personal == {b._impl.uuid for b in g.share.downloads.values()}
     assert viewer.notice_id == g.notice._impl.uuid and viewer.notice_id not in controls
+
+
+def test_pages_opening_at_once_each_get_their_own_view_controls(caplog):
+    """viser's View folder is a context one thread may hold at a time: 24 pages opening at
+    once (each in a thread of viser's pool) all get their controls, and nothing raises."""
+    v = start_viewer(Room(), draw_unwatched=True)
+    try:
+        with caplog.at_level(logging.ERROR), ThreadPoolExecutor(24) as pool:
+            pages = list(pool.map(lambda _: SocketBrowser(v.address), range(24)))
+            try:
+                wait_for(lambda: len(v.views) == 24, what="every page's view controls")
+            finally:
+                for page in pages:
+                    page.close()
+        assert not [r for r in caplog.records if "already active" in r.getMessage()
+                    or r.exc_info], [r.getMessage() for r in caplog.records]
+    finally:
+        v.stop()

@@ -120,6 +120,7 @@ class Viewer(InputSync, Refusals, Playback, Cameras, Sharing, ProxyFace):
         self._framed_for: int | None = None     # the parts a new page's camera was fit to
         self._frame_mark = -1          # the broadcast message id of the last frame sent
         self._apply_lock = threading.RLock()
+        self._view_lock = threading.Lock()     # pages opening at once share the View folder
         self._syncing = threading.local()   # set while this thread sets widgets itself
         self._stop = threading.Event()
         self._param_names = {h._impl.uuid: n for n, h in self.gui.params.items()}
@@ -244,13 +245,14 @@ class Viewer(InputSync, Refusals, Playback, Cameras, Sharing, ProxyFace):
     def _add_view(self, client: viser.ClientHandle) -> None:
         """A new browser: its own view controls and tab report; the screen catches up with
         the room if nobody was watching."""
-        view = add_view_controls(client, self.gui.view)
+        with self._view_lock:          # viser's folder context is not for two threads at once
+            view = add_view_controls(client, self.gui.view)
+            self.tabs.add(client, self.gui.view)
         view.show_axes.on_update(lambda e: self.scene.show_axes(e.target.value, client))
         view.show_trails.on_update(lambda e: self.scene.show_trails(e.target.value, client))
         view.frame_view.on_click(lambda e: self.frame_view(client))
         view.zoom_tips.on_click(lambda e: self.zoom_to_tips(client))
         self.views[client.client_id] = view
-        self.tabs.add(client, self.gui.view)
         self._draw(self.room.snapshot)
 
     def _remove_view(self, client: viser.ClientHandle) -> None:
