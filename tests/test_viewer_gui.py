@@ -116,6 +116,22 @@ def test_a_stroke_beyond_the_limit_is_shown_moving_with_the_joint_in_red(viewer)
     assert tuple(instance_color((214, 30, 40))) not in _sleeve_colors(viewer, failure.joint)
 
 
+def test_a_drag_through_failing_designs_moves_the_marks_in_place(viewer):
+    from app.viewer.failures import travel_segments
+
+    viewer.gui.params["crank_radius_mm"].value = 3.0
+    (joint,) = viewer.failure.joints
+    nodes = list(viewer.failure._nodes)
+    viewer.gui.params["crank_radius_mm"].value = 4.0
+    cycle = viewer.room.snapshot.cycle
+    assert viewer.failure.joints == (joint,) and viewer.failure._nodes == nodes   # no new node
+    travel, stops = travel_segments(cycle, joint)
+    assert np.allclose(nodes[0].points, travel, atol=1e-4)
+    assert np.allclose(nodes[1].points, stops, atol=1e-4)
+    stroke = np.ptp(cycle.slides_mm[:, ("c1", "c2", "c3").index(joint)])
+    assert f"needs {stroke:.2f} mm" in nodes[2].text
+
+
 def _sleeve_colors(viewer, joint: str) -> set[tuple[int, ...]]:
     """The colours of every mesh of a joint's sleeve."""
     return {tuple(np.asarray(h.batched_colors).reshape(-1, 3)[0])

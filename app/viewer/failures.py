@@ -19,6 +19,7 @@ from ..kinematics import Cycle, DesignError, joint_axes
 from ..meshes import PARTS
 from ..parts import SLEEVE_OUTER
 from .scene import instance_color, placed_parts
+from .updates import assign_array
 
 FAILURE_RED = (214, 30, 40)
 STOP_COLOR = (20, 20, 20)
@@ -71,13 +72,29 @@ class FailureOverlay:
         self.joints: tuple[str, ...] = ()
 
     def show(self, cycle: Cycle) -> None:
-        """Mark the joints `cycle` overruns (and clear the marks of the previous cycle)."""
-        self.clear()
+        """Mark the joints `cycle` overruns (and clear the marks of the previous cycle); the
+        same joints as before are marked again in place (new points and words, no new
+        nodes: a drag through failing designs)."""
         joints = tuple(dict.fromkeys(failed_joint(e, cycle) for e in failures_of(cycle)
                                      if e.reason == "stroke-exceeded"))
+        if joints and joints == self.joints and len(self._nodes) == 3 * len(joints):
+            for k, joint in enumerate(joints):
+                self._move(self._nodes[3 * k:3 * k + 3], joint, cycle)
+            return
+        self.clear()
         for joint in joints:
             self._mark(joint, cycle)
         self.joints = joints
+
+    def _move(self, nodes: list, joint: str, cycle: Cycle) -> None:
+        travel, stops = travel_segments(cycle, joint)
+        line, ends, label = nodes
+        assign_array(line, "points", travel)
+        assign_array(ends, "points", stops)
+        assign_array(label, "position", np.asarray(travel[0, 1], float))
+        text = _needs(cycle, joint)
+        if label.text != text:
+            label.text = text
 
     def clear(self) -> None:
         for node in self._nodes:
@@ -95,22 +112,25 @@ class FailureOverlay:
         return bool(handles)
 
     def _mark(self, joint: str, cycle: Cycle) -> None:
-        design = cycle.design
         sleeve = f"{joint}_sleeve"
         if self._paint(sleeve, FAILURE_RED):
             self._red.append(sleeve)
         travel, stops = travel_segments(cycle, joint)
         base = f"/mechanism/{AXIS_BODY[joint]}/failure_{joint}"
         scene = self._server.scene
-        stroke = float(np.ptp(cycle.slides_mm[:, JOINTS.index(joint)]))
         self._nodes += [
             scene.add_line_segments(f"{base}/travel", travel, FAILURE_RED, thickness=7.0,
                                     thickness_units="screen"),
             scene.add_line_segments(f"{base}/stops", stops, STOP_COLOR, thickness=4.0,
                                     thickness_units="screen"),
-            scene.add_label(f"{base}/label", f"{joint}: needs {stroke:.2f} mm, has "
-                            f"{design.stroke_limit_mm:g} mm", position=travel[0, 1]),
+            scene.add_label(f"{base}/label", _needs(cycle, joint), position=travel[0, 1]),
         ]
+
+
+def _needs(cycle: Cycle, joint: str) -> str:
+    """The words beside an overrun joint: the stroke it needs and the one it has."""
+    stroke = float(np.ptp(cycle.slides_mm[:, JOINTS.index(joint)]))
+    return f"{joint}: needs {stroke:.2f} mm, has {cycle.design.stroke_limit_mm:g} mm"
 
 
 def travel_segments(cycle: Cycle, joint: str) -> tuple[np.ndarray, np.ndarray]:
