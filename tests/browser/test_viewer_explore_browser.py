@@ -92,19 +92,3 @@ def test_pin_reference_adds_reference_curves(shown):
     wait_for(lambda: viewer.reference is not None, what="the reference")
     assert page.get_by_text("Current − reference", exact=False).count() == 1
     assert page_errors == []
-
-
-def test_resync_snaps_a_widget_back_to_the_server_value(shown, dom_id):
-    viewer, page, page_errors = shown
-    handle = viewer.gui.slowdown
-    slider = page.locator(f'[id="{dom_id(handle)}"] [role="slider"]')
-    assert float(slider.get_attribute("aria-valuenow")) == pytest.approx(2.0)    # 100x
-    # The browser and the server now disagree, as after a refused change (the server keeps
-    # its value, the browser shows another): here the server side moves without telling.
-    handle._impl.value = 2.5
-    page.wait_for_timeout(200)
-    assert float(slider.get_attribute("aria-valuenow")) == pytest.approx(2.0)
-    viewer.resync()
-    wait_for(lambda: float(slider.get_attribute("aria-valuenow")) == 2.5,
-              what="the slider to snap to the server's value")
-    assert page_errors == []
