@@ -40,7 +40,7 @@ from ..rooms import (
     new_room_id,
     valid_room_id,
 )
-from .headers import VIEWER_POLICY
+from .headers import viewer_policy
 from .html import notice_page, post_page
 from .review import EDITOR_QUERY, editor_cookie, is_editor
 from .share import SHARE_PATH, design_from_query, has_design_parameters, share_query
@@ -58,12 +58,14 @@ def room_path(room_id: str) -> str:
 
 
 #: What FlapLab adds to viser's page: its icon, and its assets under static/ (arrow keys on
-#: a slider move the slider only; the tab title names the design; number boxes fit values).
+#: a slider move the slider only; the tab title names the design; number boxes fit values;
+#: what is typed into a number box reaches the lab as typed).
 PAGE_ICON = '<link rel="icon" href="/favicon.ico" type="image/svg+xml" />'
 PAGE_ASSETS = ('<link rel="stylesheet" href="/static/viewer.css">\n'
                '<script src="/static/viewer-keys.js"></script>\n'
                '<script src="/static/viewer-title.js"></script>\n'
-               '<script src="/static/viewer-tabs.js"></script>\n')
+               '<script src="/static/viewer-tabs.js"></script>\n'
+               '<script src="/static/viewer-numbers.js"></script>\n')
 
 
 @functools.cache
@@ -144,7 +146,7 @@ def room(request: Request, room_id: str) -> Response:
         return notice_page("The lab is full", [full], 503, links=[("Try again", room_path(
             room_id))], reason="lab-full", headers={"Retry-After": "30"})
     return HTMLResponse(viewer_page(), headers={"Cache-Control": "no-cache",
-                                                "Content-Security-Policy": VIEWER_POLICY})
+                                                "Content-Security-Policy": viewer_policy()})
 
 
 def _without_foreign_source(request: Request, room_id: str) -> Response:
