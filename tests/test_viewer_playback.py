@@ -77,3 +77,16 @@ def test_flaplab_log_lines_have_a_time_and_a_room(capsys):
         for handler in before:
             log.addHandler(handler)
         log.propagate = True
+
+
+def test_a_frame_waits_while_a_page_has_not_taken_the_last_one(viewer):
+    """Frames no faster than each page takes them (issue 21 item 2): the animation skips a
+    frame while some page's cursor in viser's broadcast buffer is behind the last frame."""
+    buffer = viewer.server._websock_server._broadcast_buffer
+    with SocketBrowser(viewer.address):
+        wait_for(lambda: viewer.server.get_clients(), what="the page")
+        wait_for(lambda: buffer.generator_cursors, what="the page's cursor")
+        viewer._frame_mark = buffer.message_counter - 1
+        wait_for(lambda: not viewer._pages_behind(), what="the page to take everything")
+        viewer._frame_mark = buffer.message_counter + 10     # a frame it has not taken yet
+        assert viewer._pages_behind()
