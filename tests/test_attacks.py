@@ -84,6 +84,7 @@ def test_an_upload_aimed_at_a_slider_leaves_the_room_working(lab):
     handle = room.face.gui.params["crank_radius_mm"]
     uuid = handle._impl.uuid
     with page_socket(lab, room.id) as ws:
+        wait_for(lambda: room.face.views, "the viewer to know the page")
         ws.send(encoded(_messages.FileTransferStartUpload(
             source_component_uuid=uuid, transfer_uuid="t1", filename="x.bin",
             mime_type="application/octet-stream", part_count=1, size_bytes=4)))
@@ -163,6 +164,7 @@ def test_a_flood_of_slider_moves_is_paced_and_the_last_value_lands(lab):
     uuid = room.face.gui.params["crank_radius_mm"]._impl.uuid
     values = [1.0 + 0.1 * (i % 10) for i in range(199)] + [1.7]   # within the frame budget
     with page_socket(lab, room.id) as ws:
+        wait_for(lambda: room.face.views, "the viewer to know the page")
         start = time.monotonic()
         for value in values:
             ws.send(gui_update_message(uuid, value=value))
