@@ -276,7 +276,10 @@ def launch(options) -> int:
     url = lab_url(probe.getsockname()[0], port, list(options.allowed_host))
     directory = tempfile.mkdtemp(prefix="flaplab-workers-")   # mode 0700
     secret = secrets.token_urlsafe(32)
-    env = {**os.environ, SECRET_ENV: secret}
+    # One room-id key for every worker and its restarts: an id made before a restart is still
+    # known as the lab's (a lost room, not a stranger's guess).
+    env = {**os.environ, SECRET_ENV: secret,
+           "FLAPLAB_ROOM_SECRET": os.environ.get("FLAPLAB_ROOM_SECRET") or secrets.token_hex(32)}
     if options.review:
         env[EDITOR_ENV] = secrets.token_urlsafe(24)
     workers = [Worker(k, os.path.join(directory, f"w{k}.sock"), [])
