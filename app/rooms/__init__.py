@@ -7,6 +7,7 @@ in it sees; the registry opens, counts and closes them.
     1
 """
 
+from .ids import made_here, new_room_id, new_token, valid_room_id
 from .registry import (
     DEFAULT_IDLE_S,
     DEFAULT_MAX_BROWSERS,
@@ -16,17 +17,7 @@ from .registry import (
     RoomsBusy,
     RoomsFull,
 )
-from .room import (
-    DEFAULT_SAMPLES,
-    Face,
-    Listener,
-    Room,
-    Snapshot,
-    made_here,
-    new_room_id,
-    new_token,
-    valid_room_id,
-)
+from .room import DEFAULT_SAMPLES, Face, Listener, Room, Snapshot
 
 __all__ = ["DEFAULT_IDLE_S", "DEFAULT_MAX_BROWSERS", "DEFAULT_MAX_BROWSERS_PER_ROOM",
            "DEFAULT_MAX_ROOMS", "DEFAULT_SAMPLES", "Face", "Listener", "Room",

@@ -30,7 +30,8 @@ from dataclasses import dataclass
 from typing import Protocol
 
 from ..kinematics import Design
-from .room import DEFAULT_SAMPLES, Face, Room, new_room_id, room_cycle
+from .ids import new_room_id
+from .room import DEFAULT_SAMPLES, Face, Room, room_cycle
 
 DEFAULT_MAX_ROOMS = 32
 DEFAULT_IDLE_S = 15 * 60.0
