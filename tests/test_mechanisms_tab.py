@@ -79,3 +79,26 @@ def test_teaching_notes_carry_the_laws_numbers():
     assert "highest at crank angle 90 deg, lowest at 270 deg, 180 deg apart" in yoke
     four = four_bar_numbers(solve(FourBar()))
     assert "extended toggle" in four and "folded" in four and "upper branch" in four
+
+
+def test_look_at_the_five_points_one_browsers_camera_at_the_whole_row():
+    """Each of the five row places lies within 25 deg of the view direction (inside a
+    default viser camera's field of view), and the camera is above the row looking at it."""
+    import contextlib
+    import types
+
+    import numpy as np
+
+    from app.viewer.mechanisms_tab import ROW_ORIGIN, SPACING_MM, look_at_row
+
+    camera = types.SimpleNamespace()
+    client = types.SimpleNamespace(camera=camera, atomic=contextlib.nullcontext,
+                                   flush=lambda: None)
+    look_at_row(client)
+    eye, target = np.asarray(camera.position), np.asarray(camera.look_at)
+    view = (target - eye) / np.linalg.norm(target - eye)
+    assert camera.up_direction == (0.0, 0.0, 1.0) and eye[2] > target[2]
+    for k in range(5):
+        place = np.asarray(ROW_ORIGIN) + (k * SPACING_MM, 0.0, 0.0)
+        ray = (place - eye) / np.linalg.norm(place - eye)
+        assert np.degrees(np.arccos(np.clip(ray @ view, -1, 1))) < 25.0, k

@@ -46,7 +46,8 @@ INTRO = ("### Why this mechanism?\nThe paper argues for its R-C-C-C in words (li
          "complex, minimal components). Here it stands beside the four-bar crank-rocker, the "
          "Scotch yoke, the slider-crank and the slotted lever, each sized to the target "
          "peak-to-peak by one dimension, with the same 36 x 20 mm wing at 38 Hz. The scene "
-         "shows the five side by side; the red and blue balls mark the crank pin where the "
+         "shows the five side by side, beside the room's own mechanism (**Look at the five** "
+         "brings them into view); the red and blue balls mark the crank pin where the "
          "wing turns back. Where both reach the target, the Scotch yoke's flap curve lies "
          "exactly on the R-C-C-C's: the two obey the same law.")
 
@@ -77,6 +78,9 @@ class MechanismsPanel:
             self.crank = gui.add_slider("Crank angle (deg)", 0.0, 360.0, 1.0, 0.0,
                                         hint="Pose the five at this crank angle (the "
                                         "animation moves it too).")
+            self.look = gui.add_button("Look at the five", icon=viser.Icon.EYE,
+                                       hint="Bring this browser's camera to the row of five "
+                                       "mechanisms, beside the room's own.")
             self.status = gui.add_markdown("Working out the comparison...")
             series = ({"label": "crank angle (deg)"},) + tuple(
                 {"label": TITLES[n], "stroke": c, "width": 2} for n, c in COLORS.items())
@@ -96,6 +100,7 @@ class MechanismsPanel:
         self.job = LatestJob(self._compute, self._deliver, name="flaplab-compare")
         self.target.on_update(lambda e: self.set_target(float(e.target.value)))
         self.crank.on_update(lambda e: self.on_frame(math.radians(float(e.target.value))))
+        self.look.on_click(lambda e: e.client is not None and look_at_row(e.client))
 
     # ---- the Panel protocol
     def on_snapshot(self, snap: Any) -> None:
@@ -177,7 +182,8 @@ class MechanismsPanel:
                                       part.faces, color=part.color, opacity=part.opacity,
                                       side="double" if part.opacity < 1 else "front")
             label = scene.add_label(f"{ROOT}/{name}_label", TITLES[name],
-                                    position=(k * SPACING_MM, -12.0, 10.0))
+                                    position=(k * SPACING_MM, -12.0, 10.0 + 14.0 * (k % 2)))
+            # (every other label higher: long titles side by side would overlap)
             if name == "four-bar":
                 self._mu_label, self._mu_shown = label, None
             self._marks(base, name, cycle)
@@ -235,3 +241,13 @@ class MechanismsPanel:
         if self._mu_label is not None and shown != self._mu_shown:   # None until first built
             self._mu_shown = shown
             self._mu_label.text = f"{TITLES['four-bar']}: transmission angle {shown} deg"
+
+
+def look_at_row(client: viser.ClientHandle) -> None:
+    """Point one browser's camera at the row of five, from the front and a little above."""
+    middle = np.asarray(ROW_ORIGIN) + (2 * SPACING_MM, 0.0, 5.0)
+    with client.atomic():
+        client.camera.up_direction = (0.0, 0.0, 1.0)
+        client.camera.position = tuple(middle + (0.0, -4.6 * SPACING_MM, 2.2 * SPACING_MM))
+        client.camera.look_at = tuple(middle)
+    client.flush()
