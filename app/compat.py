@@ -162,6 +162,12 @@ def thread_executor(server: viser.ViserServer) -> Any:
     return server._thread_executor
 
 
+def is_gui_handle(obj: Any) -> bool:
+    """Whether `obj` is one of viser's GUI handles (they keep their state in `_impl`), not one
+    of FlapLab's own dataclasses of handles."""
+    return hasattr(obj, "_impl")
+
+
 def handle_state(handle: Any) -> Any:
     """A GUI handle's whole stored state (`.uuid`, `.value`, `.props`, `.removed`,
     `.is_button`, `.gui_api`, `.update_cb`)."""
@@ -253,8 +259,9 @@ __all__ = [
     "SetSceneNodeVisibilityMessage", "UVICORN_CHECKED", "VISER_CHECKED", "WEBSOCKETS_CHECKED",
     "WEBSOCKETS_SERVER_MODULE", "broadcast_buffer", "buffer_position", "client_page_path",
     "event_loop_of", "gui_interface", "gui_update_handler", "handle_gui_api", "handle_props",
-    "handle_state", "handle_uuid", "handle_value", "incoming_handlers", "input_handles_by_uuid",
-    "message_class", "page_cursors", "queue_prop_update", "replace_share_tunnel", "send_to_all",
-    "send_to_client", "set_config_extra", "stores_prop", "subprotocol", "swapped_listener",
-    "thread_executor", "websock_server",
+    "handle_state", "handle_uuid", "handle_value", "incoming_handlers",
+    "input_handles_by_uuid", "is_gui_handle", "message_class", "page_cursors",
+    "queue_prop_update", "replace_share_tunnel", "send_to_all", "send_to_client",
+    "set_config_extra", "stores_prop", "subprotocol", "swapped_listener", "thread_executor",
+    "websock_server",
 ]

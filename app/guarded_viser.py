@@ -39,8 +39,9 @@ from http import HTTPStatus
 from typing import Any
 
 import viser
-import websockets.asyncio.server as ws_server
 from websockets.asyncio.client import ClientConnection, unix_connect
+
+from . import compat
 
 #: Header the proxy sends with the per-process secret.
 DOOR_HEADER = "X-FlapLab-Door"
@@ -107,20 +108,16 @@ def _no_share_url(*args: Any, **kwargs: Any) -> None:
 def _shut_unused_doors(server: viser.ViserServer) -> None:
     """Unregister viser's handlers of `UNHANDLED_MESSAGES` and disable its share tunnel (the
     proxy also drops these messages: two locks on the same door)."""
-    from viser import _messages
-
-    handlers = server._websock_server._incoming_handlers
+    handlers = compat.incoming_handlers(server)
     for name in UNHANDLED_MESSAGES:
-        handlers.pop(getattr(_messages, name), None)
+        handlers.pop(compat.message_class(name), None)
     server.request_share_url = _no_share_url            # type: ignore[method-assign]
     server.disconnect_share_url = lambda *a, **k: None  # type: ignore[method-assign]
 
 
 def disable_share_tunnel() -> None:
     """No viser server of this process can open a share tunnel (called at import)."""
-    import viser._viser as viser_module
-
-    viser_module.ViserTunnel = _NoTunnel    # type: ignore[attr-defined,misc]
+    compat.replace_share_tunnel(_NoTunnel)
 
 
 disable_share_tunnel()
@@ -135,16 +132,16 @@ def widget(address: str, uuid: str) -> dict[str, Any] | None:
     if internal is None:
         return None
     server = internal.viser
-    handle = server.gui._gui_input_handle_from_uuid.get(uuid)
+    handle = compat.input_handles_by_uuid(server.gui).get(uuid)
     personal = handle is None
     if handle is None:
         for client in list(server.get_clients().values()):
-            handle = client.gui._gui_input_handle_from_uuid.get(uuid)
+            handle = compat.input_handles_by_uuid(client.gui).get(uuid)
             if handle is not None:
                 break
-    if handle is None or handle._impl.removed:
+    if handle is None or compat.handle_state(handle).removed:
         return None
-    return _described(handle._impl) | ({"personal": True} if personal else {})
+    return _described(compat.handle_state(handle)) | ({"personal": True} if personal else {})
 
 
 def _described(state: Any) -> dict[str, Any]:
@@ -202,19 +199,17 @@ def admits(request_headers: Any) -> bool:
 def _unix_listener(bound: list[str]) -> Iterator[None]:
     """While active, `websockets.asyncio.server.serve` binds a fresh Unix socket (appended to
     `bound`) instead of host:port, and puts the door in front of `process_request`."""
-    original = ws_server.serve
+    def make(original):
+        def serve(handler, host=None, port=None, *, process_request=None, **kwargs):
+            path = os.path.join(_private_dir(), f"viser-{uuid.uuid4().hex[:16]}.sock")
+            bound.append(path)
+            return original(handler, unix=True, path=path,
+                            process_request=_door(process_request), **kwargs)
 
-    def serve(handler, host=None, port=None, *, process_request=None, **kwargs):
-        path = os.path.join(_private_dir(), f"viser-{uuid.uuid4().hex[:16]}.sock")
-        bound.append(path)
-        return original(handler, unix=True, path=path,
-                        process_request=_door(process_request), **kwargs)
+        return serve
 
-    ws_server.serve = serve
-    try:
+    with compat.swapped_listener(make):
         yield
-    finally:
-        ws_server.serve = original
 
 
 def _door(inner):

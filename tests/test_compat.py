@@ -5,20 +5,23 @@ fails here, by name. Each test reaches the internal through compat, on a real se
 from __future__ import annotations
 
 import asyncio
+import dataclasses
 import inspect
 import re
 import threading
 from importlib.metadata import packages_distributions, version
+from typing import Any
 
 import pytest
 import uvicorn
 import viser
 import websockets.asyncio.server as ws_server
 from test_layers import APP, ROOT, imports_of
+from viser import _messages
 from web_helpers import camera_message, frame_messages, wait_for
 from websockets.sync.client import unix_connect
 
-from app import compat
+from app import compat, guarded_viser
 from app.guarded_viser import door_header, start_server
 
 
@@ -55,6 +58,8 @@ def test_message_classes_exist_with_the_fields_built_by_hand():
     assert (hide.name, hide.visible) == ("/a", False)
     with pytest.raises(KeyError):
         compat.message_class("NoSuchMessage")
+    for name in guarded_viser.UNHANDLED_MESSAGES:     # the handlers it unregisters, by name
+        assert compat.message_class(name) is getattr(_messages, name)
 
 
 def test_a_handle_gives_its_uuid_value_props_and_gui_api(served):
@@ -64,6 +69,21 @@ def test_a_handle_gives_its_uuid_value_props_and_gui_api(served):
     assert compat.handle_props(slider).label == "r"
     assert compat.handle_gui_api(slider) is server.gui
     assert compat.stores_prop(slider, "label") and not compat.stores_prop(slider, "value_x")
+
+
+def test_a_viser_handle_is_told_from_a_dataclass_of_handles(served):
+    """app/viewer/gui.py walks FlapLab's dataclasses of handles but not viser's own handles,
+    which are dataclasses too."""
+    server, slider, _ = served
+    folder = server.gui.add_folder("f")
+
+    @dataclasses.dataclass
+    class Ours:
+        slider: Any
+
+    assert dataclasses.is_dataclass(slider) and compat.is_gui_handle(slider)
+    assert compat.is_gui_handle(folder)
+    assert not compat.is_gui_handle(Ours(slider))
 
 
 def test_messages_reach_the_browser_one_and_all(served):

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import compat
 from ..forces.sweep import FORCE_QUANTITIES, force_sweep
 from ..kinematics import Design, DesignError
 from ..kinematics.analysis import SYNTHESIS_PARAMETERS, Proposal, synthesize
@@ -211,7 +212,7 @@ class MapPanel:
         if self._uri is None or self._uri[0] != quantity:
             self._uri = (quantity, png_uri(self.map, quantity))
         self.h.figure.content = map_html(self.map, quantity, self._label_of,
-                                         self.request.grid, self.h.pick._impl.uuid,
+                                         self.request.grid, compat.handle_uuid(self.h.pick),
                                          self._uri[1])
         self._show_marker()
 
@@ -220,7 +221,7 @@ class MapPanel:
         and a design applied meanwhile must not leave an older design's ring last."""
         with self._marker_lock:
             assign(self.h.marker, content=marker_html(
-                self.map, self._shared.design, self._label_of, self.h.pick._impl.uuid,
+                self.map, self._shared.design, self._label_of, compat.handle_uuid(self.h.pick),
                 self.h.live.value))
 
     def stop(self) -> None:

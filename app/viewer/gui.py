@@ -20,8 +20,8 @@ from typing import Any
 
 import numpy as np
 import viser
-from viser._messages import GuiUpdateMessage
 
+from .. import compat
 from ..export.names import equal_preset, nearest_preset
 from ..kinematics import GROUPS, PRESETS, Design, DesignError
 from ..kinematics.design import (
@@ -192,7 +192,7 @@ def input_handles(handles: Any, buttons: bool = False) -> Iterator[viser.GuiInpu
     elif isinstance(handles, dict):
         for value in handles.values():
             yield from input_handles(value, buttons)
-    elif is_dataclass(handles) and not hasattr(handles, "_impl"):   # ours, not a viser handle
+    elif is_dataclass(handles) and not compat.is_gui_handle(handles):   # ours, not viser's
         for f in fields(handles):
             yield from input_handles(getattr(handles, f.name), buttons)
 
@@ -205,12 +205,13 @@ def resend_value(handle: viser.GuiInputHandle, client: viser.ClientHandle | None
     every browser but that one; a browser whose change was refused, or whose throttled widget
     moved on meanwhile, shows another value until the server's is sent again.
     """
-    impl = handle._impl    # viser has no public "send again"
-    message = GuiUpdateMessage(impl.uuid, {"value": impl.value})
+    # viser has no public "send again"
+    message = compat.GuiUpdateMessage(compat.handle_uuid(handle),
+                                      {"value": compat.handle_value(handle)})
     if client is None:
-        impl.gui_api._websock_interface.queue_message(message)
+        compat.send_to_all(compat.handle_gui_api(handle), message)
     else:
-        client._websock_connection.queue_message(message)
+        compat.send_to_client(client, message)
 
 
 def make_gui(server: viser.ViserServer, design: Design, slowdown: float,

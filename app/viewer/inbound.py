@@ -35,8 +35,8 @@ from collections.abc import Callable
 from typing import Any
 
 import viser
-from viser._messages import GuiUpdateMessage
 
+from .. import compat
 from ..kinematics import DesignError
 
 #: A pending count older than this is taken as lost (its callback never ran).
@@ -80,16 +80,16 @@ class InboundGuard:
         self._busy = 0          # callbacks running, refusals being told
         self._recent: dict[str, deque[tuple[float, int]]] = defaultdict(deque)  # (t, source)
         self._suspects: set[tuple[int, str]] = set()          # (client id, uuid) to resend
-        interface = self._gui._websock_interface       # viser has no public hook here
-        self._viser_handler = self._gui._handle_gui_updates
-        interface.unregister_handler(GuiUpdateMessage, self._viser_handler)
-        interface.register_handler(GuiUpdateMessage, self._handle)
+        interface = compat.gui_interface(self._gui)       # viser has no public hook here
+        self._viser_handler = compat.gui_update_handler(self._gui)
+        interface.unregister_handler(compat.GuiUpdateMessage, self._viser_handler)
+        interface.register_handler(compat.GuiUpdateMessage, self._handle)
 
     def pending(self, handle: viser.GuiInputHandle) -> int:
         """Browser values for `handle` received and not yet taken up by its callback."""
         now = time.monotonic()
         with self._lock:
-            arrivals = self._arrivals.get(handle._impl.uuid)
+            arrivals = self._arrivals.get(compat.handle_uuid(handle))
             while arrivals and now - arrivals[0] > STALE_S:
                 arrivals.popleft()
             return len(arrivals) if arrivals else 0
@@ -98,7 +98,7 @@ class InboundGuard:
         """The callback for one browser value of `handle` starts (call it first thing, and
         `finished` when it ends)."""
         with self._lock:
-            arrivals = self._arrivals.get(handle._impl.uuid)
+            arrivals = self._arrivals.get(compat.handle_uuid(handle))
             if arrivals:
                 arrivals.popleft()
             self._busy += 1
@@ -110,7 +110,7 @@ class InboundGuard:
 
     def changed(self, handle: viser.GuiInputHandle) -> None:
         """The server set `handle` to a new value (every browser is told it)."""
-        self._note_change(handle._impl.uuid, SERVER)
+        self._note_change(compat.handle_uuid(handle), SERVER)
 
     def take_suspects(self) -> set[tuple[int, str]]:
         """(client id, widget uuid) of the browsers that may show another value than the
@@ -138,11 +138,11 @@ class InboundGuard:
             if self._busy:
                 return True
             uuids = [u for u, a in self._arrivals.items() if a]
-        handles = self._gui._gui_input_handle_from_uuid
+        handles = compat.input_handles_by_uuid(self._gui)
         return any(self.pending(handles[u]) for u in uuids if u in handles)
 
-    async def _handle(self, client_id: int, message: GuiUpdateMessage) -> None:
-        handle = self._gui._gui_input_handle_from_uuid.get(message.uuid)
+    async def _handle(self, client_id: int, message: compat.GuiUpdateMessage) -> None:
+        handle = compat.input_handles_by_uuid(self._gui).get(message.uuid)
         if handle is None or "value" not in message.updates:
             await self._viser_handler(client_id, message)
             return
@@ -152,14 +152,14 @@ class InboundGuard:
         if err is not None:
             with self._lock:
                 self._busy += 1
-            self._server._thread_executor.submit(self._refuse, client, handle, value, err)
+            compat.thread_executor(self._server).submit(self._refuse, client, handle, value, err)
             self._received()
             return
         if client is not None and _changes(handle, value):
             if self._take is None:              # counted until its callback starts
                 with self._lock:
-                    self._arrivals[handle._impl.uuid].append(time.monotonic())
-            self._note_change(handle._impl.uuid, client_id)
+                    self._arrivals[compat.handle_uuid(handle)].append(time.monotonic())
+            self._note_change(compat.handle_uuid(handle), client_id)
         await self._viser_handler(client_id, message)
         if self._take is not None and client is not None:
             self._take(client, handle)
@@ -213,7 +213,7 @@ def _number_error(name: str, value: Any, low: float | None, high: float | None
 
 def _changes(handle: viser.GuiInputHandle, value: Any) -> bool:
     """Whether viser will count `value` as a change of `handle` (and so run its callbacks)."""
-    current = handle._impl.value
+    current = compat.handle_value(handle)
     try:
         return type(current)(value) != current
     except (TypeError, ValueError):

@@ -22,6 +22,7 @@ from typing import Any
 
 import viser
 
+from .. import compat
 from ..kinematics import PRESETS, Design, DesignError
 from .gui import from_gui, preset_box, preset_from_gui, reset_target, to_gui, widget_error
 from .text import tried_words
@@ -42,16 +43,16 @@ class InputSync:
     def _take(self, client: viser.ClientHandle | None, handle: viser.GuiInputHandle) -> bool:
         """Offer a browser's (checked, applied) value of a design widget to the room; False
         for any other widget (viser's callbacks handle it)."""
-        name = self._param_names.get(handle._impl.uuid)
+        name = self._param_names.get(compat.handle_uuid(handle))
         if name is not None:
-            value = from_gui(name, handle._impl.value)
+            value = from_gui(name, compat.handle_value(handle))
             self.room.offer(widget_key(name), {name: value}, source="viewer", require=False,
                             done=lambda snap, err: self._offered(
                                 tried_words(name, value), handle, client, err))
             return True
         if handle is not self.gui.preset:
             return False
-        preset = preset_from_gui(handle._impl.value)      # checked by the guard already
+        preset = preset_from_gui(compat.handle_value(handle))      # checked by the guard already
         design = PRESETS[preset] if preset is not None else None
         self.room.offer(PRESET_KEY, design=design, source=f"preset {preset}", require=False,
                         done=lambda snap, err: self._offered(
@@ -74,7 +75,7 @@ class InputSync:
         the one on screen) is on its way: then the widget is left for it."""
         if self.guard.pending(handle):
             return True
-        name = self._param_names.get(handle._impl.uuid)
+        name = self._param_names.get(compat.handle_uuid(handle))
         key = widget_key(name) if name is not None else (
             PRESET_KEY if handle is self.gui.preset else None)
         return key is not None and self.room.waiting(

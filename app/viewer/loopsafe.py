@@ -6,7 +6,8 @@ queues a message (`AsyncMessageBuffer.push`), as well as via `call_soon_threadsa
 a waiter, it raised `RuntimeError: deque mutated during iteration` inside viser and killed a
 room's animation thread (issue 21). `make_loop_safe` gives a buffer's events a `set` that,
 off the loop's thread, hands the call to the loop (`call_soon_threadsafe`) instead.
-Checked on viser 1.1.1 (`infra/_async_message_buffer.py`: `message_event`, `flush_event`).
+The buffer's event names and the server's loop come from `app.compat` (`BUFFER_EVENTS`,
+`event_loop_of`), which says which viser they were checked on.
 """
 
 from __future__ import annotations
@@ -16,7 +17,9 @@ import contextlib
 import threading
 from typing import Any
 
-EVENTS = ("message_event", "flush_event")
+from .. import compat
+
+EVENTS = compat.BUFFER_EVENTS
 
 
 class LoopSafeEvent(asyncio.Event):
@@ -55,7 +58,5 @@ def make_loop_safe(buffer: Any, loop: asyncio.AbstractEventLoop, loop_thread: in
 
 
 def loop_of(server: Any) -> tuple[asyncio.AbstractEventLoop, int | None]:
-    """(event loop, its thread id) of a `viser.ViserServer` (private in viser 1.1.1)."""
-    infra = server._websock_server
-    thread = getattr(infra, "_server_thread", None)
-    return infra._background_event_loop, getattr(thread, "ident", None)
+    """(event loop, its thread id) of a `viser.ViserServer`."""
+    return compat.event_loop_of(server)

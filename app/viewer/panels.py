@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import viser
 
+from .. import compat
 from ..kinematics import Design
 from ..kinematics.analysis import SYNTHESIS_PARAMETERS
 from ..kinematics.design import numeric_names, parameter_range
@@ -116,7 +117,7 @@ def add_map(gui: viser.GuiApi, label_of) -> MapHandles:
     figure = gui.add_html("")
     marker = gui.add_html("")
     pick = gui.add_text("map pick", "", hint="Written by a click on the map (hidden).")
-    marker.content = f"<style>{hide_pick_css(pick._impl.uuid)}</style>"
+    marker.content = f"<style>{hide_pick_css(compat.handle_uuid(pick))}</style>"
     return MapHandles(x, y, quantity, live, compute, progress, status, figure, marker, pick)
 
 

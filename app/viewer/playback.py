@@ -16,6 +16,7 @@ import logging
 import math
 import time
 
+from .. import compat
 from .gui import slowdown_factor
 from .text import speed_note
 from .updates import assign
@@ -101,7 +102,7 @@ class Playback:
             if self.room.busy() or self._pages_behind():      # updates overtake frames
                 continue
             self._show_sample()
-            self._frame_mark = self.server._websock_server._broadcast_buffer.message_counter - 1
+            self._frame_mark = compat.buffer_position(compat.broadcast_buffer(self.server)) - 1
             if now - shown >= FOLLOW_S:
                 shown = now
                 self._show_crank_angle()
@@ -110,5 +111,5 @@ class Playback:
         """Whether some page has not yet taken the previous frame from the server (viser
         1.1.1: each page's cursor in the broadcast buffer; a page whose socket is full, its
         browser busy drawing, stops taking messages)."""
-        buffer = self.server._websock_server._broadcast_buffer
-        return any(c < self._frame_mark for c in list(buffer.generator_cursors.values()))
+        buffer = compat.broadcast_buffer(self.server)
+        return any(c < self._frame_mark for c in compat.page_cursors(buffer))

@@ -18,6 +18,7 @@ from typing import Any
 
 import viser
 
+from .. import compat
 from ..export.names import design_label
 from ..kinematics import DesignError
 from .gui import preset_from_gui, resend_value, widget_error
@@ -35,7 +36,7 @@ class Refusals:
 
     def _check_input(self, handle: viser.GuiInputHandle, value: Any) -> DesignError | None:
         """The design's own check of a browser value for one of its widgets."""
-        name = self._param_names.get(handle._impl.uuid)
+        name = self._param_names.get(compat.handle_uuid(handle))
         if name is not None:
             return widget_error(name, value)
         if handle is self.gui.preset:
@@ -48,7 +49,7 @@ class Refusals:
     def _refused(self, client: viser.ClientHandle | None, handle: viser.GuiInputHandle,
                  value: Any, err: DesignError) -> None:
         """A browser value the guard dropped: say why, and send that browser the value."""
-        name = self._param_names.get(handle._impl.uuid)
+        name = self._param_names.get(compat.handle_uuid(handle))
         if name is not None or handle is self.gui.preset:
             tried = tried_words(name, value) if name else f"preset {value!r}"
             self._refuse(tried, err, client, handle)
@@ -100,7 +101,7 @@ class Refusals:
     def _resend_to_suspects(self) -> None:
         """Send each widget a browser may show wrongly to that browser (its server value)."""
         clients = self.server.get_clients()
-        handles = self.server.gui._gui_input_handle_from_uuid
+        handles = compat.input_handles_by_uuid(self.server.gui)
         with self._apply_lock:
             for client_id, uuid in self.guard.take_suspects():
                 if client_id in clients and uuid in handles:

@@ -21,8 +21,8 @@ from typing import NamedTuple
 import numpy as np
 import viser
 import viser.transforms as tf
-from viser import _messages
 
+from .. import compat
 from ..export.speed_scale import speed_colors, trail_top_m_s
 from ..kinematics import BODIES, Cycle, Design
 from ..meshes import PartMesh, UnitShape, axis_segments, part_meshes
@@ -159,9 +159,9 @@ def client_visibility(client: viser.ClientHandle, names: tuple[str, ...], visibl
     copy of the node and nothing else.
     """
     for name in names:
-        message = _messages.SetSceneNodeVisibilityMessage(name, visible)
+        message = compat.SetSceneNodeVisibilityMessage(name, visible)
         message.owner = ""      # the server-wide scene: the node every browser shares
-        client._websock_connection.queue_message(message)
+        compat.send_to_client(client, message)
     client.flush()
 
 

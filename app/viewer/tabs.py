@@ -20,6 +20,7 @@ from collections.abc import Iterable
 
 import viser
 
+from .. import compat
 from .mapscript import hide_pick_css
 from .panel import Panel
 
@@ -52,7 +53,7 @@ class TabWatch:
         """A new browser: its report input (hidden), counted as showing `DEFAULT_SHOWN`."""
         with folder:
             box = client.gui.add_text("shown tabs", "", hint="Written by the page (hidden).")
-            uuid = box._impl.uuid
+            uuid = compat.handle_uuid(box)
             client.gui.add_html(f'<span data-flaplab-tabs-input="{uuid}"></span>'
                                 f"<style>{hide_pick_css(uuid)}</style>")
         box.on_update(lambda e: self.report(client.client_id, e.target.value))

@@ -20,6 +20,7 @@ from typing import Any
 
 import viser
 
+from .. import compat
 from ..kinematics import DesignError, parameter_words
 from .inbound import input_error
 
@@ -101,19 +102,19 @@ def wire_typed(gui: Any, widgets: Iterable[viser.GuiInputHandle],
         propose_design: `Viewer.propose(name, value, client)`.
         refused: `Viewer._refused(client, handle, value, err)` (banner or toast, snap back).
     """
-    names = {h._impl.uuid: n for n, h in gui.params.items()}
-    boxes = {h._impl.uuid: h for h in widgets
+    names = {compat.handle_uuid(h): n for n, h in gui.params.items()}
+    boxes = {compat.handle_uuid(h): h for h in widgets
              if isinstance(h, (viser.GuiSliderHandle, viser.GuiNumberHandle))}
 
     def words_of(handle: viser.GuiInputHandle) -> str:
-        name = names.get(handle._impl.uuid)
+        name = names.get(compat.handle_uuid(handle))
         return parameter_words(name) if name else handle.label
 
     def on_typed(event: Any) -> None:
         client = event.client
 
         def propose(handle: viser.GuiInputHandle, value: float) -> None:
-            name = names.get(handle._impl.uuid)
+            name = names.get(compat.handle_uuid(handle))
             if name is not None:
                 propose_design(name, value, client)
                 return

@@ -1,12 +1,12 @@
 """Assign viser properties only when they change, and send arrays without viser's casts.
 
 viser skips sending an unchanged value, but only after casting it against the property's type
-hints (about 20 us per assignment, 40 us for a face array, 60 us for a chart's data); an
-update of the whole viewer makes dozens of assignments, many of which change nothing.
-Comparing first costs a microsecond or two. Arrays that did change are cast here to the
-precision the handle stores and queued directly (`handle._queue_update`, the one step of
-viser's setter that sends; viser 1.1 has no public way to skip the cast), which is what the
-setter would store and send, at a quarter of the cost.
+hints, which costs more than comparing first; an update of the whole viewer makes dozens of
+assignments, many of which change nothing. So values are compared first. Arrays that did
+change are cast here to the precision the handle stores and queued directly
+(`compat.queue_prop_update`, the one step of viser's setter that sends; viser 1.1 has no
+public way to skip the cast), which is what the setter would store and send, for less work.
+The costs measured are in docs/benchmarks.md.
 """
 
 from __future__ import annotations
@@ -14,6 +14,8 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+
+from .. import compat
 
 #: Chart data goes out as float32: 7 significant digits, more than a chart or its legend
 #: shows, at half the bytes of viser's float64.
@@ -42,9 +44,9 @@ def assign_array(handle: Any, name: str, value: np.ndarray) -> bool:
     cast = np.asarray(value, dtype=stored.dtype)
     if stored.shape == cast.shape and np.array_equal(stored, cast):
         return False
-    if name in handle._prop_hints:          # a plain property: store it, send a copy
-        setattr(handle._impl.props, name, cast.copy())
-        handle._queue_update(name, cast.copy())
+    if compat.stores_prop(handle, name):    # a plain property: store it, send a copy
+        setattr(compat.handle_props(handle), name, cast.copy())
+        compat.queue_prop_update(handle, name, cast.copy())
     else:                                   # a pose (position, wxyz): viser's own setter
         setattr(handle, name, cast)
     return True
@@ -62,6 +64,6 @@ def assign_series(handle: Any, name: str, value: tuple[np.ndarray, ...]) -> bool
     if len(stored) == len(cast) and all(
             a.shape == b.shape and np.array_equal(a, b) for a, b in zip(stored, cast)):
         return False
-    setattr(handle._impl.props, name, cast)
-    handle._queue_update(name, tuple(a.copy() for a in cast))
+    setattr(compat.handle_props(handle), name, cast)
+    compat.queue_prop_update(handle, name, tuple(a.copy() for a in cast))
     return True

@@ -26,6 +26,7 @@ import time
 
 import viser
 
+from .. import compat
 from ..export.names import design_label
 from ..guarded_viser import InternalServer, start_server
 from ..kinematics import Cycle, Design
@@ -123,7 +124,7 @@ class Viewer(InputSync, Refusals, Playback, Cameras, Sharing, ProxyFace):
         self._view_lock = threading.Lock()     # pages opening at once share the View folder
         self._syncing = threading.local()   # set while this thread sets widgets itself
         self._stop = threading.Event()
-        self._param_names = {h._impl.uuid: n for n, h in self.gui.params.items()}
+        self._param_names = {compat.handle_uuid(h): n for n, h in self.gui.params.items()}
         self.settle_s = SETTLE_S            # quiet time before every widget is sent again
         self.settled_at = 0.0               # receive time of the last browser change settled
         self._settle = LatestJob(self._settle_when_quiet, self._settled,
@@ -223,14 +224,14 @@ class Viewer(InputSync, Refusals, Playback, Cameras, Sharing, ProxyFace):
         g.synthesis, g.jacobian = self.analysis.synthesis_h, self.analysis.jacobian_h
         g.map.pick.on_update(lambda e: self.pick_cell(e.target.value, e.client))
         wire_typed(g, input_handles(g), self.propose, self._refused)   # what boxes cannot read
-        self.server._websock_server.on_client_connect(self._page_opens)   # viser 1.1.1
+        compat.websock_server(self.server).on_client_connect(self._page_opens)
         self.server.on_client_connect(self._add_view)
         self.server.on_client_disconnect(self._remove_view)
 
     def _loop_safe(self) -> None:
         """viser's asyncio events are set on its own loop (`app.viewer.loopsafe`)."""
         self._loop, self._loop_thread = loop_of(self.server)
-        make_loop_safe(self.server._websock_server._broadcast_buffer, self._loop,
+        make_loop_safe(compat.broadcast_buffer(self.server), self._loop,
                        self._loop_thread)
 
     def _page_opens(self, connection) -> None:

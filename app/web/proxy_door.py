@@ -27,6 +27,7 @@ import threading
 from pathlib import Path
 from typing import Any
 
+from .. import compat
 from ..export.share import SHARE_PATH, share_query
 from ..rooms import Room, RoomRegistry
 from .html import notice_page
@@ -182,7 +183,8 @@ class ProxyDoor:
         does not retry over and over) until the page goes."""
         if (await receive())["type"] != "websocket.connect":
             return
-        offered = [p for p in scope.get("subprotocols", []) if p.startswith("viser-v")]
+        offered = [p for p in scope.get("subprotocols", [])
+                   if p.startswith(compat.SUBPROTOCOL_PREFIX)]
         if self._held >= MAX_LOST_SOCKETS:
             await send({"type": "websocket.close", "code": 1013, "reason": LOST_TITLE})
             return

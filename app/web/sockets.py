@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING
 from fastapi import WebSocket
 from fastapi.responses import JSONResponse
 
+from .. import compat
 from ..rooms import DEFAULT_MAX_BROWSERS, DEFAULT_MAX_BROWSERS_PER_ROOM
 from .errors import error_body
 from .pacing import ROOM_INPUT_BURST, ROOM_INPUTS_PER_S, TokenBucket
@@ -195,4 +196,4 @@ def close_reason(text: str) -> str:
 
 
 def viser_subprotocols(ws: WebSocket) -> list[str]:
-    return [p for p in ws.scope.get("subprotocols", []) if p.startswith("viser-v")]
+    return [p for p in ws.scope.get("subprotocols", []) if p.startswith(compat.SUBPROTOCOL_PREFIX)]

@@ -26,12 +26,13 @@ import gzip
 import html
 import re
 from dataclasses import dataclass
-from pathlib import Path
 
 import viser
 import zstandard
 from fastapi import APIRouter, HTTPException
 from fastapi.responses import Response
+
+from .. import compat
 
 CLIENT_PREFIX = "/viser-client"
 #: Query parameters of viser's page that make it load from elsewhere (removed by boot.js).
@@ -115,7 +116,7 @@ def _base88(text: str) -> bytes:
 @functools.cache
 def client_files() -> ClientFiles:
     """Unpack the installed viser's `client/build/index.html`."""
-    page = (Path(viser.__file__).parent / "client" / "build" / "index.html").read_text()
+    page = compat.client_page_path().read_text()
     tag = re.search(r"<script([^>]*)>(.*?)</script>", page, re.S)
     if tag is None:
         raise RuntimeError("viser's client page has no loader script")

@@ -190,9 +190,9 @@ def _fits(value: Any, current: Any) -> bool:
 
 @functools.cache
 def _message_class(kind: str) -> type:
-    from viser import _messages
+    from .. import compat
 
-    return _messages.Message._subclass_from_type_string()[kind]
+    return compat.message_class(kind)
 
 
 @functools.cache
