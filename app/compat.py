@@ -13,42 +13,21 @@ checked.
 
 Checked on viser 1.1.1, uvicorn 0.58.0 (h11 0.16.0), websockets 16.1.1.
 
-Uses that still reach the internals directly, in files their owners were restructuring when
-this module was written (to move here with a one-line change each; the names to use are given):
-
-- app/viewer/scene.py: `viser._messages.SetSceneNodeVisibilityMessage`,
-  `client._websock_connection.queue_message` -> `SetSceneNodeVisibilityMessage`,
-  `send_to_client`.
-- app/viewer/gui.py: `viser._messages.GuiUpdateMessage`, `handle._impl`,
-  `impl.gui_api._websock_interface.queue_message`, `client._websock_connection.queue_message`
-  -> `GuiUpdateMessage`, `handle_gui_api`, `send_to_all`, `send_to_client`.
-- app/viewer/inbound.py: `GuiUpdateMessage`, `gui._websock_interface`,
-  `gui._handle_gui_updates`, `gui._gui_input_handle_from_uuid`, `server._thread_executor`,
-  `handle._impl.uuid` / `.value` -> `GuiUpdateMessage`, `gui_interface`,
-  `gui_update_handler`, `input_handles_by_uuid`, `thread_executor`, `handle_uuid`,
-  `handle_value`.
-- app/viewer/viewer.py, panels.py, explore.py: `handle._impl.uuid` -> `handle_uuid`;
-  viewer.py also `server.gui._gui_input_handle_from_uuid` -> `input_handles_by_uuid`.
-- app/viewer/updates.py: `handle._prop_hints`, `handle._impl.props`, `handle._queue_update`
-  -> `stores_prop`, `handle_props`, `queue_prop_update`.
-- app/web/viser_wire.py: `viser._messages.Message._subclass_from_type_string()` ->
-  `message_class`.
-- app/guarded_viser.py: swaps `websockets.asyncio.server.serve` for one construction ->
-  `swapped_listener`; `server._websock_server._incoming_handlers` -> `incoming_handlers`;
-  `viser._viser.ViserTunnel` -> `replace_share_tunnel`; `gui._gui_input_handle_from_uuid`
-  (of the server's and each client's GUI) -> `input_handles_by_uuid`; `handle._impl` and its
-  `.removed` / `.is_button` -> `handle_state`.
-- app/viewer/viewer.py, loopsafe.py, playback.py: `server._websock_server` and its
-  `on_client_connect`, `_background_event_loop`, `_server_thread`, `_broadcast_buffer`
-  (`message_counter`, `generator_cursors`, `message_event` / `flush_event`) ->
-  `websock_server`, `event_loop_of`, `broadcast_buffer`, `buffer_position`, `page_cursors`,
-  `BUFFER_EVENTS`.
-- app/viewer/face.py, inputs.py, refusals.py, tabs.py, typed.py: `handle._impl.uuid` / `.value` ->
-  `handle_uuid`, `handle_value`; refusals.py also `gui._gui_input_handle_from_uuid` ->
-  `input_handles_by_uuid`.
-- app/web/viser_client.py: the client page's path -> `client_page_path` (the loader format
-  inside it is checked by tests/test_security_headers.py).
-- app/web/sockets.py: the `viser-v` subprotocol prefix -> `SUBPROTOCOL_PREFIX`.
+Every use in app/ goes through this module: no other module of app/ imports `viser._messages`,
+`viser._viser`, `viser.infra` or `uvicorn.protocols.*`, or reaches a `_private` attribute of a
+viser, uvicorn or websockets object (app/viewer, app/web, app/guarded_viser.py and
+app/turn_recorder.py import it as `compat`). Names other modules use: the GUI handles
+(`handle_uuid`, `handle_value`, `handle_props`, `handle_state`, `is_gui_handle`,
+`stores_prop`, `queue_prop_update`), messages (`GuiUpdateMessage`,
+`SetSceneNodeVisibilityMessage`, `message_class`, `send_to_client`, `send_to_all`), the GUI's
+tables and hooks (`input_handles_by_uuid`, `gui_interface`, `gui_update_handler`,
+`thread_executor`, `incoming_handlers`, `replace_share_tunnel`), the websocket layer
+(`websock_server`, `event_loop_of`, `broadcast_buffer`, `buffer_position`, `page_cursors`,
+`BUFFER_EVENTS`, `swapped_listener`), the page (`client_page_path`, `CLIENT_PAGE_TITLE`,
+`CLIENT_PAGE_ICON_PATTERN`, `SUBPROTOCOL_PREFIX`, `subprotocol`) and uvicorn (`H11Protocol`,
+`set_config_extra`). The loader format inside viser's client page (app/web/viser_client.py)
+and the client code it patches are viser's too; they are checked where they are used
+(tests/test_security_headers.py, and `client_files`, which refuses a client it does not know).
 
 Tests and benchmarks use the same internals (`viser._messages` above all, tests/web_helpers.py
 the most); they may import them from here too.

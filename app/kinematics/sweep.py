@@ -23,7 +23,8 @@ MAX_CELLS = 250_000         # 500 x 500
 MAX_AXIS = 1_000
 SWEEP_SAMPLES = 36          # crank angles per design in a map (solve with the same samples)
 CHUNK = 4096                # most designs per block (bounds memory, paces progress)
-MIN_CHUNK = 256             # fewest designs per block (a block costs ~0.1 ms besides them)
+MIN_CHUNK = 256             # fewest designs per block (a block has a fixed cost besides them;
+#                             the sweep's throughput: docs/benchmarks.md, bench_sweep.py)
 PROGRESS_STEPS = 8          # blocks a map is cut into at least, where it has enough cells
 
 

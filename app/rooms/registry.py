@@ -13,9 +13,10 @@ is raised and nothing changes. A pinned room (the API's default room, the
 presenter's room) is never expired or reclaimed.
 
 Opening a room attaches its face (`open_face(room)`, e.g. a viewer with its viser server);
-closing one stops it. Faces are slow to build (about 0.1 s), so they are built outside the
-bookkeeping lock; creations are serialised by a lock of their own. Ids of closed rooms are
-remembered (a bounded number) so that a browser coming back to one can be told.
+closing one stops it. Faces are slow to build (a fresh room's opening time is in
+docs/benchmarks.md, bench_rooms.py), so they are built outside the bookkeeping lock;
+creations are serialised by a lock of their own. Ids of closed rooms are remembered (a
+bounded number) so that a browser coming back to one can be told.
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ DEFAULT_IDLE_S = 15 * 60.0
 DEFAULT_MAX_BROWSERS_PER_ROOM = 40
 DEFAULT_MAX_BROWSERS = 80
 REMEMBERED_CLOSED = 4096
-CREATE_WAIT_S = 5.0          # a room takes about 0.1 s to build; past this wait, RoomsBusy
+CREATE_WAIT_S = 5.0          # far past a room's build time (docs/benchmarks.md): then RoomsBusy
 log = logging.getLogger(__name__)
 
 FaceFactory = Callable[[Room], Face]

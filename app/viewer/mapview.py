@@ -124,8 +124,8 @@ def png_bytes(indices: np.ndarray) -> bytes:
     """An (H, W) uint8 image of `PALETTE` indices as an 8-bit palette PNG (Pillow).
 
     A palette PNG is a third of an RGB one before compression; Pillow writes it faster and
-    smaller than a hand-written RGB encoder did (200 x 200 cells: 0.9 ms and 9 KB, against
-    2.4 ms and 17 KB; see benchmarks/bench_viewer.py).
+    smaller than a hand-written RGB encoder did, so Pillow it is (the sizes and times:
+    docs/benchmarks.md, bench_viewer.py).
     """
     if indices.ndim != 2 or indices.dtype != np.uint8:
         raise ValueError(f"expected an (H, W) uint8 index image, got {indices.shape} "

@@ -20,10 +20,10 @@ from .compare import NO_REFERENCE
 from .downloads import DOWNLOADS
 from .mapview import QUANTITIES, hide_pick_css
 
-#: x, y, cells per axis. A live map follows a dragged slider, so its grid is one that repaints
-#: well under 100 ms (with the compiled sweep: 60 x 60 computed and drawn in about 12 ms at
-#: load 4; on the shared 2-core machine at load 7, requested -> flushed 36 / 119 ms p50 /
-#: p95, benchmarks/bench_viewer.py; 100 x 100 about twice that). Up to 200 x 200 can be asked.
+#: x, y, cells per axis. A live map follows a dragged slider, so its default grid is one small
+#: enough to repaint while the slider moves (60 x 60 with the compiled sweep; a 100 x 100 map
+#: takes about twice as long); the times are in docs/benchmarks.md (bench_viewer.py). Up to
+#: 200 x 200 can be asked.
 MAP_DEFAULT = ("crank_radius_mm", "rod_length_mm", 60)
 MAP_MAX_CELLS_PER_AXIS = min(200, MAX_AXIS)
 JACOBIAN_HELP = "Pause the animation (or scrub) to evaluate it at another crank angle."

@@ -20,13 +20,13 @@ memory of answers in flight is bounded too, and a client that stops reading for
 Sizing for two cores: the worker is a thread, and the heavy work (numpy on modest arrays,
 JSON) mostly holds the interpreter lock, so a second worker thread adds no throughput but
 makes the event loop (every other route, the viewer's websockets) wait longer for the
-interpreter. Measured on the 2-core machine: 200 x 200 sweeps 3.5 s/job with one worker vs
-4.1 s/job with two, 20,000-sample solves with their JSON 0.48 vs 0.65 s/job, and /api/health
-p95 under 8 concurrent such solves about 50 ms vs 80 ms. So one core computes and the loop
-keeps the other. Long answers are made in short pieces by the worker itself (not by more
-threads), and a pool lowers the interpreter's switch interval to `SWITCH_INTERVAL_S` (from
-5 ms) so that the busy worker lets the loop in sooner; benchmarks/bench_responsiveness.py
-measures the result.
+interpreter. On the 2-core machine one worker was faster per job than two, for sweeps and for
+long solves with their JSON, and kept /api/health quicker under concurrent solves; so one
+core computes and the loop keeps the other. Long answers are made in short pieces by the
+worker itself (not by more threads), and a pool lowers the interpreter's switch interval to
+`SWITCH_INTERVAL_S` (from Python's default 5 ms) so that the busy worker lets the loop in
+sooner; benchmarks/bench_responsiveness.py measures the result (/api/health under solves and
+sweeps: docs/benchmarks.md).
 """
 
 from __future__ import annotations

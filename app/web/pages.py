@@ -199,7 +199,8 @@ def share_page(request: Request) -> Response:
 
 async def share_open(request: Request) -> Response:
     """POST /share: a new room with the link's design, then its page (303). The room is
-    built off the request workers (it takes about 0.1 s)."""
+    built off the request workers (building one is slow next to a request: see
+    docs/benchmarks.md, bench_rooms.py)."""
     design = _shared_design(request)
     if not isinstance(design, Design):
         return design

@@ -116,8 +116,9 @@ class ErrorBody(BaseModel):
 
 # ---------------------------------------------------------------- analysis requests
 
-#: Sweep maps over the API: at most 200 values per axis and 40,000 cells (a 200 x 200 map
-#: takes about 0.8 s on two cores), 8 to 72 crank angles per design.
+#: Sweep maps over the API: at most 200 values per axis and 40,000 cells (a map that size
+#: answers within one request; its time is in docs/benchmarks.md, bench_sweep.py), 8 to 72
+#: crank angles per design.
 SWEEP_MAX_AXIS = 200
 SWEEP_MAX_CELLS = 40_000
 SWEEP_MIN_SAMPLES, SWEEP_MAX_SAMPLES, SWEEP_DEFAULT_SAMPLES = 8, 72, 36
