@@ -12,7 +12,7 @@ import math
 import re
 
 import pytest
-from hypothesis import assume, event, given
+from hypothesis import assume, event, given, reject
 from hypothesis import strategies as st
 
 from app.kinematics import PRESETS, DesignError, parameter_range, solve
@@ -215,13 +215,13 @@ def designs(draw):
     changes = {n: draw(_value(n)) for n in names}
     try:
         return base.replace(**changes)
-    except DesignError:
-        return None
+    except DesignError as err:
+        event(f"cannot build: {err.reason}")
+        reject()                                # counted, so all-rejected fails the health check
 
 
 @given(designs())
 def test_no_lesson_contradicts_the_readouts_of_a_random_design(design):
-    assume(design is not None)
     try:
         cycle = shown(design)
     except DesignError as err:

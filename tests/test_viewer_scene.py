@@ -11,7 +11,7 @@ import contextlib
 import numpy as np
 import pytest
 import viser.transforms as tf
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, event, given, reject, settings
 from hypothesis import strategies as st
 
 from app.kinematics import PRESETS, DesignError, solve
@@ -153,8 +153,10 @@ def test_any_accepted_design_is_shown_as_its_exported_parts(viewer, changes, sam
     try:
         design = BASE.replace(**values)
         solve(design, 36)
-    except DesignError:
-        return
+    except DesignError as err:
+        event(f"rejected: {err.reason}")
+        reject()                                # counted, so all-rejected fails the health check
+    event("shown")
     viewer.room.propose(design, source="test")
     assert viewer.scene.cycle.design == design
     _assert_scene_is_the_export(viewer, sample)
