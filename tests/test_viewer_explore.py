@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import io
 import json
-import time
 
 import numpy as np
 import pytest
@@ -303,10 +302,12 @@ def test_jacobian_is_not_recomputed_every_frame(viewer):
     with SocketBrowser(viewer.address):             # a page: the animation runs only for one
         wait_for(lambda: viewer.server.get_clients(), what="the page to connect")
         viewer.gui.slowdown.value = 1.0             # 10x slower: 3.8 turns/s
-        time.sleep(0.5)                             # what was asked before it played is done
-        evaluations, phase = viewer.jacobian.evaluations, viewer._phase
-        time.sleep(0.5)                             # ~15 frames of animation
-        assert viewer._phase != phase, "the animation did not run"
+        job = viewer.jacobian.job                   # each frame asks it (a rest request)
+        start = job.serial
+        # what was asked before it played (the tab shown) is done or superseded by 5 frames
+        wait_for(lambda: job.serial >= start + 5, what="5 frames of animation")
+        evaluations, start = viewer.jacobian.evaluations, job.serial
+        wait_for(lambda: job.serial >= start + 15, what="15 more frames of animation")
         assert viewer.jacobian.evaluations == evaluations
         viewer.gui.playing.value = False            # at rest: evaluated once, at its angle
         wait_for(lambda: viewer.jacobian.evaluations == evaluations + 1,

@@ -10,11 +10,10 @@ import os
 import socket
 import stat
 import threading
-import time
 
 import numpy as np
 import pytest
-from web_helpers import visiting
+from web_helpers import visiting, wait_for
 
 from app.kinematics import PRESETS, solve
 from app.meshes import part_meshes
@@ -208,11 +207,9 @@ def test_pause_and_scrub_pose_the_bodies(viewer):
 def test_animation_turns_the_crank_while_playing(viewer):
     viewer.gui.slowdown.value = 1.0           # 10x: 3.8 turns/s, visible within 0.2 s
     start = viewer.scene.bodies["crank"].wxyz.copy()
-    deadline = time.monotonic() + 2.0
     with visiting(viewer):                    # without a browser the room does no work
-        while time.monotonic() < deadline and np.allclose(viewer.scene.bodies["crank"].wxyz,
-                                                          start):
-            time.sleep(0.02)
+        wait_for(lambda: not np.allclose(viewer.scene.bodies["crank"].wxyz, start),
+                 what="the crank to turn", timeout=5.0)
     assert not np.allclose(viewer.scene.bodies["crank"].wxyz, start)
     assert "**10×** slower: 3.8 turns/s" in viewer.gui.speed_note.content
 

@@ -6,6 +6,7 @@ import threading
 import time
 
 import pytest
+from web_helpers import wait_for
 
 from app.kinematics import DesignError
 from app.viewer.jobs import LatestJob
@@ -58,9 +59,7 @@ def test_a_newer_request_supersedes_the_running_one_and_only_it_is_delivered():
     job = LatestJob(compute, rec.deliver, name="t")
     try:
         job.submit("slow")
-        deadline = time.monotonic() + WAIT_S
-        while not rec.started and time.monotonic() < deadline:
-            time.sleep(0.005)
+        wait_for(lambda: rec.started, what="the slow request to start", timeout=WAIT_S)
         job.submit("middle")              # dropped: replaced before it starts
         job.submit("fast")
         release.set()
@@ -102,7 +101,7 @@ def test_stop_abandons_the_running_computation():
         started.set()
         while True:
             check()
-            time.sleep(0.002)
+            time.sleep(0.002)     # the time a computation takes: it never ends by itself
 
     job = LatestJob(compute, rec.deliver, name="t")
     job.submit(1)
@@ -150,9 +149,7 @@ def _while_the_first_runs(submits: list[tuple[int, bool]]) -> tuple[list, list]:
     job = LatestJob(compute, rec.deliver, name="t")
     try:
         job.submit(1, supersede=False)
-        deadline = time.perf_counter() + WAIT_S
-        while not rec.started and time.perf_counter() < deadline:
-            time.sleep(0.001)
+        wait_for(lambda: rec.started, what="the first request to start", timeout=WAIT_S)
         for req, supersede in submits:
             job.submit(req, supersede=supersede)
         release.set()

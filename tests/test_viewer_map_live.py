@@ -115,7 +115,7 @@ def test_while_dragging_the_newest_design_wins_and_nothing_queues_up(viewer, mon
     drag = [1.55, 1.6, 1.65, 1.7, 1.75, 1.8, 1.85, 1.9]
     for value in drag:
         viewer.gui.params["crank_radius_mm"].value = value
-        time.sleep(0.005)
+        time.sleep(0.005)                 # the drag's pace: a value every 5 ms, not a wait
     gate.set()
     assert viewer.map_panel.job.wait_idle(WAIT_S)
     assert computed == [drag[0], drag[-1]]

@@ -36,15 +36,15 @@ def test_without_browsers_the_animation_does_no_work(viewer):
     assert viewer._phase == start and not viewer.server.get_clients()
 
 
+@pytest.mark.slow
 def test_a_browser_starts_the_animation_and_leaving_stops_it(viewer):
     start = viewer._phase
     with visiting(viewer):
-        time.sleep(0.5)
-    assert viewer._phase != start
+        wait_for(lambda: viewer._phase != start, "the animation to run")
     wait_for(lambda: not viewer.server.get_clients(), "the browser to leave")
-    time.sleep(0.1)
+    time.sleep(0.1)                                   # a frame already drawing may finish
     stopped = viewer._phase
-    time.sleep(0.3)
+    time.sleep(0.3)                                   # the quiet window: 9 frames, if it ran
     assert viewer._phase == stopped
 
 
