@@ -98,6 +98,26 @@ def canvas(page) -> np.ndarray:
     return np.asarray(Image.open(io.BytesIO(shot)).convert("RGB"), dtype=float)
 
 
+def still(page, what: str) -> np.ndarray:
+    """Wait until two views of the canvas in a row are the same (faded in, settled);
+    returns the last."""
+    last = [canvas(page)]
+
+    def settled() -> bool:
+        now, before = canvas(page), last[0]
+        last[0] = now
+        return bool(np.abs(now - before).max() < 1.0)
+
+    wait_for(settled, what=what)
+    return last[0]
+
+
+def moved(page, before: np.ndarray, what: str) -> np.ndarray:
+    """Wait until the canvas differs clearly from `before`; returns it."""
+    wait_for(lambda: np.abs(canvas(page) - before).max() > 30.0, what=what)
+    return canvas(page)
+
+
 #: Records, in the page, when each slider's shown value changes (wall clock, ms): what the
 #: page showed when is then read afterwards, however slow the test's own reads are.
 RECORD_SLIDERS = """() => {
@@ -127,12 +147,12 @@ def test_three_pages_storming_keys_end_on_the_design_within_a_second(lab):
     for _ in range(25):                    # keys from three pages at once
         for page in pages:
             page.keyboard.press(rng.choice(["ArrowRight", "ArrowRight", "ArrowLeft"]))
-        time.sleep(0.03)
+        time.sleep(0.03)                   # the storm's pace: a key per page every 30 ms
     last_key = time.time()
     for i, page in enumerate(pages):       # every control ends on the design ...
         wait_for(lambda p=page: not disagreements(p, viewer), timeout=10.0,
                  what=f"page {i} to show the design")
-    time.sleep(2.0)                        # ... and stays there
+    time.sleep(2.0)                        # ... and stays there: a quiet window, the test
     assert [d for p in pages for d in disagreements(p, viewer)] == []
     # ... and got there within a second of the last key: its last change came by then.
     last_change = max(max((t for t, _ in p.evaluate("window.flaplabShown")), default=0.0)
@@ -159,7 +179,7 @@ def test_a_drag_from_end_to_end_ends_on_the_value_under_the_hand(lab):
     drag.mouse.down()
     for i in range(1, 41):                 # 40 steps, 50 ms apart: two seconds of drag
         drag.mouse.move(x0 + (right - x0) * i / 40.0, y)
-        time.sleep(0.05)
+        time.sleep(0.05)                   # the hand's pace: 20 values a second
     drag.mouse.up()
     under_hand = float(slider(drag, handle).get_attribute("aria-valuenow"))
     assert under_hand > 3.5                # the hand went most of the way
@@ -177,25 +197,22 @@ def test_a_drag_from_end_to_end_ends_on_the_value_under_the_hand(lab):
 def test_arrow_keys_on_a_slider_move_the_slider_and_not_the_camera(lab):
     viewer, page = lab.viewer, lab.open()
     viewer.gui.playing.value = False
-    page.wait_for_timeout(2500)            # the scene fades in, then stands still
-    before = canvas(page)
+    before = still(page, "the scene to fade in and stand still")
     handle = viewer.gui.slowdown           # changes nothing in the scene
     start = handle.value
     slider(page, handle).focus()
     for key in ["ArrowRight"] * 4 + ["ArrowUp"]:
         page.keyboard.press(key)
-        page.wait_for_timeout(120)         # more than the page's 50 ms throttle
+        page.wait_for_timeout(120)         # the keys' pace: more than the page's 50 ms throttle
     wait_for(lambda: handle.value == pytest.approx(start + 5 * 0.05), what="the slow motion")
-    page.wait_for_timeout(800)
-    after = canvas(page)
+    after = still(page, "the scene to stand still after the keys")
     assert np.abs(after - before).max() < 1.0, "the camera moved"
     # The same keys away from a slider do turn the camera (so the check above can fail).
     page.evaluate("document.activeElement.blur()")
     for _ in range(5):
         page.keyboard.press("ArrowRight")
-        page.wait_for_timeout(60)
-    page.wait_for_timeout(800)
-    assert np.abs(canvas(page) - after).max() > 30.0
+        page.wait_for_timeout(60)          # the keys' pace
+    moved(page, after, "the camera to turn")
 
 
 def test_the_preset_box_follows_an_api_change_and_reset_goes_there(lab):
@@ -229,12 +246,10 @@ def test_table_1_animates_the_frame_shuttling_without_turning(lab):
     assert reading.input_value() == "table-1"
     viewer.gui.slowdown.value = 1.0        # 10x slower: the shuttle is quick to see
     page.wait_for_timeout(1500)
-    frames, rotations = [], []
-    for _ in range(2):
-        frames.append(canvas(page))
-        rotations.append(np.array(viewer.scene.bodies["frame"].wxyz))
-        page.wait_for_timeout(600)
-    assert np.abs(frames[1] - frames[0]).max() > 30.0, "the scene does not move"
+    page.wait_for_timeout(1500)            # its fade-in: no event says when it ends
+    rotations = [np.array(viewer.scene.bodies["frame"].wxyz)]
+    moved(page, canvas(page), "the scene to move")
+    rotations.append(np.array(viewer.scene.bodies["frame"].wxyz))
     for wxyz in rotations:
         assert np.allclose(np.abs(wxyz), [1.0, 0.0, 0.0, 0.0], atol=1e-9)   # never turns
 
@@ -260,14 +275,12 @@ def test_view_controls_are_each_pages_own(lab):
     first, second = lab.open(), lab.open()
     viewer.gui.playing.value = False
     wait_for(lambda: len(viewer.views) == 2, what="both pages' view controls")
-    first.wait_for_timeout(2500)
-    second_before = canvas(second)
-    first_before = canvas(first)
+    second_before = still(second, "the second page to stand still")
+    first_before = still(first, "the first page to stand still")
     first.get_by_text("Show tip trails", exact=True).click()
     wait_for(lambda: any(not v.show_trails.value for v in viewer.views.values()),
              what="one page's trails off")
-    first.wait_for_timeout(1000)
-    assert np.abs(canvas(first) - first_before).max() > 30.0       # its trails went
+    moved(first, first_before, "the first page's trails to go")
     assert np.abs(canvas(second) - second_before).max() < 1.0     # the other's stayed
     assert sorted(v.show_trails.value for v in viewer.views.values()) == [False, True]
     # An open panel is each page's own too: closing one page's Readouts leaves the other's.
@@ -275,7 +288,7 @@ def test_view_controls_are_each_pages_own(lab):
     first.get_by_text("Readouts", exact=True).click()
     wait_for(lambda: not first.get_by_text(flapping, exact=True).is_visible(),
              what="the first page's readouts to close")
-    second.wait_for_timeout(500)
+    second.wait_for_timeout(500)           # a quiet window: the other's stays open
     assert second.get_by_text(flapping, exact=True).is_visible()
 
 
