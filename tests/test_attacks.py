@@ -142,6 +142,7 @@ def test_silent_sockets_are_closed_and_a_newcomer_gets_in(lab):
             ws.close()
 
 
+@pytest.mark.slow
 def test_a_full_lab_reclaims_a_room_nobody_uses_with_a_note(lab):
     holders = [lab.rooms.create() for _ in range(3)]      # with the default room: 4, full
     with contextlib.ExitStack() as stack:
@@ -281,6 +282,7 @@ def fuzz_frames(rng: random.Random, uuids: list[str], count: int) -> list[bytes 
     return frames
 
 
+@pytest.mark.slow
 def test_fuzzed_frames_and_requests_leave_no_traceback(caplog, capfd):
     with running_lab() as lab:
         _fuzz(lab, caplog)
