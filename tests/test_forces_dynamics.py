@@ -29,24 +29,34 @@ def _joint_axes_now(f) -> dict[str, np.ndarray]:
             "c3": np.broadcast_to(axes["c3"].direction, (f.samples, 3))}
 
 
-def _power_balance_error(f) -> float:
-    """max |motor power - (dKE/dt + power against gravity + power into the air)| / peak."""
+def _power_balance_error(f, oracle_samples: int | None = None) -> float:
+    """max |motor power - (dKE/dt + power against gravity + power into the air)| / peak.
+
+    The right-hand side is differentiated spectrally from the poses, which is exact only for a
+    motion well inside the samples' Nyquist limit; with `oracle_samples` (a multiple of the
+    cycle's samples) it is computed on that finer turn and read at the cycle's crank angles."""
+    fine = f if oracle_samples is None else solve_forces(f.design, oracle_samples)
+    step = len(fine.motor_power_w) // len(f.motor_power_w)
     mass = mass_properties(f.design)
-    states = body_states(f.cycle, mass)
+    states = body_states(fine.cycle, mass)
     period = 1.0 / f.design.crank_hz
     ke_rate = spectral_rate(kinetic_energy(states, mass), period)
     gravity = sum(mass[b].mass_kg * G * s["v"][:, 2] for b, s in states.items())
-    air = aero_wrench(f.cycle, f.wing_root_mm)[4]
-    expected = ke_rate + gravity + air
+    air = aero_wrench(fine.cycle, fine.wing_root_mm)[4]
+    expected = (ke_rate + gravity + air)[::step]
     return float(np.abs(f.motor_power_w - expected).max() / np.abs(f.motor_power_w).max())
 
 
-def _newton_euler_error(f) -> float:
+def _newton_euler_error(f, oracle_samples: int | None = None) -> float:
     """Worst mismatch of sum F = m a and sum M = dH/dt about each centre of mass, relative
-    to the largest load on that body, using only the reported wrenches."""
+    to the largest load on that body, using only the reported wrenches (the motion's rates
+    from `oracle_samples` samples, as in `_power_balance_error`, where given)."""
+    fine = f if oracle_samples is None else solve_forces(f.design, oracle_samples)
+    step = len(fine.motor_power_w) // len(f.motor_power_w)
     mass = mass_properties(f.design)
-    states = body_states(f.cycle, mass)
-    force, moment, point, _, _ = aero_wrench(f.cycle, f.wing_root_mm)
+    states = {b: {k: v[::step] for k, v in s.items()}
+              for b, s in body_states(fine.cycle, mass).items()}
+    force, moment, point, _, _ = (a[::step] for a in aero_wrench(fine.cycle, fine.wing_root_mm))
     loads = {b: [np.zeros((f.samples, 3)), np.zeros((f.samples, 3))] for b in states}
     scale = {b: 0.0 for b in states}
 
@@ -167,8 +177,9 @@ def test_every_check_holds_for_any_working_design(design, samples):
     except DesignError as err:
         event(f"rejected: {err.reason}")
         reject()
-    assert _power_balance_error(f) < 1e-6
-    assert _newton_euler_error(f) < 1e-6
+    # the spectral oracle on 720 samples, read at these: a sharp motion on 48 samples aliases
+    assert _power_balance_error(f, oracle_samples=720) < 1e-6
+    assert _newton_euler_error(f, oracle_samples=720) < 1e-6
     for joint, u in _joint_axes_now(f).items():
         r = f.reactions[joint]
         assert np.abs((r.moment_n_m * u).sum(-1)).max() <= 1e-11 * max(
