@@ -419,6 +419,8 @@ def worker_head(address: str, secret: str, path: str, timeout: float = 2.0) -> s
 
 
 def _port_answers(host: str, port: int, proxy: subprocess.Popen) -> bool:
+    # Where to *connect* to see nginx listening (it binds what --host says, default
+    # 127.0.0.1): a wildcard bind is reached on the loopback address of its family.
     target = "127.0.0.1" if host in ("0.0.0.0", "") else "::1" if host == "::" else host
     deadline = time.monotonic() + 20.0
     while time.monotonic() < deadline and proxy.poll() is None:

@@ -18,19 +18,16 @@ beside them; without, solve(360) is the baseline of solve_forces(360).
 
 from __future__ import annotations
 
-import argparse
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from report_rows import (  # noqa: E402
-    arguments,
     med,
     ms,
-    now_and_baseline,
+    timed_main,
     use_app_root,
 )
 
@@ -109,16 +106,10 @@ def measure(quick: bool, clock) -> dict:
 
 
 def main() -> None:
-    parser = arguments(argparse.ArgumentParser(description=__doc__.splitlines()[0]))
-    parser.add_argument("--wall", action="store_true", help="wall time, not process CPU time")
-    args = parser.parse_args()
-    clock = time.perf_counter if args.wall else time.process_time
-    measured = now_and_baseline(__file__, args, lambda: measure(args.quick, clock),
-                                *["--wall"] * args.wall)
+    measured = timed_main(__file__, __doc__.splitlines()[0], measure)
     if measured is None:
         return
-    rows, now, base = measured
-    kind = "wall" if args.wall else "CPU"
+    args, rows, now, base, kind = measured
     rows.add(f"solve(360), {kind}", ms(now["solve"]), ms(base["solve"]) if base else "")
     rows.add(f"solve_forces(360), {kind}", ms(now["solve_forces"]),
              ms(base["solve_forces"]) if base else ms(now["solve"]) + " solve(360)")

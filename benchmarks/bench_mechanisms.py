@@ -12,13 +12,11 @@ The baseline tree has no mechanisms: the R-C-C-C's solve(360) is the natural bas
 
 from __future__ import annotations
 
-import argparse
 import sys
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from report_rows import arguments, ms, now_and_baseline, timings, use_app_root  # noqa: E402
+from report_rows import ms, timed_main, timings, use_app_root  # noqa: E402
 
 use_app_root()
 from app.comparison.dynamics import solve_mechanism_forces  # noqa: E402
@@ -48,16 +46,10 @@ def measure(quick: bool, clock) -> dict:
 
 
 def main() -> None:
-    parser = arguments(argparse.ArgumentParser(description=__doc__.splitlines()[0]))
-    parser.add_argument("--wall", action="store_true", help="wall time, not process CPU time")
-    args = parser.parse_args()
-    clock = time.perf_counter if args.wall else time.process_time
-    measured = now_and_baseline(__file__, args, lambda: measure(args.quick, clock),
-                                *["--wall"] * args.wall)
+    measured = timed_main(__file__, __doc__.splitlines()[0], measure)
     if measured is None:
         return
-    rows, now, _ = measured
-    kind = "wall" if args.wall else "CPU"
+    args, rows, now, _, kind = measured
     for name in MECHANISMS:
         if name != "rccc":
             rows.add(f"solve(360) of the {name} preset, {kind}", ms(now[name]),

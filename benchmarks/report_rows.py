@@ -125,6 +125,21 @@ class Rows:
         Path(path).write_text(json.dumps(doc, indent=1) + "\n")
 
 
+
+def timed_main(script: str, description: str, measure):
+    """The command line of a benchmark timed in CPU time (or wall time with `--wall`):
+    parses the options, runs `measure(quick, clock)` here and on the baseline, and returns
+    `(args, rows, now, baseline, kind)`, or None when this process only measured for another."""
+    parser = arguments(argparse.ArgumentParser(description=description))
+    parser.add_argument("--wall", action="store_true", help="wall time, not process CPU time")
+    args = parser.parse_args()
+    clock = time.perf_counter if args.wall else time.process_time
+    measured = now_and_baseline(script, args, lambda: measure(args.quick, clock),
+                                *["--wall"] * args.wall)
+    if measured is None:
+        return None
+    return (args, *measured, "wall" if args.wall else "CPU")
+
 def command_line() -> str:
     argv = [Path(sys.argv[0]).as_posix()] + sys.argv[1:]
     with contextlib.suppress(ValueError):
